@@ -1,0 +1,261 @@
+"""The agent runtime every service uses.
+
+An :class:`Agent` owns one Zenoh session and gives a service:
+- a liveliness token ``<ns>/alive/<kind>/<id>``;
+- a status queryable ``<ns>/<kind>/<id>/status`` answering JSON
+  (``application/json``) with counts per key, decode errors and the service's
+  own fields;
+- subscriptions whose callbacks can never kill the agent: a payload that fails
+  to decode is counted and logged (rate-limited) and the agent carries on;
+- publishers that count what they send;
+- periodic timers; and clean shutdown on SIGINT / SIGTERM.
+
+Callbacks and timers run under one lock, so a service's pure core is only ever
+stepped from one thread at a time.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import socket
+import threading
+import time
+import traceback
+from collections import defaultdict
+from typing import Any, Callable
+
+import zenoh
+
+from . import __version__
+from .keys import Keys, check_id
+from .messages import Message, decode, encode
+from .schema import ProtocolError
+from .logs import RateLimitedLog
+from .session import ZenohSettings
+
+
+def now_ns() -> int:
+    return time.time_ns()
+
+
+class Publisher:
+    def __init__(self, agent: "Agent", key: str, express: bool = True, block: bool = False):
+        # express: send at once rather than batch (commands and decisions are latency-bound);
+        # block: wait rather than drop under congestion (bulk streams that must not lose data).
+        self.agent = agent
+        self.key = key
+        self._seq = 0
+        cc = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
+        self._pub = agent.session.declare_publisher(key, congestion_control=cc, express=express)
+
+    def next_seq(self) -> int:
+        self._seq += 1
+        return self._seq
+
+    def put(self, msg: Message) -> None:
+        """Stamp the sequence number (if unset) and send."""
+        if msg.seq == 0:
+            msg.seq = self.next_seq()
+        self.put_bytes(encode(msg))
+
+    def put_bytes(self, payload: bytes) -> None:
+        self._pub.put(payload)
+        self.agent.count_out(self.key)
+
+    def undeclare(self) -> None:
+        try:
+            self._pub.undeclare()
+        except Exception:
+            pass
+
+
+class Agent:
+    def __init__(self, kind: str, aid: str, settings: ZenohSettings, namespace: str = "sleevelink"):
+        self.kind = kind
+        self.id = check_id(aid)
+        self.settings = settings
+        self.keys = Keys(namespace)
+        self.log = logging.getLogger(f"sleevelink.{kind}.{aid}")
+        self.rlog = RateLimitedLog(self.log)
+        self.lock = threading.RLock()
+        self.state = "starting"
+        self.started = time.monotonic()
+        self.messages_in: dict[str, int] = defaultdict(int)
+        self.messages_out: dict[str, int] = defaultdict(int)
+        self.decode_errors: dict[str, int] = defaultdict(int)
+        self.handler_errors = 0
+        self.last_error = ""
+        self.status_extra: Callable[[], dict[str, Any]] = lambda: {}
+        self.session: zenoh.Session | None = None
+        self._decls: list[Any] = []
+        self._publishers: list[Publisher] = []
+        self._timers: list[threading.Thread] = []
+        self._stop = threading.Event()
+
+    # -- life cycle ---------------------------------------------------------
+    def open(self) -> "Agent":
+        self.session = self.settings.open()
+        self._decls.append(self.session.liveliness().declare_token(self.keys.alive(self.kind, self.id)))
+        self._decls.append(self.session.declare_queryable(self.keys.status(self.kind, self.id), self._on_status))
+        self.log.info("up: %s %s (%s)", self.kind, self.id, self.settings.mode)
+        return self
+
+    def __enter__(self) -> "Agent":
+        return self.open() if self.session is None else self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self._stop.wait(timeout)
+
+    def install_signal_handlers(self) -> None:
+        def _handler(signum, _frame):
+            self.log.info("signal %s: shutting down", signal.Signals(signum).name)
+            self._stop.set()
+        signal.signal(signal.SIGINT, _handler)
+        signal.signal(signal.SIGTERM, _handler)
+
+    def run_forever(self) -> int:
+        """Block until SIGINT / SIGTERM or stop(), then close. Returns the exit code."""
+        self.install_signal_handlers()
+        self.state = "running" if self.state == "starting" else self.state
+        while not self._stop.wait(0.2):
+            pass
+        self.close()
+        return 0
+
+    def close(self) -> None:
+        if self.session is None:
+            return
+        self._stop.set()
+        self.state = "stopping"
+        for t in self._timers:
+            t.join(timeout=1.0)
+        for p in self._publishers:
+            p.undeclare()
+        for d in reversed(self._decls):
+            try:
+                d.undeclare()
+            except Exception:
+                pass
+        try:
+            self.session.close()
+        except Exception:
+            pass
+        self.session = None
+        self.log.info("down: %s %s", self.kind, self.id)
+
+    # -- messaging ----------------------------------------------------------
+    def publisher(self, key: str, express: bool = True, block: bool = False) -> Publisher:
+        p = Publisher(self, key, express=express, block=block)
+        self._publishers.append(p)
+        return p
+
+    def count_out(self, key: str) -> None:
+        self.messages_out[key] += 1
+
+    def subscribe(self, key: str, msg_type: type[Message] | None,
+                  handler: Callable[[Message, str], None]) -> None:
+        """Decode each sample as ``msg_type`` (any known type when None) and call handler(msg, key)."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            k = str(sample.key_expr)
+            self.messages_in[k] += 1
+            try:
+                msg = decode(sample.payload.to_bytes(), msg_type)
+            except ProtocolError as e:
+                self.note_decode_error(k, str(e))
+                return
+            self._guarded(handler, msg, k)
+
+        self._decls.append(self.session.declare_subscriber(key, on_sample))
+
+    def subscribe_raw(self, key: str, handler: Callable[[zenoh.Sample], None]) -> None:
+        """Raw samples (the recorder keeps bytes as received)."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            self.messages_in[str(sample.key_expr)] += 1
+            self._guarded(handler, sample)
+
+        self._decls.append(self.session.declare_subscriber(key, on_sample))
+
+    def queryable(self, key: str, handler: Callable[[zenoh.Query], Any]) -> None:
+        def on_query(q: zenoh.Query) -> None:
+            self._guarded(handler, q)
+        self._decls.append(self.session.declare_queryable(key, on_query))
+
+    def every(self, period_s: float, fn: Callable[[], None], name: str = "timer") -> None:
+        """Call fn every period_s (drift-free) on its own thread, under the agent lock."""
+
+        def loop() -> None:
+            nxt = time.monotonic()
+            while not self._stop.is_set():
+                nxt += period_s
+                self._guarded(fn)
+                delay = nxt - time.monotonic()
+                if delay < -period_s:  # fell far behind: do not try to catch up
+                    nxt = time.monotonic()
+                    delay = 0
+                if self._stop.wait(max(0.0, delay)):
+                    break
+
+        t = threading.Thread(target=loop, name=f"{self.id}-{name}", daemon=True)
+        self._timers.append(t)
+        t.start()
+
+    def _guarded(self, fn: Callable, *args: Any) -> None:
+        try:
+            with self.lock:
+                fn(*args)
+        except Exception as e:  # an agent never dies of a bad message
+            self.handler_errors += 1
+            self.last_error = f"{type(e).__name__}: {e}"
+            self.rlog.warning(f"handler:{getattr(fn, '__name__', fn)}:{type(e).__name__}",
+                              f"handler error: {self.last_error}\n{traceback.format_exc(limit=3)}")
+
+    def note_decode_error(self, key: str, err: str) -> None:
+        self.decode_errors[key] += 1
+        self.last_error = f"{key}: {err}"
+        self.rlog.warning(f"decode:{key}", f"dropped a bad payload on {key}: {err}")
+
+    # -- status -------------------------------------------------------------
+    def status(self) -> dict[str, Any]:
+        base = {
+            "kind": self.kind,
+            "id": self.id,
+            "version": __version__,
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "uptime_s": round(time.monotonic() - self.started, 3),
+            "state": self.state,
+            "messages_in": dict(self.messages_in),
+            "messages_out": dict(self.messages_out),
+            "decode_errors": sum(self.decode_errors.values()),
+            "decode_errors_by_key": dict(self.decode_errors),
+            "handler_errors": self.handler_errors,
+            "last_error": self.last_error,
+        }
+        try:
+            with self.lock:
+                base.update(self.status_extra())
+        except Exception as e:
+            base["status_error"] = f"{type(e).__name__}: {e}"
+        return base
+
+    def _on_status(self, q: zenoh.Query) -> None:
+        try:
+            q.reply(self.keys.status(self.kind, self.id), json.dumps(self.status(), default=str),
+                    encoding=zenoh.Encoding.APPLICATION_JSON)
+        except Exception as e:
+            self.rlog.warning("status", f"status reply failed: {e}")
