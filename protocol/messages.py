@@ -121,6 +121,9 @@ class GestureDecision(Message):
     rejected: bool = spec(Bool(), False)
     rho: float = spec(Float(0.0), 0.0)  # force, seed 000 eq. 1: rho = ||x||
     rho_norm: float = spec(Float(0.0, 1.0), 0.0)
+    # this class's calibrated force range (seed 000 eq. 1); 0, 0 when the sleeve has none
+    rho_min: float = spec(Optional(Float(0.0), 0.0), 0.0)
+    rho_max: float = spec(Optional(Float(0.0), 0.0), 0.0)
     pitch_bin: int = spec(Int(-1, 64), -1)
     window_ms: float = spec(Float(1.0, 10_000.0), 200.0)
     model_id: str = spec(Str(max_len=128), "")
