@@ -1,0 +1,280 @@
+"""What every robot core shares: the command gate, deadman, e-stop latch, latency.
+
+How a robot uses it (rover, arm and hand all do this):
+
+    class ArmCore(RobotCore):
+        kind = "arm"
+        default_world = "table.yaml"           # a file in robot_agents/worlds/
+
+        def apply(self, cmd, now_ns):           # a command that passed the gate
+            ...set actuator targets...          # raise Rejected("why") to refuse it
+            return [events]                     # RobotEvent list (use self.event(...))
+
+        def halt(self, reason):                 # deadman, e-stop, STOP: zero every target
+        def physics_step(self, now_ns):         # one 240 Hz control step + p.stepSimulation
+            return [events]
+        def state_fields(self):                 # pose / joints / velocity / mode / guard / extra
+            return {"pose": (...), "mode": "idle"}
+
+The shell (robot_agents/shell.py) calls, under the agent lock:
+``handle(cmd, now_ns, clock)`` from the command subscriber, ``estop(msg, now_ns)``
+from the e-stop subscriber, ``control_step(now_ns)`` at 240 Hz and
+``state(now_ns)`` for publishing. Tests call the same methods with a
+synthetic clock (``run(seconds)`` steps with now advancing by ``dt``), so the
+core never reads the wall clock itself and a command sequence replays to the
+same physics.
+
+Gate order (interfaces.md): stale (t_ns + ttl_ms < now) -> ignored and counted;
+out of order (seq not increasing per source) -> ignored and counted; e-stop
+latched -> ignored and counted (STOP is always honoured); otherwise ``apply``.
+Continuous commands (VJ, MM, FSM) arm the deadman: with no fresh one for
+``deadman_ms`` the core halts and emits a ``deadman`` event.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState
+
+CONTROL_HZ = 240.0
+CONTINUOUS = ("VJ", "MM", "FSM")
+DEFAULT_DEADMAN_MS = 300
+# A publisher whose seq went backwards but whose stamp is this much newer restarted
+# (its seq began again at 1); a reordered packet is never that much newer.
+SEQ_RESTART_NS = 1_000_000_000
+
+
+class Rejected(Exception):
+    """Raised by ``apply`` to refuse a command; the message is the reason."""
+
+
+@dataclass
+class Counters:
+    received: int = 0
+    applied: int = 0
+    stale: int = 0
+    out_of_order: int = 0
+    estop_blocked: int = 0
+    rejected: int = 0
+    deadman_trips: int = 0
+    estops: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return dict(self.__dict__)
+
+
+class LatencyTracker:
+    """Decision-to-actuation latency: applied_t_ns - decision_t_ns, last ``keep`` samples."""
+
+    def __init__(self, keep: int = 2000):
+        self._ms: deque[float] = deque(maxlen=keep)
+
+    def record(self, decision_t_ns: int, applied_t_ns: int) -> None:
+        if decision_t_ns > 0:
+            self._ms.append((applied_t_ns - decision_t_ns) / 1e6)
+
+    def summary(self) -> dict[str, Any]:
+        if not self._ms:
+            return {"n": 0}
+        a = np.asarray(self._ms)
+        p50, p95, p99 = np.percentile(a, [50, 95, 99])
+        return {"n": int(a.size), "p50_ms": round(float(p50), 3), "p95_ms": round(float(p95), 3),
+                "p99_ms": round(float(p99), 3), "max_ms": round(float(a.max()), 3)}
+
+
+@dataclass
+class CommandGate:
+    """TTL, per-source sequence and e-stop checks; the deadman clock."""
+
+    deadman_ms: float = DEFAULT_DEADMAN_MS
+    counters: Counters = field(default_factory=Counters)
+    estop_engaged: bool = False
+    last_continuous_ns: int | None = None   # receipt time of the last applied continuous command
+    _last_seq: dict[str, tuple[int, int]] = field(default_factory=dict)  # source -> (seq, t_ns)
+
+    def check(self, cmd: RobotCommand, now_ns: int) -> str | None:
+        """None when the command may be applied, else why not (and counted)."""
+        self.counters.received += 1
+        if cmd.t_ns + cmd.ttl_ms * 1_000_000 < now_ns:
+            self.counters.stale += 1
+            return "stale"
+        last = self._last_seq.get(cmd.source)
+        if last is not None and cmd.seq <= last[0] and cmd.t_ns < last[1] + SEQ_RESTART_NS:
+            self.counters.out_of_order += 1
+            return "out_of_order"
+        self._last_seq[cmd.source] = (cmd.seq, cmd.t_ns)
+        if self.estop_engaged and cmd.ctype != "STOP":
+            self.counters.estop_blocked += 1
+            return "estop"
+        return None
+
+    def deadman_due(self, now_ns: int) -> bool:
+        return (self.last_continuous_ns is not None
+                and now_ns - self.last_continuous_ns > self.deadman_ms * 1e6)
+
+    def status(self, now_ns: int) -> dict[str, Any]:
+        armed = self.last_continuous_ns is not None
+        return {"deadman_ms": self.deadman_ms, "armed": armed,
+                "age_ms": round((now_ns - self.last_continuous_ns) / 1e6, 1) if armed else None}
+
+
+class RobotCore(ABC):
+    """A robot's pure core: commands in, events and states out, physics inside.
+
+    Subclasses set ``kind`` and ``default_world`` and implement ``apply``,
+    ``halt``, ``physics_step`` and ``state_fields`` (see the module docstring).
+    ``add_arguments(parser)`` / ``from_args(world, rid, args)`` let the shell
+    build one from the command line.
+    """
+
+    kind: str = ""
+    default_world: str = ""
+    dt: float = 1.0 / CONTROL_HZ
+
+    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS):
+        self.id = rid
+        self.gate = CommandGate(deadman_ms=deadman_ms)
+        self.latency = LatencyTracker()
+        self.now_ns = 0
+        self.steps = 0
+        self.last_cmd_seq = -1
+        self.applied_decision_t_ns = 0
+        self.applied_t_ns = 0
+        self.halt_reason = ""
+
+    # -- subclass hooks -----------------------------------------------------
+    @abstractmethod
+    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        """Set actuator targets for a gated command; raise Rejected(reason) to refuse."""
+
+    @abstractmethod
+    def halt(self, reason: str) -> None:
+        """Zero every motion target and drop procedures / goals, now."""
+
+    @abstractmethod
+    def physics_step(self, now_ns: int) -> list[RobotEvent]:
+        """One control step: controllers, guards, then one p.stepSimulation()."""
+
+    @abstractmethod
+    def state_fields(self) -> dict[str, Any]:
+        """RobotState fields this robot fills: pose, joints, velocity, mode, guard, extra."""
+
+    def set_peer(self, peer_id: str, kind: str, pose: tuple) -> None:
+        """Another robot's published pose (the shell mirrors peers); default: ignore."""
+
+    def perception(self, now_ns: int) -> Any | None:
+        """A Perception message to publish, or None."""
+        return None
+
+    def status_fields(self) -> dict[str, Any]:
+        """Extra readable status for this robot kind."""
+        return {}
+
+    @classmethod
+    def add_arguments(cls, parser) -> None:
+        """Kind-specific command-line flags."""
+
+    @classmethod
+    def from_args(cls, world, rid: str, args) -> "RobotCore":
+        raise NotImplementedError(f"{cls.__name__} does not build from the command line")
+
+    # -- what the shell and tests call --------------------------------------
+    def event(self, name: str, detail: str = "", **data: Any) -> RobotEvent:
+        return RobotEvent(t_ns=self.now_ns, event=name, detail=detail, data=data)
+
+    def handle(self, cmd: RobotCommand, now_ns: int,
+               clock: Callable[[], int] | None = None) -> list[RobotEvent]:
+        """Gate, then apply. ``clock`` (the shell passes time.time_ns) stamps applied_t_ns
+        after the targets are set; without it applied_t_ns = now_ns."""
+        self.now_ns = max(self.now_ns, now_ns)
+        why = self.gate.check(cmd, now_ns)
+        if why is not None:
+            return []
+        if cmd.ctype == "STOP":
+            self.halt("stop")
+            events = [self.event("mode", "stopped by STOP", mode="stopped")]
+        else:
+            try:
+                events = self.apply(cmd, now_ns)
+            except Rejected as e:
+                self.gate.counters.rejected += 1
+                return [self.event("cmd_rejected", str(e), ctype=cmd.ctype, name=cmd.name, seq=cmd.seq)]
+        self.gate.counters.applied += 1
+        if cmd.ctype in CONTINUOUS and cmd.name != "stop":
+            self.gate.last_continuous_ns = now_ns
+        self.last_cmd_seq = cmd.seq
+        self.applied_decision_t_ns = cmd.decision_t_ns
+        self.applied_t_ns = clock() if clock is not None else now_ns
+        self.latency.record(cmd.decision_t_ns, self.applied_t_ns)
+        return events
+
+    def estop(self, msg: Estop, now_ns: int) -> list[RobotEvent]:
+        """Engage (halt now, latch) or clear the e-stop."""
+        self.now_ns = max(self.now_ns, now_ns)
+        if msg.engaged:
+            self.halt("estop")
+            self.gate.last_continuous_ns = None
+            if self.gate.estop_engaged:
+                return []
+            self.gate.estop_engaged = True
+            self.gate.counters.estops += 1
+            return [self.event("estop", msg.reason, source=msg.source)]
+        if not self.gate.estop_engaged:
+            return []
+        self.gate.estop_engaged = False
+        return [self.event("estop_cleared", msg.reason, source=msg.source)]
+
+    def control_step(self, now_ns: int) -> list[RobotEvent]:
+        """Deadman check, then one physics step."""
+        self.now_ns = max(self.now_ns, now_ns)
+        events: list[RobotEvent] = []
+        if self.gate.deadman_due(now_ns):
+            age_ms = (now_ns - self.gate.last_continuous_ns) / 1e6
+            self.gate.last_continuous_ns = None
+            self.gate.counters.deadman_trips += 1
+            self.halt("deadman")
+            events.append(self.event("deadman", f"no fresh continuous command for {age_ms:.0f} ms",
+                                     age_ms=age_ms))
+        if self.gate.estop_engaged:
+            self.halt("estop")  # anything a procedure set since is dropped again
+        events += self.physics_step(now_ns)
+        self.steps += 1
+        return events
+
+    def run(self, seconds: float, now_ns: int | None = None) -> list[RobotEvent]:
+        """Step ``seconds`` of physics with a synthetic clock advancing dt per step (tests, bench)."""
+        t = self.now_ns if now_ns is None else now_ns
+        step_ns = int(round(self.dt * 1e9))
+        events: list[RobotEvent] = []
+        for _ in range(int(round(seconds / self.dt))):
+            t += step_ns
+            events += self.control_step(t)
+        return events
+
+    def state(self, now_ns: int | None = None) -> RobotState:
+        fields = self.state_fields()
+        return RobotState(t_ns=self.now_ns if now_ns is None else now_ns, kind=self.kind,
+                          estop=self.gate.estop_engaged, last_cmd_seq=self.last_cmd_seq,
+                          applied_decision_t_ns=self.applied_decision_t_ns,
+                          applied_t_ns=self.applied_t_ns, **fields)
+
+    def status(self) -> dict[str, Any]:
+        fields = self.state_fields()
+        return {
+            "robot_kind": self.kind,
+            "mode": fields.get("mode", ""),
+            "pose": [round(float(v), 4) for v in fields.get("pose", ())],
+            "guard": fields.get("guard", "ok"),
+            "deadman": self.gate.status(self.now_ns),
+            "estop": self.gate.estop_engaged,
+            "counters": self.gate.counters.as_dict(),
+            "latency": self.latency.summary(),
+            "sim_steps": self.steps,
+            **self.status_fields(),
+        }

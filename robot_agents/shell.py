@@ -1,0 +1,152 @@
+"""The Zenoh shell every robot shares: one process, one world, one core.
+
+``sleevelink robot <kind> --id ID [--world FILE] [--realtime-factor F]
+[--deadman-ms N] [--state-hz H]`` plus the kind's own flags. The shell
+
+- loads the world file into a PyBullet DIRECT client and builds the kind's core
+  (robot_agents/registry.py);
+- steps the core's control loop at 240 Hz paced to real time, or F times
+  faster (``--realtime-factor 0``: flat out);
+- subscribes to ``robot/<id>/cmd`` and APPLIES each command inside the
+  subscriber callback under the agent lock (interfaces.md, LATENCY), stamping
+  applied_t_ns with the wall clock once the targets are set;
+- subscribes to ``estop`` and to ``robot/*/state`` (other robots' poses, which
+  a core may mirror into its own world, e.g. rovers as kinematic bodies);
+- publishes ``state`` (``--state-hz``, default 30), ``event`` and
+  ``perception``, and answers status JSON with the core's kind, mode, pose,
+  guard, deadman, e-stop, counters and latency percentiles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+
+from protocol.messages import Estop, RobotCommand, RobotState
+from protocol.service import open_agent, service_parser
+
+from .base import DEFAULT_DEADMAN_MS, RobotCore
+from .registry import core_class
+from .world import World, WorldError
+
+
+def build_parser(kind: str) -> argparse.ArgumentParser:
+    cls = core_class(kind)
+    p = service_parser(f"sleevelink robot {kind}", f"run a {kind} robot agent in its own PyBullet world")
+    p.add_argument("--world", default=cls.default_world, metavar="FILE",
+                   help=f"world file, or a name in robot_agents/worlds/ (default {cls.default_world})")
+    p.add_argument("--realtime-factor", type=float, default=1.0, metavar="F",
+                   help="simulated seconds per wall second (default 1; 0 = as fast as possible)")
+    p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
+                   help="stop when no fresh continuous command came for N ms (default 300)")
+    p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
+    cls.add_arguments(p)
+    return p
+
+
+def build_core(kind: str, args: argparse.Namespace) -> RobotCore:
+    """The world file loaded and the kind's core built from parsed arguments."""
+    if args.realtime_factor < 0:
+        raise WorldError(f"--realtime-factor: {args.realtime_factor} must be >= 0")
+    if args.deadman_ms <= 0:
+        raise WorldError(f"--deadman-ms: {args.deadman_ms} must be > 0")
+    world = World.load(args.world)
+    return core_class(kind).from_args(world, args.id, args)
+
+
+class PhysicsLoop(threading.Thread):
+    """Steps the core at 240 Hz x factor on its own thread, taking the lock per step
+    so command callbacks interleave with physics at step granularity."""
+
+    def __init__(self, agent, core: RobotCore, factor: float, publish_events):
+        super().__init__(name=f"{core.id}-physics", daemon=True)
+        self.agent, self.core, self.factor = agent, core, factor
+        self.publish_events = publish_events
+        self.wall_start = 0.0
+        self.sim_steps = 0
+
+    def achieved_factor(self) -> float:
+        wall = time.perf_counter() - self.wall_start
+        return round(self.sim_steps * self.core.dt / wall, 3) if wall > 0 else 0.0
+
+    def run(self) -> None:
+        period = self.core.dt / self.factor if self.factor > 0 else 0.0
+        self.wall_start = nxt = time.perf_counter()
+        while not self.agent.stopping:
+            try:
+                with self.agent.lock:
+                    self.publish_events(self.core.control_step(time.time_ns()))
+            except Exception as e:  # a bug in one step must not stop the robot's loop
+                self.agent.handler_errors += 1
+                self.agent.last_error = f"physics: {type(e).__name__}: {e}"
+                self.agent.rlog.warning("physics", f"physics step failed: {self.agent.last_error}")
+            self.sim_steps += 1
+            nxt += period
+            delay = nxt - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            elif delay < -0.25:  # fell far behind (host busy): do not try to catch up
+                nxt = time.perf_counter()
+
+
+class RobotShell:
+    def __init__(self, agent, core: RobotCore, args: argparse.Namespace):
+        self.agent, self.core, self.args = agent, core, args
+        k = agent.keys
+        self.pub_state = agent.publisher(k.robot_state(core.id))
+        self.pub_event = agent.publisher(k.robot_event(core.id), block=True)
+        self.pub_perception = agent.publisher(k.robot_perception(core.id))
+        self.loop = PhysicsLoop(agent, core, args.realtime_factor, self.publish_events)
+
+    def publish_events(self, events) -> None:
+        for e in events:
+            self.pub_event.put(e)
+
+    def on_cmd(self, msg: RobotCommand, _key: str) -> None:
+        self.publish_events(self.core.handle(msg, time.time_ns(), clock=time.time_ns))
+
+    def on_estop(self, msg: Estop, _key: str) -> None:
+        self.publish_events(self.core.estop(msg, time.time_ns()))
+
+    def on_peer_state(self, msg: RobotState, key: str) -> None:
+        peer = key.split("/")[-2]
+        if peer != self.core.id:
+            self.core.set_peer(peer, msg.kind, msg.pose)
+
+    def publish_state(self) -> None:
+        self.pub_state.put(self.core.state(time.time_ns()))
+
+    def publish_perception(self) -> None:
+        msg = self.core.perception(time.time_ns())
+        if msg is not None:
+            self.pub_perception.put(msg)
+
+    def status(self) -> dict:
+        return {**self.core.status(), "world": self.args.world,
+                "realtime_factor_target": self.args.realtime_factor,
+                "realtime_factor_achieved": self.loop.achieved_factor()}
+
+    def start(self) -> None:
+        a, k = self.agent, self.agent.keys
+        a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd)
+        a.subscribe(k.estop(), Estop, self.on_estop)
+        a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
+        a.status_extra = self.status
+        a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state")
+        a.every(0.5, self.publish_perception, name="perception")
+        self.loop.start()
+        a.state = "running"
+
+
+def run(kind: str, argv: list[str]) -> int:
+    args = build_parser(kind).parse_args(argv)
+    try:
+        core = build_core(kind, args)
+    except (WorldError, ValueError) as e:
+        print(f"sleevelink robot {kind}: {e}", file=sys.stderr)
+        return 2
+    agent = open_agent("robot", args)
+    RobotShell(agent, core, args).start()
+    return agent.run_forever()
