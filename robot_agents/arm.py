@@ -1,0 +1,318 @@
+"""The arm's pure core (seed 000 §V, Table I): a Panda beside a table with guarded autonomy.
+
+Commands (what ``apply`` accepts; everything else is refused with a reason):
+- MM ee {position}: grasp point target through IK, gripper down (continuous, deadman)
+- MM gripper {closure} / FSM gripper {closure}: 0 open .. 1 closed
+- FSM delta {dp, drot}: move the target by dp (m, base frame) and turn the wrist by drot[2]
+- SP scan: a segmented depth image of the table -> a Perception message
+- SP grasp_a / grasp_b: finger configuration A (closing across y) or B (across x, wrist turned)
+- SP open / close / home / stop; SP put_down {position (optional)}: default the pick spot
+- PG pick {object_id}: approach, grasp, lift, hold 2 s, one retry (arm_pick.py)
+- PG goal {position}: a guarded Cartesian move of the grasp point there
+
+Guards: the workspace box and the table top (targets refused with cmd_rejected),
+joint limits (IK solutions clamped), joint speed (rate-limited targets, and a
+halt if a joint runs faster than its limit allows), and a halt on any
+unexpected contact (an arm link touching anything, a finger touching the table).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import pybullet as p
+
+from protocol.messages import Perception, RobotCommand, RobotEvent
+from protocol.schema import ProtocolError, Vec
+
+from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
+from .arm_perception import TableCamera
+from .arm_pick import Grasp, pick, put_down
+from .arm_sim import FINGER_JOINTS, ArmSim
+from .arm_world import ArmWorld, load_arm_world
+from .base import Rejected, RobotCore
+
+GRASP_YAW = {"grasp_a": 0.0, "grasp_b": math.pi / 2}
+TABLE_CLEARANCE = 0.01  # m: the grasp point may not be commanded closer than this to the table top
+OVERSPEED = 1.25  # a joint faster than this times the limit means the arm is being pushed
+ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close", "stop")
+
+
+class ArmCore(RobotCore):
+    kind = "arm"
+    default_world = "table.yaml"
+
+    def __init__(self, rid: str, world: ArmWorld | str | Path | None = None,
+                 deadman_ms: float = 300, max_joint_speed: float = 1.5):
+        super().__init__(rid, deadman_ms)
+        self.world = world if isinstance(world, ArmWorld) else load_arm_world(world)
+        self.sim = ArmSim(self.world, max_joint_speed)
+        self.camera = TableCamera(self.sim.client, self.world)
+        self.classes = {o.id: o.cls for o in self.world.objects}
+        self.perceived: dict[str, dict] = {}
+        self.grasp_type = "grasp_a"
+        self._yaw_offset = 0.0  # FSM delta turns of the wrist on top of the grasp type's yaw
+        self.ee_target: np.ndarray | None = None
+        self.held: Grasp | None = None
+        self.last_pick_spot: np.ndarray | None = None
+        self.procedure: Motion | None = None
+        self.procedure_name = ""
+        self._on_done: Callable[[Any], list[RobotEvent]] = lambda _r: []
+        self.mode = "idle"
+        self.guard = "ok"
+        self._contacts: frozenset = frozenset()
+        self._pending: list[RobotEvent] = []
+        self._perception: Perception | None = None
+        self.results: dict[str, Any] = {}
+
+    # -- commands ------------------------------------------------------------
+    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        key = (cmd.ctype, cmd.name)
+        if key == ("MM", "ee"):
+            return self._mm_ee(np.array(cmd.args["position"]))
+        if key in (("MM", "gripper"), ("FSM", "gripper")):
+            self.sim.set_gripper(cmd.args["closure"])
+            return []
+        if key == ("FSM", "delta"):
+            base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
+            self._yaw_offset += cmd.args["drot"][2]  # gripper stays down: only the yaw turns
+            return self._mm_ee(base + np.array(cmd.args["dp"]))
+        if cmd.ctype == "SP":
+            return self._procedure(cmd)
+        if key == ("PG", "pick"):
+            return self._pick(cmd.args["object_id"])
+        if key == ("PG", "goal"):
+            target = self._checked_target(np.array(cmd.args["position"]))
+            return self._start("goal", move_ee(self.sim, target, self._yaw()), self._goal_done(target))
+        raise Rejected(f"the arm takes no {cmd.ctype} {cmd.name} command")
+
+    def _yaw(self) -> float:
+        return GRASP_YAW[self.grasp_type] + self._yaw_offset
+
+    def _checked_target(self, target: np.ndarray) -> np.ndarray:
+        lo, hi = np.array(self.world.workspace_min), np.array(self.world.workspace_max)
+        if np.any(target < lo) or np.any(target > hi):
+            raise Rejected(f"workspace: target {np.round(target, 3).tolist()} is outside the box "
+                           f"{list(lo)} .. {list(hi)}")
+        if target[2] < self.world.table_top + TABLE_CLEARANCE and self._over_table(target):
+            raise Rejected(f"table: target z {target[2]:.3f} is less than {TABLE_CLEARANCE} m "
+                           f"above the table top at {self.world.table_top:.3f}")
+        return target
+
+    def _over_table(self, xy) -> bool:
+        c, s = self.world.table_center, self.world.table_size
+        return abs(xy[0] - c[0]) <= s[0] / 2 + 0.05 and abs(xy[1] - c[1]) <= s[1] / 2 + 0.05
+
+    def _mm_ee(self, target: np.ndarray) -> list[RobotEvent]:
+        target = self._checked_target(target)
+        events = self._preempt("MM")
+        self.ee_target = target
+        self.sim.set_goal(self.sim.ik(target, self._yaw()))
+        self.mode = "mm"
+        return events
+
+    def _procedure(self, cmd: RobotCommand) -> list[RobotEvent]:
+        name, sim = cmd.name, self.sim
+        if name not in ARM_PROCEDURES:
+            raise Rejected(f"the arm has no procedure {name!r}; it runs {', '.join(ARM_PROCEDURES)}")
+        if name == "stop":
+            self.halt("stop")
+            return self._flush()
+        if name == "scan":
+            return self._scan()
+        if name in GRASP_YAW:
+            self.grasp_type, self._yaw_offset = name, 0.0
+            here = sim.ee_pose()[0]
+            return self._start(name, move_ee(sim, here, self._yaw()), lambda _r: [])
+        if name in ("open", "close"):
+            return self._start(name, gripper(sim, 0.0 if name == "open" else 1.0), lambda _r: [])
+        if name == "home":
+            return self._start(name, move_joints(sim, self.world.home), lambda _r: [])
+        return self._put_down(cmd.args.get("position"))
+
+    def _scan(self) -> list[RobotEvent]:
+        objects = self.camera.scan(self.sim.objects, self.classes)
+        self.perceived = {o["id"]: o for o in objects}
+        self._perception = Perception(t_ns=self.now_ns, frame="arm_world", objects=tuple(objects))
+        return [self.event("procedure_done", f"scan found {len(objects)} objects", procedure="scan",
+                           objects=tuple(o["id"] for o in objects))]
+
+    def _pick(self, oid: str) -> list[RobotEvent]:
+        if self.held is not None:
+            raise Rejected(f"already holding {self.held.object_id}; put it down first")
+        if oid not in self.perceived:
+            self._scan()
+        if oid not in self.perceived:
+            raise Rejected(f"no object {oid!r} is perceived (seen: {', '.join(self.perceived) or 'none'})")
+
+        def rescan() -> dict | None:
+            self._pending += self._scan()
+            return self.perceived.get(oid)
+
+        def done(grasp: Grasp) -> list[RobotEvent]:
+            self.held, self.last_pick_spot = grasp, grasp.pick_spot
+            self.results["last_pick"] = {"object_id": oid, "lift_m": round(grasp.lift_m, 4),
+                                         "attempts": grasp.attempts}
+            return []
+
+        gen = pick(self.sim, oid, self.perceived[oid], self._yaw(), rescan, self._emit)
+        return self._start("pick", gen, done, object_id=oid)
+
+    def _put_down(self, position) -> list[RobotEvent]:
+        if self.held is None:
+            raise Rejected("put_down: nothing is held")
+        if position is None:
+            spot = self.last_pick_spot
+        else:
+            try:
+                spot = np.array(Vec(3, -10.0, 10.0).check("args.position", position))
+            except ProtocolError as e:
+                raise Rejected(str(e)) from None
+            spot[2] = self.world.table_top + TABLE_CLEARANCE
+            self._checked_target(spot)
+        grasp = self.held
+        size = self.perceived.get(grasp.object_id, {}).get("size") or self._true_size(grasp.object_id)
+
+        def done(rest: np.ndarray) -> list[RobotEvent]:
+            self.held = None
+            err = float(np.linalg.norm(rest[:2] - spot[:2]))
+            self.results["last_place"] = {"object_id": grasp.object_id, "error_m": round(err, 4)}
+            return [self.event("placed", f"{grasp.object_id} placed {err * 100:.1f} cm from the spot",
+                               object_id=grasp.object_id, position=tuple(float(v) for v in rest),
+                               target=tuple(float(v) for v in spot[:2]), error_m=err)]
+
+        return self._start("put_down", put_down(self.sim, grasp, spot, size), done,
+                           object_id=grasp.object_id)
+
+    def _true_size(self, oid: str) -> tuple:
+        return next(o.size for o in self.world.objects if o.id == oid)
+
+    def _goal_done(self, target: np.ndarray) -> Callable[[Any], list[RobotEvent]]:
+        def done(_r: Any) -> list[RobotEvent]:
+            self.ee_target = target
+            return [self.event("goal_reached", "grasp point at the goal", position=tuple(target))]
+        return done
+
+    # -- procedures ------------------------------------------------------------
+    def _start(self, name: str, gen: Motion, on_done: Callable[[Any], list[RobotEvent]],
+               **data: Any) -> list[RobotEvent]:
+        events = self._preempt(name)
+        self.procedure, self.procedure_name, self._on_done = gen, name, on_done
+        self.mode = name
+        return events + [self.event("procedure_started", name, procedure=name, **data)]
+
+    def _preempt(self, by: str) -> list[RobotEvent]:
+        if self.procedure is None:
+            return []
+        name = self.procedure_name
+        self.procedure = None
+        return [self.event("procedure_failed", f"{name} preempted by {by}", procedure=name,
+                           reason=f"preempted by {by}")]
+
+    def _advance(self) -> None:
+        name = self.procedure_name
+        try:
+            next(self.procedure)
+        except StopIteration as stop:
+            self.procedure, self.mode = None, "idle"
+            self._pending += self._on_done(stop.value)
+            self._pending.append(self.event("procedure_done", name, procedure=name))
+        except ProcedureFailed as e:
+            self.procedure, self.mode = None, "idle"
+            self.sim.halt_motion()
+            self._pending.append(self.event("procedure_failed", f"{name}: {e}", procedure=name, reason=str(e)))
+
+    def _emit(self, name: str, detail: str, **data: Any) -> None:
+        self._pending.append(self.event(name, detail, **data))
+
+    def _flush(self) -> list[RobotEvent]:
+        out, self._pending = self._pending, []
+        return out
+
+    # -- RobotCore hooks ---------------------------------------------------------
+    def halt(self, reason: str) -> None:
+        if self.procedure is not None:
+            self._pending.append(self.event("procedure_failed", f"{self.procedure_name} stopped: {reason}",
+                                            procedure=self.procedure_name, reason=reason))
+            self.procedure = None
+        self.sim.halt_motion()
+        self.ee_target = None
+        self.mode = "stopped" if reason != "estop" else "estop"
+
+    def physics_step(self, now_ns: int) -> list[RobotEvent]:
+        if self.procedure is not None:
+            self._advance()
+        self.sim.step()
+        self._guards()
+        return self._flush()
+
+    def _guards(self) -> None:
+        unexpected = frozenset((link, other) for link, other, _f in self.sim.contacts()
+                               if link not in FINGER_JOINTS or other == "table")
+        new = unexpected - self._contacts
+        self._contacts = unexpected
+        if new:
+            what = ", ".join(f"link {link} with {other}" for link, other in sorted(new))
+            self.halt("contact")
+            self.guard = f"contact: {what}"
+            self._emit("guard_tripped", f"unexpected contact: {what}", guard="contact")
+        elif not unexpected and self.guard.startswith("contact"):
+            self.guard = "ok"
+            self._emit("guard_cleared", "no unexpected contact", guard="contact")
+        if self.sim.steps % 8 == 0:
+            fastest = float(np.abs(self.sim.joint_speeds()).max())
+            if fastest > OVERSPEED * self.sim.max_joint_speed:
+                self.halt("overspeed")
+                self.guard = "overspeed"
+                self._emit("guard_tripped", f"a joint moved at {fastest:.2f} rad/s", guard="overspeed")
+
+    def grasp_force(self) -> float:
+        """Normal force (N) both fingers press on whatever object they hold (seed 001: haptic cue)."""
+        return float(sum(sum(self.sim.finger_contacts(oid)) for oid in self.sim.objects))
+
+    def state_fields(self) -> dict[str, Any]:
+        pos, orn = self.sim.ee_pose()
+        fingers = self.sim.fingers()
+        return {
+            "pose": (*(float(v) for v in pos), *p.getEulerFromQuaternion(orn)),
+            "joints": (*(float(q) for q in self.sim.joints()), *(float(f) for f in fingers)),
+            "mode": self.mode,
+            "guard": self.guard,
+            "extra": {
+                "gripper_closure": round(self.sim.gripper_closure(), 4),
+                "grasp_type": self.grasp_type,
+                "grasp_force_n": round(self.grasp_force(), 3),
+                "held": self.held.object_id if self.held else "",
+                "procedure": self.procedure_name if self.procedure is not None else "",
+            },
+        }
+
+    def perception(self, now_ns: int) -> Perception | None:
+        out, self._perception = self._perception, None
+        return out
+
+    def status_fields(self) -> dict[str, Any]:
+        return {
+            "grasp_type": self.grasp_type,
+            "held": self.held.object_id if self.held else "",
+            "procedure": self.procedure_name if self.procedure is not None else "",
+            "perceived": sorted(self.perceived),
+            "camera_renders": self.camera.renders,
+            **self.results,
+        }
+
+    @classmethod
+    def add_arguments(cls, parser) -> None:
+        parser.add_argument("--max-joint-speed", type=float, default=1.5, metavar="RAD_S",
+                            help="arm joint speed limit (default 1.5 rad/s)")
+
+    @classmethod
+    def from_args(cls, world, rid: str, args) -> "ArmCore":
+        return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
+                   max_joint_speed=getattr(args, "max_joint_speed", 1.5))
+
+    def close(self) -> None:
+        self.sim.close()

@@ -1,0 +1,142 @@
+"""The arm's physics: a Franka Panda in its own PyBullet DIRECT client, stepped at 240 Hz.
+
+The controller holds two joint vectors: ``q_goal`` (what IK asked for) and
+``q_cmd`` (what the motors are told), and moves ``q_cmd`` toward ``q_goal`` by at
+most ``max_joint_speed * dt`` per step, so every motion, whoever asked for it,
+respects the joint speed limit. IK is solved only when a target changes (or at
+``IK_PERIOD_STEPS`` while a Cartesian move is in progress), never per step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+
+from .arm_world import ArmWorld, build
+
+DT = 1.0 / 240.0
+ARM_JOINTS = tuple(range(7))
+FINGER_JOINTS = (9, 10)
+HAND_LINKS = frozenset((8, 9, 10, 11))
+EE_LINK = 11  # panda_grasptarget: between the finger pads
+FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
+ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
+IK_PERIOD_STEPS = 12  # 20 Hz re-solves while a Cartesian move runs
+
+
+def down_orientation(yaw: float) -> tuple[float, ...]:
+    """Gripper pointing down, its closing axis turned by ``yaw`` about z."""
+    return p.getQuaternionFromEuler((math.pi, 0.0, yaw))
+
+
+class ArmSim:
+    def __init__(self, world: ArmWorld, max_joint_speed: float = 1.5):
+        self.world = world
+        self.max_joint_speed = max_joint_speed
+        self.client = p.connect(p.DIRECT)
+        p.setTimeStep(DT, physicsClientId=self.client)
+        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
+        self.robot, self.table, self.objects = build(self.client, world)
+        self.body_names = {b: i for i, b in self.objects.items()}
+        self.body_names[self.table] = "table"
+        info = [p.getJointInfo(self.robot, j, physicsClientId=self.client) for j in ARM_JOINTS]
+        self.q_lo = np.array([i[8] for i in info])
+        self.q_hi = np.array([i[9] for i in info])
+        for f in FINGER_JOINTS:
+            p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
+                             physicsClientId=self.client)
+        home = np.array(world.home)
+        for j, q in zip(ARM_JOINTS, home):
+            p.resetJointState(self.robot, j, q, physicsClientId=self.client)
+        for f in FINGER_JOINTS:
+            p.resetJointState(self.robot, f, FINGER_TRAVEL, physicsClientId=self.client)
+        self.q_goal = home.copy()
+        self.q_cmd = home.copy()
+        self.finger_goal = FINGER_TRAVEL
+        self.steps = 0
+        self._apply_motors()
+
+    # -- reading -------------------------------------------------------------
+    def joints(self) -> np.ndarray:
+        s = p.getJointStates(self.robot, ARM_JOINTS, physicsClientId=self.client)
+        return np.array([x[0] for x in s])
+
+    def joint_speeds(self) -> np.ndarray:
+        s = p.getJointStates(self.robot, ARM_JOINTS, physicsClientId=self.client)
+        return np.array([x[1] for x in s])
+
+    def fingers(self) -> tuple[float, float]:
+        s = p.getJointStates(self.robot, FINGER_JOINTS, physicsClientId=self.client)
+        return s[0][0], s[1][0]
+
+    def gripper_closure(self) -> float:
+        return 1.0 - sum(self.fingers()) / (2 * FINGER_TRAVEL)
+
+    def ee_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
+        s = p.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array(s[4]), s[5]
+
+    def object_position(self, oid: str) -> np.ndarray:
+        pos, _ = p.getBasePositionAndOrientation(self.objects[oid], physicsClientId=self.client)
+        return np.array(pos)
+
+    def contacts(self) -> list[tuple[int, str, float]]:
+        """Robot contacts as (robot link, other body's name, normal force N)."""
+        out = []
+        for c in p.getContactPoints(bodyA=self.robot, physicsClientId=self.client):
+            if c[2] == self.robot:
+                continue  # self-contact is the URDF's business
+            out.append((c[3], self.body_names.get(c[2], str(c[2])), c[9]))
+        return out
+
+    def finger_contacts(self, oid: str) -> tuple[float, float]:
+        """Normal force (N) each finger presses on object ``oid``."""
+        body = self.objects[oid]
+        forces = []
+        for f in FINGER_JOINTS:
+            cps = p.getContactPoints(bodyA=self.robot, bodyB=body, linkIndexA=f, physicsClientId=self.client)
+            forces.append(sum(c[9] for c in cps))
+        return forces[0], forces[1]
+
+    # -- commanding ------------------------------------------------------------
+    def ik(self, position, yaw: float) -> np.ndarray:
+        sol = p.calculateInverseKinematics(
+            self.robot, EE_LINK, list(position), down_orientation(yaw),
+            lowerLimits=list(self.q_lo), upperLimits=list(self.q_hi),
+            jointRanges=list(self.q_hi - self.q_lo), restPoses=list(self.world.home),
+            maxNumIterations=60, residualThreshold=1e-5, physicsClientId=self.client)
+        return np.clip(np.array(sol[:7]), self.q_lo, self.q_hi)
+
+    def set_goal(self, q: np.ndarray) -> None:
+        self.q_goal = np.clip(np.asarray(q, float), self.q_lo, self.q_hi)
+
+    def set_gripper(self, closure: float) -> None:
+        self.finger_goal = FINGER_TRAVEL * (1.0 - min(1.0, max(0.0, closure)))
+
+    def halt_motion(self) -> None:
+        """Stop at once: the rate-limited command stops where it is (no sag: the
+        motors keep holding that command, not the measured, gravity-loaded joints)."""
+        self.q_goal = self.q_cmd.copy()
+
+    def step(self) -> None:
+        dq = np.clip(self.q_goal - self.q_cmd, -self.max_joint_speed * DT, self.max_joint_speed * DT)
+        self.q_cmd = self.q_cmd + dq
+        self._apply_motors()
+        p.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
+
+    def _apply_motors(self) -> None:
+        p.setJointMotorControlArray(self.robot, ARM_JOINTS, p.POSITION_CONTROL,
+                                    targetPositions=list(self.q_cmd), forces=ARM_FORCES,
+                                    physicsClientId=self.client)
+        p.setJointMotorControlArray(self.robot, FINGER_JOINTS, p.POSITION_CONTROL,
+                                    targetPositions=[self.finger_goal] * 2,
+                                    forces=[FINGER_FORCE] * 2, physicsClientId=self.client)
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
