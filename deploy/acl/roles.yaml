@@ -1,0 +1,31 @@
+# Which keys each service may PUT into the router (access control, ingress).
+# `{ns}` is the deployment's key prefix, `{id}` the agent's id, which is also
+# the common name of its TLS certificate. Every identity may also subscribe,
+# query, answer queries and declare liveliness under {ns}/** (rule "common"
+# in deploy/render.py); anything not listed is denied (default_permission deny),
+# so a put from an unknown identity, or a wildcard put, reaches nobody.
+sleeve:
+  - "{ns}/sleeve/{id}/emg"
+  - "{ns}/sleeve/{id}/imu"
+  - "{ns}/sleeve/{id}/gesture"
+# Only interpreters command robots; they also cue the operator and may e-stop.
+interpreter:
+  - "{ns}/robot/*/cmd"
+  - "{ns}/sleeve/*/feedback"
+  - "{ns}/interpreter/{id}/state"
+  - "{ns}/estop"
+robot:
+  - "{ns}/robot/{id}/state"
+  - "{ns}/robot/{id}/event"
+  - "{ns}/robot/{id}/perception"
+# The recorder only listens.
+record: []
+# Replay republishes recorded sensor streams (never commands).
+replay:
+  - "{ns}/sleeve/*/emg"
+  - "{ns}/sleeve/*/imu"
+  - "{ns}/sleeve/*/gesture"
+# People at the operator station: status, and the e-stop.
+operator:
+  - "{ns}/estop"
+router: []

@@ -1,0 +1,293 @@
+#!/usr/bin/env python3
+"""Render a hosts manifest into per-host Zenoh configs, access control and systemd units.
+
+    python deploy/render.py deploy/hosts/three-hosts.yaml --out build/deploy
+
+The manifest (deploy/hosts/*.yaml) is `sleevelink up`'s agent list with a
+``host`` on every agent, plus the hosts' addresses, where the router runs and,
+optionally, the TLS directory. For each host it writes:
+
+    <host>/zenoh/<agent id>.json5   client config: the router's endpoint, TLS identity
+    <host>/zenoh/router.json5       on the router's host: listen, TLS, access control
+    <host>/manifest.yaml            the agents of that host, for `sleevelink up`
+    <host>/systemd/*.service        one unit per agent (and the router)
+
+With TLS, each agent's certificate common name is its id, and the router's
+access control (deploy/acl/roles.yaml) lets each identity put only the keys of
+its role: only interpreters put on <ns>/robot/*/cmd, only interpreters and
+operators on <ns>/estop. Configs are JSON, which Zenoh reads as JSON5.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+import yaml
+
+HERE = Path(__file__).resolve().parent
+ROLES_FILE = HERE / "acl" / "roles.yaml"
+UNIT_TEMPLATE = HERE / "systemd" / "sleevelink@.service.in"
+ROUTER_KINDS = ("embedded", "zenohd")
+# service -> the agent kind in key expressions (protocol.keys.AGENT_KINDS)
+SERVICE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot",
+                "record": "recorder", "replay": "replay", "router": "router"}
+_NAME_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
+# What every identity may do under the namespace besides its role's puts.
+COMMON_INGRESS = ["declare_subscriber", "declare_queryable", "query", "reply",
+                  "liveliness_query", "declare_liveliness_subscriber"]
+ALL_MESSAGES = ["put", "delete", "declare_subscriber", "query", "reply", "declare_queryable",
+                "liveliness_token", "liveliness_query", "declare_liveliness_subscriber"]
+DEFAULT_PORT = 7447
+LEASE_MS = 3000  # a dead link is noticed within 3 s (Zenoh's default is 10 s)
+
+
+class ManifestError(ValueError):
+    """A manifest problem; the message names the file and the field."""
+
+
+def load_manifest(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        m = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise ManifestError(f"{path}: cannot read ({e.strerror})") from None
+    except yaml.YAMLError as e:
+        raise ManifestError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
+    return check_manifest(m, str(path))
+
+
+def check_manifest(m, where: str = "manifest") -> dict:
+    if not isinstance(m, dict):
+        raise ManifestError(f"{where}: expected a mapping with hosts, router and agents")
+    hosts = m.get("hosts")
+    if not isinstance(hosts, dict) or not hosts:
+        raise ManifestError(f"{where}: hosts: expected a mapping host -> address")
+    for h, addr in hosts.items():
+        _name(h, f"{where}: hosts.{h}")
+        if not isinstance(addr, str) or not addr:
+            raise ManifestError(f"{where}: hosts.{h}: expected an address string")
+    router = m.get("router")
+    if not isinstance(router, dict) or router.get("host") not in hosts:
+        raise ManifestError(f"{where}: router.host: must name one of hosts ({', '.join(hosts)})")
+    if router.setdefault("kind", "embedded") not in ROUTER_KINDS:
+        raise ManifestError(f"{where}: router.kind: {router['kind']!r} is not one of {', '.join(ROUTER_KINDS)}")
+    router.setdefault("port", DEFAULT_PORT)
+    router.setdefault("id", "router")
+    agents = m.get("agents")
+    if not isinstance(agents, list) or not agents:
+        raise ManifestError(f"{where}: agents: expected a list")
+    seen = set()
+    for i, a in enumerate(agents):
+        at = f"{where}: agents[{i}]"
+        if not isinstance(a, dict):
+            raise ManifestError(f"{at}: expected a mapping with service, id, host")
+        if a.get("service") not in SERVICE_KIND:
+            raise ManifestError(f"{at}.service: {a.get('service')!r} is not one of {', '.join(SERVICE_KIND)}")
+        _name(a.get("id"), f"{at}.id")
+        if a["id"] in seen:
+            raise ManifestError(f"{at}.id: {a['id']!r} appears twice")
+        seen.add(a["id"])
+        if a.get("host") not in hosts:
+            raise ManifestError(f"{at}.host: {a.get('host')!r} is not one of hosts ({', '.join(hosts)})")
+        a.setdefault("args", [])
+        if not isinstance(a["args"], list):
+            raise ManifestError(f"{at}.args: expected a list of strings")
+    for op in m.setdefault("operators", []):
+        _name(op, f"{where}: operators")
+    m.setdefault("namespace", "sleevelink")
+    m.setdefault("config_dir", "/etc/sleevelink/zenoh")
+    tls = m.get("tls")
+    if tls is not None and not (isinstance(tls, dict) and isinstance(tls.get("dir"), str)):
+        raise ManifestError(f"{where}: tls: expected {{dir: PATH}} (the certificates of deploy/tls/make-certs.sh)")
+    return m
+
+
+def _name(v, at: str) -> None:
+    if not isinstance(v, str) or not _NAME_RE.match(v):
+        raise ManifestError(f"{at}: {v!r} must be letters, digits, '_', '-' or '.'")
+
+
+# -- Zenoh configs ---------------------------------------------------------------
+def proto(m: dict) -> str:
+    return "tls" if m.get("tls") else "tcp"
+
+
+def router_endpoint(m: dict) -> str:
+    r = m["router"]
+    return f"{proto(m)}/{m['hosts'][r['host']]}:{r['port']}"
+
+
+def router_listen(m: dict) -> list[str]:
+    return [f"{proto(m)}/0.0.0.0:{m['router']['port']}"]
+
+
+def _tls_block(m: dict, name: str, listening: bool) -> dict:
+    d = m["tls"]["dir"]
+    block = {"root_ca_certificate": f"{d}/ca.pem",
+             "connect_certificate": f"{d}/{name}.pem", "connect_private_key": f"{d}/{name}.key"}
+    if listening:
+        block.update({"listen_certificate": f"{d}/{name}.pem", "listen_private_key": f"{d}/{name}.key",
+                      "enable_mtls": True})
+    return block
+
+
+def router_config(m: dict) -> dict:
+    conf = {
+        "mode": "router",
+        "listen": {"endpoints": router_listen(m)},
+        "scouting": {"multicast": {"enabled": False}},
+        "transport": {"link": {"tx": {"lease": LEASE_MS, "keep_alive": 4}}},
+    }
+    if m.get("tls"):
+        conf["transport"]["link"]["tls"] = _tls_block(m, m["router"]["id"], listening=True)
+        conf["access_control"] = access_control(m)
+    return conf
+
+
+def client_config(m: dict, name: str) -> dict:
+    conf = {
+        "mode": "client",
+        # keep trying: an agent started before the router, or cut off from it, rejoins by itself
+        "connect": {"endpoints": [router_endpoint(m)], "timeout_ms": -1, "exit_on_failure": False,
+                    "retry": {"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}},
+        "scouting": {"multicast": {"enabled": False}},
+        "transport": {"link": {"tx": {"lease": LEASE_MS, "keep_alive": 4}}},
+    }
+    if m.get("tls"):
+        conf["transport"]["link"]["tls"] = _tls_block(m, name, listening=False)
+    return conf
+
+
+def load_roles(path: Path = ROLES_FILE) -> dict[str, list[str]]:
+    roles = yaml.safe_load(path.read_text())
+    if not isinstance(roles, dict):
+        raise ManifestError(f"{path}: expected a mapping role -> list of key expressions")
+    return {k: list(v or []) for k, v in roles.items()}
+
+
+def access_control(m: dict, roles: dict[str, list[str]] | None = None) -> dict:
+    """One subject per identity (its certificate's common name), one put rule per identity."""
+    roles = roles or load_roles()
+    ns = m["namespace"]
+    rules = [
+        {"id": "common", "permission": "allow", "flows": ["ingress"], "messages": COMMON_INGRESS,
+         "key_exprs": [f"{ns}/**"]},
+        {"id": "deliver", "permission": "allow", "flows": ["egress"], "messages": ALL_MESSAGES,
+         "key_exprs": [f"{ns}/**"]},
+    ]
+    subjects, policies = [], []
+    identities = [(a["id"], a["service"]) for a in m["agents"]] + [(op, "operator") for op in m["operators"]]
+    for ident, role in identities:
+        if role not in roles:
+            raise ManifestError(f"{ROLES_FILE}: no role {role!r} (needed by {ident})")
+        keys = [k.format(ns=ns, id=ident) for k in roles[role]]
+        own = ["common", "deliver"]
+        if role in SERVICE_KIND:
+            rules.append({"id": f"alive-{ident}", "permission": "allow", "flows": ["ingress"],
+                          "messages": ["liveliness_token"],
+                          "key_exprs": [f"{ns}/alive/{SERVICE_KIND[role]}/{ident}"]})
+            own.append(f"alive-{ident}")
+        if keys:
+            rules.append({"id": f"put-{ident}", "permission": "allow", "flows": ["ingress"],
+                          "messages": ["put"], "key_exprs": keys})
+            own.append(f"put-{ident}")
+        subjects.append({"id": ident, "cert_common_names": [ident]})
+        policies.append({"id": f"policy-{ident}", "rules": own, "subjects": [ident]})
+    return {"enabled": True, "default_permission": "deny", "rules": rules,
+            "subjects": subjects, "policies": policies}
+
+
+# -- launcher manifests and units --------------------------------------------------
+def agent_argv(m: dict, a: dict, config_path: str) -> list[str]:
+    base = list(a.get("command") or ["sleevelink", a["service"]])
+    return [*base, *a["args"], "--id", a["id"], "--zenoh-config", config_path,
+            "--namespace", m["namespace"]]
+
+
+def router_argv(m: dict, config_path: str) -> list[str]:
+    if m["router"]["kind"] == "zenohd":
+        return ["zenohd", "-c", config_path]
+    return ["sleevelink", "router", "--id", m["router"]["id"], "--zenoh-config", config_path,
+            "--namespace", m["namespace"], *sum((["--listen", ep] for ep in router_listen(m)), [])]
+
+
+def host_manifest(m: dict, host: str) -> dict:
+    """The agents of one host in the launcher's manifest format."""
+    cdir = m["config_dir"]
+    agents = []
+    for a in m["agents"]:
+        if a["host"] == host:
+            entry = {"service": a["service"], "id": a["id"], "args": a["args"],
+                     "zenoh_config": f"{cdir}/{a['id']}.json5"}
+            if a.get("command"):
+                entry["command"] = a["command"]
+            agents.append(entry)
+    return {"namespace": m["namespace"], "host": host, "agents": agents}
+
+
+def systemd_unit(description: str, argv: list[str]) -> str:
+    return UNIT_TEMPLATE.read_text().replace("@DESCRIPTION@", description).replace(
+        "@EXEC@", " ".join(argv))
+
+
+def render(m: dict, out: Path) -> list[Path]:
+    """Write every host's files under out/<host>/; returns the paths written."""
+    written = []
+
+    def put(rel: str, text: str) -> None:
+        p = out / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+        written.append(p)
+
+    cdir = m["config_dir"]
+    r = m["router"]
+    put(f"{r['host']}/zenoh/router.json5", _json(router_config(m)))
+    put(f"{r['host']}/systemd/sleevelink-router.service",
+        systemd_unit(f"sleevelink Zenoh router ({r['kind']})", router_argv(m, f"{cdir}/router.json5")))
+    for a in m["agents"]:
+        put(f"{a['host']}/zenoh/{a['id']}.json5", _json(client_config(m, a["id"])))
+        put(f"{a['host']}/systemd/sleevelink-{a['id']}.service",
+            systemd_unit(f"sleevelink {a['service']} {a['id']}", agent_argv(m, a, f"{cdir}/{a['id']}.json5")))
+    for op in m["operators"]:
+        host = r["host"]
+        put(f"{host}/zenoh/{op}.json5", _json(client_config(m, op)))
+    for host in m["hosts"]:
+        put(f"{host}/manifest.yaml", yaml.safe_dump(host_manifest(m, host), sort_keys=False))
+    return written
+
+
+def cert_names(m: dict) -> list[str]:
+    """make-certs.sh arguments: the router with its address as SAN, then every identity."""
+    r = m["router"]
+    return [f"{r['id']}={m['hosts'][r['host']]}", *[a["id"] for a in m["agents"]], *m["operators"]]
+
+
+def _json(d: dict) -> str:
+    return json.dumps(d, indent=2) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="deploy/render.py", description=__doc__.split("\n\n")[0])
+    p.add_argument("manifest")
+    p.add_argument("--out", default="build/deploy", help="output directory (default build/deploy)")
+    args = p.parse_args(argv)
+    try:
+        m = load_manifest(args.manifest)
+        written = render(m, Path(args.out))
+    except ManifestError as e:
+        print(f"render: {e}", file=sys.stderr)
+        return 2
+    for path in written:
+        print(path)
+    if m.get("tls"):
+        print(f"certificates: deploy/tls/make-certs.sh {m['tls']['dir']} {' '.join(cert_names(m))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

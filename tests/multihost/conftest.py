@@ -1,0 +1,50 @@
+"""Fixtures for the multi-host tests: a fresh Network of namespaces per test, always torn down."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from netns import Network, have_netns, sweep_stale  # noqa: E402
+
+_counter = itertools.count()
+_REASON = have_netns()
+
+
+def pytest_collection_modifyitems(config, items):
+    if _REASON is None:
+        return
+    skip = pytest.mark.skip(reason=f"multihost: {_REASON}")
+    for item in items:
+        if "multihost" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _no_stale_namespaces():
+    if _REASON is None:
+        sweep_stale()
+    yield
+
+
+@pytest.fixture
+def net(tmp_path: Path, request):
+    tag = f"{os.getpid() % 10000}{next(_counter)}"
+    with Network(tag=tag, logdir=tmp_path / "logs") as n:
+        yield n
+        if request.node.rep_call.failed if hasattr(request.node, "rep_call") else False:
+            for p in n.procs:
+                print(f"----- {p.name} on {p.host} -----\n{p.output()[-4000:]}")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    setattr(item, f"rep_{rep.when}", rep)

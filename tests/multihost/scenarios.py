@@ -1,0 +1,23 @@
+"""Manifests for the multi-host tests: one agent per host, as in docs/deploy.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from deployment import test_agent
+
+
+def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_kind: str = "embedded",
+                   namespace: str = "sleevelink") -> dict:
+    """router + station (operator, zenoh-cli) + interpreter + one host per robot."""
+    hosts = {"router": "10.77.0.1", "station": "10.77.0.2", "interp": "10.77.0.3"}
+    hosts.update({f"h-{r}": f"10.77.0.{10 + i}" for i, r in enumerate(robots)})
+    agents = [{"service": "interpreter", "id": "interp-1", "host": "interp",
+               "command": test_agent("driver"), "args": ["--robots", ",".join(robots)]}]
+    agents += [{"service": "robot", "id": r, "host": f"h-{r}", "command": test_agent("robot"), "args": []}
+               for r in robots]
+    m = {"namespace": namespace, "hosts": hosts, "router": {"host": "router", "kind": router_kind},
+         "operators": ["station"], "agents": agents}
+    if tls:
+        m["tls"] = {"dir": str(workdir / "tls")}
+    return m

@@ -1,0 +1,44 @@
+"""Deployment across namespaces: one agent per host behind a router, status from another host."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from deployment import Deployment, sleevelink, wait_for
+from scenarios import fleet_manifest
+
+pytestmark = pytest.mark.multihost
+ROBOTS = ["rover-1", "rover-2"]
+
+
+def test_agents_on_separate_hosts_drive_and_answer_status_via_zenoh_cli(net, tmp_path):
+    d = Deployment(net, fleet_manifest(tmp_path, ROBOTS), tmp_path)
+    d.start_all()
+    want = {"router", "interp-1", *ROBOTS}
+    st = wait_for("every agent's status via zenoh-cli", lambda: (s := d.statuses()) and want <= set(s) and s, 30)
+    # each agent reports its own host (its namespace's hostname), so they really are apart
+    assert st["rover-1"]["host"] == "h-rover-1" and st["interp-1"]["host"] == "interp"
+    assert st["router"]["kind"] == "router" and st["router"]["host"] == "router"
+    # commands cross two links (interp -> router -> robot host) and move both robots
+    moved = wait_for("both robots driving", lambda: all(
+        (s := d.status_of(r)) and s["moving"] and s["distance"] > 0.05 for r in ROBOTS), 15)
+    assert moved
+    st = d.statuses()
+    for r in ROBOTS:
+        lat = st[r]["latency_ms"]
+        assert lat["n"] > 10 and 0 < lat["p50"] < 50, lat
+        assert st[r]["stale"] == 0 and st[r]["out_of_order"] == 0
+
+
+def test_sleevelink_status_from_the_station_lists_the_same_agents(net, tmp_path):
+    d = Deployment(net, fleet_manifest(tmp_path, ["rover-1"]), tmp_path)
+    d.start_all()
+    wait_for("status via zenoh-cli", lambda: {"interp-1", "rover-1"} <= set(d.statuses()), 30)
+    r = net.run("station", [*sleevelink(), "status", "--json", "--zenoh-config", str(d.config("station"))])
+    assert r.returncode == 0, r.stderr
+    listed = json.loads(r.stdout)
+    ids = {a["id"] for a in (listed if isinstance(listed, list) else listed.get("agents", []))}
+    assert {"router", "interp-1", "rover-1"} <= ids, listed
+
