@@ -1,0 +1,372 @@
+"""The interpreter's pure core: gestures + arm angles (+ robot perception and events) -> commands.
+
+``Interpreter.step(message, origin)`` returns ``[(target, Message)]`` where
+target is ``("cmd", robot_id)``, ``("feedback", sleeve_id)`` or
+``("state", interpreter_id)``. It reads only the messages' own timestamps, so
+a recorded stream stepped twice gives the same outputs (seed 000 §IV; seed
+002 §2.3; seed 001 §IV; seed 004 §2.4.4).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from protocol.messages import (
+    EmgBlock, Feedback, GestureDecision, ImuSample, InterpreterState, Message, Perception,
+    RobotCommand, RobotEvent, RobotState,
+)
+
+from .config import CommandSet, InterpreterConfig, RobotConfig
+from .fsm import FsmTeleop
+from .geometry import choose_object, direction, hand_position, ray_ground, rpy_matrix
+from .grasp import GraspController
+from .speed import decision_speed
+from .stabilise import Stabiliser
+
+Target = tuple[str, str]
+Output = list[tuple[Target, Message]]
+VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
+            "left": ("angular", 1.0), "right": ("angular", -1.0)}
+FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
+FORCE_EVENTS = ("grasp_result", "contact")
+
+
+class Interpreter:
+    def __init__(self, cfg: InterpreterConfig, iid: str = "i1", sleeve: str = "s1"):
+        self.cfg = cfg
+        self.iid = iid
+        self.sleeve = sleeve
+        self.set_name = cfg.initial_set
+        self.now_ns = 0                          # newest sleeve timestamp seen
+        self.imu: ImuSample | None = None        # last valid arm angles
+        self.last_decision_t_ns = -1
+        self.hold_key: tuple | None = None       # (what, gesture, rule) held over consecutive windows
+        self.hold_count = 0
+        self.continuous: str | None = None       # the continuous command now streaming: VJ, MM ee, MM hand...
+        self.cmd_seq: Counter = Counter()
+        self.objects: dict[str, tuple] = {}
+        self.poses: dict[str, tuple] = {}
+        self.counts: Counter = Counter()
+        self.last_command: dict[str, Any] = {}
+        self.last_error = ""
+        self.mm_ref: tuple | None = None         # (hand position, end-effector position) at MM entry
+        self._emitted_state: tuple | None = None
+        self._enter_set()
+
+    # -- public -------------------------------------------------------------
+    @property
+    def active(self) -> CommandSet:
+        return self.cfg.sets[self.set_name]
+
+    @property
+    def robot(self) -> RobotConfig:
+        return self.cfg.robots[self.active.robot]
+
+    def fsm_label(self) -> str:
+        return self.fsm.mode.label() if self.fsm else ""
+
+    def step(self, msg: Message, origin: str = "") -> Output:
+        """One message in; commands, feedback and a state change out. Never raises on bad input."""
+        out: Output = []
+        try:
+            if isinstance(msg, GestureDecision):
+                self._on_gesture(msg, out)
+            elif isinstance(msg, ImuSample):
+                self._on_imu(msg)
+            elif isinstance(msg, EmgBlock):
+                self._on_emg(msg, out)
+            elif isinstance(msg, Perception):
+                self.objects[origin] = msg.objects
+            elif isinstance(msg, RobotState):
+                self.poses[origin] = msg.pose
+            elif isinstance(msg, RobotEvent):
+                self._on_event(msg, origin, out)
+            else:
+                self._reject("unexpected_message", f"{type(msg).__name__} is not an interpreter input")
+        except ValueError as e:
+            self._reject("bad_input", f"{type(msg).__name__}: {e}")
+        self._state_if_changed(msg.t_ns, out)
+        return out
+
+    def state_message(self, t_ns: int) -> InterpreterState:
+        return InterpreterState(t_ns=t_ns, sleeve=self.sleeve, command_set=self.set_name,
+                                selected_robot=self.active.robot, fsm_state=self.fsm_label(),
+                                last_command=dict(self.last_command))
+
+    def status(self) -> dict[str, Any]:
+        return {"command_set": self.set_name, "selected_robot": self.active.robot,
+                "fsm_state": self.fsm_label(), "counts": dict(self.counts),
+                "commands_by_robot": dict(self.cmd_seq), "last_command": dict(self.last_command),
+                "interpreter_error": self.last_error}
+
+    # -- inputs -------------------------------------------------------------
+    def _reject(self, what: str, why: str) -> None:
+        self.counts[what] += 1
+        self.last_error = why
+
+    def _on_imu(self, m: ImuSample) -> None:
+        if not all(np.isfinite(m.forearm)) or not all(np.isfinite(m.upper_arm)):
+            # seed 001 §V: on invalid tracking keep the last valid angles
+            self._reject("invalid_imu", f"imu at {m.t_ns}: an arm angle is not finite {m.forearm} {m.upper_arm}")
+            return
+        self.now_ns = max(self.now_ns, m.t_ns)
+        if self.imu is None or m.t_ns >= self.imu.t_ns:
+            self.imu = m
+        self.counts["imu"] += 1
+
+    def _angles(self, t_ns: int) -> ImuSample | None:
+        """The latest valid arm angles, unless lost (older than max_imu_age_ms at t_ns)."""
+        if self.imu is None or t_ns - self.imu.t_ns > self.cfg.safety.max_imu_age_ms * 1e6:
+            return None
+        return self.imu
+
+    def _accept(self, d: GestureDecision) -> bool:
+        s = self.cfg.safety
+        if d.class_name not in self.cfg.vocabulary.names:
+            self._reject("unknown_gesture", f"decision at {d.t_ns}: gesture {d.class_name!r} is not in "
+                                            f"vocabulary {self.cfg.vocabulary.name}")
+            return False
+        if d.t_ns <= self.last_decision_t_ns:
+            self._reject("out_of_order", f"decision at {d.t_ns} is not after the last one at "
+                                         f"{self.last_decision_t_ns}")
+            return False
+        self.now_ns = max(self.now_ns, d.t_ns)
+        if self.now_ns - d.t_ns > s.max_decision_age_ms * 1e6:
+            self._reject("stale", f"decision at {d.t_ns} is {(self.now_ns - d.t_ns) / 1e6:.0f} ms older "
+                                  f"than the newest input (max {s.max_decision_age_ms:g} ms)")
+            return False
+        return True
+
+    def _hold(self, key: tuple) -> int:
+        """Consecutive windows the same (gesture, rule) has been held, this one included."""
+        self.hold_count = self.hold_count + 1 if key == self.hold_key else 1
+        self.hold_key = key
+        return self.hold_count
+
+    def _on_gesture(self, d: GestureDecision, out: Output) -> None:
+        if not self._accept(d):
+            return
+        prev_t = self.last_decision_t_ns
+        self.last_decision_t_ns = d.t_ns
+        self.counts["decisions"] += 1
+        s = self.cfg.safety
+        gesture = d.class_name
+        if d.rejected or d.confidence < s.min_confidence:
+            gesture = self.cfg.vocabulary.rest  # an unsure window commands nothing: safe
+        angles = self._angles(d.t_ns)
+        pitch = angles.forearm[1] if angles is not None else None
+        if pitch is not None and pitch > self.cfg.select_min_pitch_deg:
+            self._select_pose(gesture, d, out)
+            return
+        cs = self.active
+        if cs.fsm is not None:
+            dt = (d.t_ns - prev_t) / 1e9 if prev_t >= 0 else 1.0 / cs.fsm.rate_hz
+            self._fsm_decision(gesture, d, min(max(dt, 0.0), 0.1), out)
+            return
+        match = cs.rule_for(gesture, pitch)
+        count = self._hold(("rule", gesture, match[0] if match else None))
+        rule = match[1] if match else None
+        follow = cs.grasp is not None and cs.grasp.follow_arm  # seed 001: the arm follows throughout
+        kind = "MM ee" if follow else _continuous_kind(rule)
+        if self.continuous and self.continuous != kind:
+            self._end_continuous(d, out)
+        if rule is not None:
+            if rule.ctype == "VJ":
+                self._vj(rule, d, out)
+            elif rule.ctype == "MM":
+                self._mm(rule, d, angles, out)
+            elif count == s.debounce_windows and rule.ctype == "SP":  # once per onset, after the debounce
+                self._sp(rule, d, out)
+            elif count == s.debounce_windows:
+                self._pg(d, angles, out)
+        if follow:
+            self._follow(d, angles, out)
+
+    # -- CS, seed 000 eq. 6 -----------------------------------------------
+    def _select_pose(self, gesture: str, d: GestureDecision, out: Output) -> None:
+        """Forearm vertical: gesture s_i selects command set i; nothing else is commanded."""
+        count = self._hold(("CS", gesture, None))
+        if self.continuous:
+            self._end_continuous(d, out)
+        target = self.cfg.select.get(gesture)
+        if target is not None and count == self.cfg.safety.debounce_windows:
+            self._switch(target, d, out)
+
+    def _switch(self, name: str, d: GestureDecision, out: Output) -> None:
+        old = self.active.robot
+        self.set_name = name
+        self.counts["set_switches"] += 1
+        if self.active.robot != old:
+            out.append(self._cmd(old, "STOP", "stop", {}, d.t_ns))  # stop the robot left behind
+        self._enter_set()
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s,
+                                  f"command set {name}: robot {self.active.robot}"))
+
+    def _enter_set(self) -> None:
+        cs = self.active
+        self.continuous = None
+        self.mm_ref = None
+        self.fsm = FsmTeleop(cs.fsm) if cs.fsm is not None else None
+        self.grasp = GraspController(cs.grasp) if cs.grasp is not None else None
+        m = self.robot.mimic
+        self.stab = Stabiliser(m.average_samples, m.min_interval_s, m.deadband_m,
+                               m.workspace_min, m.workspace_max)
+
+    def _end_continuous(self, d: GestureDecision, out: Output) -> None:
+        if self.continuous == "VJ":
+            out.append(self._cmd(self.active.robot, "VJ", "stop", {}, d.t_ns))  # release -> explicit stop
+        self.continuous = None
+        self.mm_ref = None
+
+    # -- VJ, seed 000 eq. 1 -------------------------------------------------
+    def _vj(self, rule, d: GestureDecision, out: Output) -> None:
+        v = decision_speed(d.rho, d.rho_norm, d.rho_min, d.rho_max, *rule.speed)
+        which, sign = VJ_SIGNS[rule.command]
+        args = {"linear": 0.0, "angular": 0.0, which: sign * v}
+        out.append(self._cmd(self.active.robot, "VJ", "drive", args, d.t_ns))
+        self.continuous = "VJ"
+
+    # -- MM, seed 000 §IV-A -------------------------------------------------
+    def _mm(self, rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        robot = self.active.robot
+        if rule.command == "fingers":
+            out.append(self._cmd(robot, "MM", "fingers", {"closure": list(rule.closure)}, d.t_ns))
+            self.continuous = "MM"
+        elif rule.command == "gripper":
+            out.append(self._cmd(robot, "MM", "gripper", {"closure": rule.closure[0]}, d.t_ns))
+            self.continuous = "MM"
+        else:
+            self._follow(d, angles, out)
+
+    def _follow(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        """End effector = reference + scaled change of the operator's hand since MM entry."""
+        m = self.robot.mimic
+        hand = None
+        if angles is not None:
+            hand = hand_position(self._yawed(angles.forearm), self._yawed(angles.upper_arm),
+                                 m.alpha * m.link_length_m)
+        if self.continuous != "MM ee" or self.mm_ref is None:
+            if hand is None:
+                return  # no reference can be taken without arm angles
+            pose = self.poses.get(self.active.robot)
+            ee = np.asarray(pose[:3] if pose is not None else m.ee_home, float)
+            self.mm_ref = (hand, ee)
+            self.stab.reset()
+            self.continuous = "MM ee"
+        target = None if hand is None else self.mm_ref[1] + (hand - self.mm_ref[0])
+        ee = self.stab.step(target, d.t_ns)  # None hand: seed 001 hold-last-valid inside
+        if ee is not None:
+            out.append(self._cmd(self.active.robot, "MM", "ee", {"position": ee.tolist()}, d.t_ns))
+
+    def _yawed(self, rpy: tuple) -> tuple:
+        """Arm angles with yaw measured from this robot's world +x."""
+        yaw = (rpy[2] - self.robot.yaw_offset_deg + 180.0) % 360.0 - 180.0
+        return (rpy[0], rpy[1], yaw)
+
+    # -- SP -------------------------------------------------------------------
+    def _sp(self, rule, d: GestureDecision, out: Output) -> None:
+        out.append(self._cmd(self.active.robot, "SP", rule.command, dict(rule.args), d.t_ns))
+
+    # -- PG, seed 000 §IV-D, eqs. 3-5 --------------------------------------
+    def _pg(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        robot = self.robot
+        if angles is None:
+            self._pg_rejected(d, "no arm angles", out)
+            return
+        a = self._yawed(angles.forearm)
+        origin, u = np.asarray(robot.shoulder, float), direction(a[1], a[2])
+        if robot.kind == "rover":
+            hit = ray_ground(origin, u, robot.ground_z, robot.max_range_m)
+            if hit.goal is None:
+                self._pg_rejected(d, hit.reason, out)
+                return
+            out.append(self._cmd(robot.id, "PG", "goal", {"position": hit.goal.tolist()}, d.t_ns))
+            return
+        objects = self.objects.get(robot.id, ())
+        j, score = choose_object(origin, u, np.array([o["position"] for o in objects]).reshape(-1, 3),
+                                 robot.gamma_deg)
+        if j is None:
+            self.counts["pg_no_object"] += 1
+            out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"no object: best cosine {score:.3f} "
+                                      f"is not above cos({robot.gamma_deg:g} deg) among {len(objects)}"))
+            return
+        out.append(self._cmd(robot.id, "PG", "pick", {"object_id": objects[j]["id"]}, d.t_ns))
+
+    def _pg_rejected(self, d: GestureDecision, reason: str, out: Output) -> None:
+        self.counts["pg_rejected"] += 1
+        out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"PG rejected: {reason}"))
+
+    # -- FSM, seed 002 §2.3 -------------------------------------------------
+    def _fsm_decision(self, gesture: str, d: GestureDecision, dt: float, out: Output) -> None:
+        fsm = self.fsm
+        role = fsm.cfg.roles.get(gesture)
+        count = self._hold(("FSM", gesture, None))
+        robot = self.active.robot
+        if role is not None and count == self.cfg.safety.debounce_windows:
+            if fsm.onset(role):
+                out.append(self._feedback(d.t_ns, "vibration", 1.0, fsm.cfg.cue_s, f"FSM {fsm.mode.label()}"))
+            if role == "G12":
+                closure = 1.0 if fsm.gripper_closed else 0.0
+                out.append(self._cmd(robot, "FSM", "gripper", {"closure": closure}, d.t_ns))
+        pose = self.poses.get(robot)
+        R_TB = rpy_matrix(pose[3:6]) if pose is not None else np.eye(3)
+        inc = fsm.increment(role, dt, R_TB)
+        if inc is not None:
+            out.append(self._cmd(robot, "FSM", "delta", {"dp": inc[0].tolist(), "drot": inc[1].tolist()}, d.t_ns))
+
+    # -- seed 001 grasp -------------------------------------------------------
+    def _on_emg(self, b: EmgBlock, out: Output) -> None:
+        if b.samples.shape[0]:
+            self.now_ns = max(self.now_ns, b.t_ns + int((b.samples.shape[0] - 1) * 1e9 / b.fs))
+        if self.grasp is None:
+            return
+        robot = self.active.robot
+        for t_ns, position in self.grasp.feed(b.samples, b.fs, b.t_ns):
+            if self.grasp.cfg.target == "gripper":
+                out.append(self._cmd(robot, "MM", "gripper", {"closure": position}, t_ns))
+            else:
+                out.append(self._cmd(robot, "MM", "fingers", {"closure": [position] * 4}, t_ns))
+
+    # -- robot events -------------------------------------------------------
+    def _on_event(self, e: RobotEvent, origin: str, out: Output) -> None:
+        if e.event in FORCE_EVENTS and "force" in e.data:
+            force = float(e.data["force"])
+            intensity = float(np.clip(force / self.cfg.feedback.force_full_scale_n, 0.0, 1.0))
+            out.append(self._feedback(e.t_ns, "vibration", intensity, 0.2, f"{origin}: grasp force {force:.1f} N"))
+        elif e.event in FAILURE_EVENTS:
+            out.append(self._feedback(e.t_ns, "text", 0.0, 0.0, f"{origin}: {e.event} {e.detail}".strip()))
+
+    # -- outputs ------------------------------------------------------------
+    def _cmd(self, robot: str, ctype: str, name: str, args: dict, decision_t_ns: int) -> tuple:
+        self.cmd_seq[robot] += 1
+        seq = self.cmd_seq[robot]  # per robot, so each robot sees this source's seq increase
+        cmd = RobotCommand(seq=seq, t_ns=decision_t_ns, ctype=ctype, name=name, args=args,
+                           ttl_ms=self.cfg.safety.ttl_ms, source=self.iid, decision_t_ns=decision_t_ns)
+        cmd.validate()
+        self.counts["commands"] += 1
+        self.last_command = {"robot": robot, "ctype": ctype, "name": name, "seq": seq, "t_ns": decision_t_ns}
+        return (("cmd", robot), cmd)
+
+    def _feedback(self, t_ns: int, cue: str, intensity: float, duration_s: float, text: str) -> tuple:
+        self.counts["feedback"] += 1
+        return (("feedback", self.sleeve), Feedback(t_ns=t_ns, cue=cue, intensity=intensity,
+                                                     duration_s=duration_s, text=text))
+
+    def _state_if_changed(self, t_ns: int, out: Output) -> None:
+        key = (self.set_name, self.active.robot, self.fsm_label())
+        if key != self._emitted_state:
+            self._emitted_state = key
+            out.append((("state", self.iid), self.state_message(t_ns)))
+
+
+def _continuous_kind(rule) -> str | None:
+    if rule is None:
+        return None
+    if rule.ctype == "VJ":
+        return "VJ"
+    if rule.ctype == "MM":
+        return "MM ee" if rule.command == "ee" else "MM"
+    return None
