@@ -30,14 +30,15 @@ from protocol.schema import ProtocolError, Vec
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
-from .arm_pick import Grasp, pick, put_down
+from .arm_pick import Grasp, choose_yaw, pick, put_down
 from .arm_sim import FINGER_JOINTS, ArmSim
-from .arm_world import ArmWorld, load_arm_world
+from .arm_world import ArmWorld, arm_world
 from .base import Rejected, RobotCore
+from .world import World
 
 GRASP_YAW = {"grasp_a": 0.0, "grasp_b": math.pi / 2}
 TABLE_CLEARANCE = 0.01  # m: the grasp point may not be commanded closer than this to the table top
-OVERSPEED = 1.25  # a joint faster than this times the limit means the arm is being pushed
+OVERSPEED = 1.6  # a joint faster than this times the limit is being pushed, not driven
 ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close", "stop")
 
 
@@ -45,10 +46,12 @@ class ArmCore(RobotCore):
     kind = "arm"
     default_world = "table.yaml"
 
-    def __init__(self, rid: str, world: ArmWorld | str | Path | None = None,
+    def __init__(self, rid: str, world: World | str | Path | None = None,
                  deadman_ms: float = 300, max_joint_speed: float = 1.5):
         super().__init__(rid, deadman_ms)
-        self.world = world if isinstance(world, ArmWorld) else load_arm_world(world)
+        if not isinstance(world, World):
+            world = World.load(world or self.default_world)
+        self.world: ArmWorld = arm_world(world)
         self.sim = ArmSim(self.world, max_joint_speed)
         self.camera = TableCamera(self.sim.client, self.world)
         self.classes = {o.id: o.cls for o in self.world.objects}
@@ -57,6 +60,7 @@ class ArmCore(RobotCore):
         self._yaw_offset = 0.0  # FSM delta turns of the wrist on top of the grasp type's yaw
         self.ee_target: np.ndarray | None = None
         self.held: Grasp | None = None
+        self._picking = ""
         self.last_pick_spot: np.ndarray | None = None
         self.procedure: Motion | None = None
         self.procedure_name = ""
@@ -103,7 +107,7 @@ class ArmCore(RobotCore):
         return target
 
     def _over_table(self, xy) -> bool:
-        c, s = self.world.table_center, self.world.table_size
+        c, s = self.world.table_box.center, self.world.table_box.size
         return abs(xy[0] - c[0]) <= s[0] / 2 + 0.05 and abs(xy[1] - c[1]) <= s[1] / 2 + 0.05
 
     def _mm_ee(self, target: np.ndarray) -> list[RobotEvent]:
@@ -134,23 +138,35 @@ class ArmCore(RobotCore):
         return self._put_down(cmd.args.get("position"))
 
     def _scan(self) -> list[RobotEvent]:
+        def look() -> Motion:
+            yield from self._look()
+            return self.perceived
+        return self._start("scan", look(), lambda _r: [])
+
+    def _look(self) -> Motion:
+        """Out of the camera's view (home), then one segmented depth image -> perception."""
+        if np.abs(self.sim.joints() - np.array(self.world.home)).max() > 0.05:
+            yield from move_joints(self.sim, self.world.home)
         objects = self.camera.scan(self.sim.objects, self.classes)
         self.perceived = {o["id"]: o for o in objects}
         self._perception = Perception(t_ns=self.now_ns, frame="arm_world", objects=tuple(objects))
-        return [self.event("procedure_done", f"scan found {len(objects)} objects", procedure="scan",
-                           objects=tuple(o["id"] for o in objects))]
+        self._emit("mode", f"scan found {len(objects)} objects", scan=tuple(o["id"] for o in objects))
 
     def _pick(self, oid: str) -> list[RobotEvent]:
         if self.held is not None:
             raise Rejected(f"already holding {self.held.object_id}; put it down first")
         if oid not in self.perceived:
-            self._scan()
-        if oid not in self.perceived:
-            raise Rejected(f"no object {oid!r} is perceived (seen: {', '.join(self.perceived) or 'none'})")
+            raise Rejected(f"no object {oid!r} in the last scan (seen: {', '.join(self.perceived) or 'none'});"
+                           " SP scan first")
+        other = "grasp_b" if self.grasp_type == "grasp_a" else "grasp_a"
 
-        def rescan() -> dict | None:
-            self._pending += self._scan()
+        def look() -> Motion:
+            yield from self._look()  # look again: objects may have moved since the last scan
             return self.perceived.get(oid)
+
+        def grasp_yaw(estimate: dict) -> float:
+            others = [o for i, o in self.perceived.items() if i != oid]
+            return choose_yaw(estimate, self._yaw(), GRASP_YAW[other], others)
 
         def done(grasp: Grasp) -> list[RobotEvent]:
             self.held, self.last_pick_spot = grasp, grasp.pick_spot
@@ -158,8 +174,8 @@ class ArmCore(RobotCore):
                                          "attempts": grasp.attempts}
             return []
 
-        gen = pick(self.sim, oid, self.perceived[oid], self._yaw(), rescan, self._emit)
-        return self._start("pick", gen, done, object_id=oid)
+        self._picking = oid
+        return self._start("pick", pick(self.sim, oid, look, grasp_yaw, self._emit), done, object_id=oid)
 
     def _put_down(self, position) -> list[RobotEvent]:
         if self.held is None:
@@ -250,8 +266,9 @@ class ArmCore(RobotCore):
         return self._flush()
 
     def _guards(self) -> None:
+        may_touch = self._may_touch()
         unexpected = frozenset((link, other) for link, other, _f in self.sim.contacts()
-                               if link not in FINGER_JOINTS or other == "table")
+                               if link not in FINGER_JOINTS or other not in may_touch)
         new = unexpected - self._contacts
         self._contacts = unexpected
         if new:
@@ -268,6 +285,15 @@ class ArmCore(RobotCore):
                 self.halt("overspeed")
                 self.guard = "overspeed"
                 self._emit("guard_tripped", f"a joint moved at {fastest:.2f} rad/s", guard="overspeed")
+
+    def _may_touch(self) -> set[str] | dict:
+        """What the fingers may touch: the object being picked or held, else any object
+        (the operator closing the gripper on something in MM mode)."""
+        if self.held is not None:
+            return {self.held.object_id}
+        if self.procedure is not None and self.procedure_name == "pick":
+            return {self._picking}
+        return self.sim.objects
 
     def grasp_force(self) -> float:
         """Normal force (N) both fingers press on whatever object they hold (seed 001: haptic cue)."""

@@ -30,6 +30,7 @@ class TableCamera:
         pv = np.array(self.proj).reshape(4, 4).T @ np.array(self.view).reshape(4, 4).T
         self.inv_pv = np.linalg.inv(pv)
         self.eye = np.array(c.eye)
+        self.half_fov_tan = np.tan(np.radians(c.fov_deg) / 2)
         self.rng = np.random.default_rng(c.seed)
         self.renders = 0
 
@@ -46,8 +47,10 @@ class TableCamera:
             rows, cols = np.nonzero(seg == body)
             if rows.size == 0:
                 continue
-            x_ndc = (cols + 0.5) / c.width * 2 - 1
-            y_ndc = 1 - (rows + 0.5) / c.height * 2
+            # TinyRenderer's pixel (row, col) covers ndc x from col/w and y down from row/h:
+            # sampled there, the centres of the table's objects come back within ~2 mm.
+            x_ndc = cols / c.width * 2 - 1
+            y_ndc = 1 - (rows + 1) / c.height * 2
             z_ndc = depth[rows, cols] * 2 - 1
             h = self.inv_pv @ np.stack([x_ndc, y_ndc, z_ndc, np.ones_like(x_ndc)])
             pts = (h[:3] / h[3]).T
@@ -65,6 +68,9 @@ class TableCamera:
             hi = pts[:, :2].max(axis=0)
             z_top = float(np.median(pts[pts[:, 2] > pts[:, 2].max() - 0.01, 2]))
             height = max(z_top - top, 0.0)
+            # extreme pixel centres lie half a pixel inside the object's outline on each side
+            pixel = 2 * np.linalg.norm(self.eye - pts.mean(axis=0)) * self.half_fov_tan / self.spec.width
+            lo, hi = lo - pixel / 2, hi + pixel / 2
             centre = ((lo + hi) / 2).tolist() + [top + height / 2]
             found.append({"id": oid, "cls": classes[oid],
                           "position": tuple(round(v, 4) for v in centre),

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pybullet as p
 
-from .arm_world import ArmWorld, build
+from .arm_world import ArmWorld
 
 DT = 1.0 / 240.0
 ARM_JOINTS = tuple(range(7))
@@ -24,6 +24,7 @@ EE_LINK = 11  # panda_grasptarget: between the finger pads
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
+MAX_JOINT_ACC = 6.0  # rad/s^2
 IK_PERIOD_STEPS = 12  # 20 Hz re-solves while a Cartesian move runs
 
 
@@ -36,18 +37,27 @@ class ArmSim:
     def __init__(self, world: ArmWorld, max_joint_speed: float = 1.5):
         self.world = world
         self.max_joint_speed = max_joint_speed
-        self.client = p.connect(p.DIRECT)
+        self.client = world.world.p._client
         p.setTimeStep(DT, physicsClientId=self.client)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
-        self.robot, self.table, self.objects = build(self.client, world)
-        self.body_names = {b: i for i, b in self.objects.items()}
-        self.body_names[self.table] = "table"
+        self.robot = p.loadURDF(world.urdf, world.base, useFixedBase=True,
+                                flags=p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT, physicsClientId=self.client)
+        bodies = world.world.body
+        self.objects = {o.id: bodies[o.id] for o in world.objects}
+        self.body_names = dict(world.world.names)
+        for body in self.objects.values():  # a little spin friction: held objects do not pivot
+            p.changeDynamics(body, -1, spinningFriction=0.001, physicsClientId=self.client)
         info = [p.getJointInfo(self.robot, j, physicsClientId=self.client) for j in ARM_JOINTS]
         self.q_lo = np.array([i[8] for i in info])
         self.q_hi = np.array([i[9] for i in info])
         for f in FINGER_JOINTS:
             p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
                              physicsClientId=self.client)
+        # The Panda's fingers are coupled: a gear constraint keeps them symmetric, so a
+        # squeezed object stays centred instead of the pair drifting to one side.
+        gear = p.createConstraint(self.robot, FINGER_JOINTS[0], self.robot, FINGER_JOINTS[1],
+                                  p.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=self.client)
         home = np.array(world.home)
         for j, q in zip(ARM_JOINTS, home):
             p.resetJointState(self.robot, j, q, physicsClientId=self.client)
@@ -55,6 +65,7 @@ class ArmSim:
             p.resetJointState(self.robot, f, FINGER_TRAVEL, physicsClientId=self.client)
         self.q_goal = home.copy()
         self.q_cmd = home.copy()
+        self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
         self.finger_goal = FINGER_TRAVEL
         self.steps = 0
         self._apply_motors()
@@ -120,23 +131,28 @@ class ArmSim:
         """Stop at once: the rate-limited command stops where it is (no sag: the
         motors keep holding that command, not the measured, gravity-loaded joints)."""
         self.q_goal = self.q_cmd.copy()
+        self.qd_cmd = np.zeros(7)
 
     def step(self) -> None:
-        dq = np.clip(self.q_goal - self.q_cmd, -self.max_joint_speed * DT, self.max_joint_speed * DT)
-        self.q_cmd = self.q_cmd + dq
+        # Per-joint trapezoid: the speed that can still stop at the goal, capped at the limit,
+        # reached at no more than MAX_JOINT_ACC, so the motors never see a step to follow.
+        err = self.q_goal - self.q_cmd
+        v_stop = np.sqrt(2 * MAX_JOINT_ACC * np.abs(err))
+        v_want = np.sign(err) * np.minimum(self.max_joint_speed, np.minimum(v_stop, np.abs(err) / DT))
+        self.qd_cmd = self.qd_cmd + np.clip(v_want - self.qd_cmd, -MAX_JOINT_ACC * DT, MAX_JOINT_ACC * DT)
+        self.q_cmd = self.q_cmd + self.qd_cmd * DT
         self._apply_motors()
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
 
     def _apply_motors(self) -> None:
         p.setJointMotorControlArray(self.robot, ARM_JOINTS, p.POSITION_CONTROL,
-                                    targetPositions=list(self.q_cmd), forces=ARM_FORCES,
+                                    targetPositions=list(self.q_cmd), targetVelocities=list(self.qd_cmd),
+                                    forces=ARM_FORCES,
                                     physicsClientId=self.client)
         p.setJointMotorControlArray(self.robot, FINGER_JOINTS, p.POSITION_CONTROL,
                                     targetPositions=[self.finger_goal] * 2,
                                     forces=[FINGER_FORCE] * 2, physicsClientId=self.client)
 
     def close(self) -> None:
-        if self.client is not None and p.isConnected(self.client):
-            p.disconnect(self.client)
-        self.client = None
+        self.world.world.close()

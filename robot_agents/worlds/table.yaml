@@ -3,12 +3,14 @@
 # Frame: origin at the arm's base on its pedestal, x forward over the table,
 # z up, metres; the table top is the plane z = 0.
 kind: arm
+ground: false  # the arm stands on its pedestal; the table is the only surface
 robot:
   urdf: franka_panda/panda.urdf
   base: [0.0, 0.0, 0.0]
   # joints 1-7 (rad): gripper pointing down above the table's near edge
   home: [0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785]
 table:
+  id: table
   center: [0.55, 0.0, -0.025]
   size: [0.6, 1.0, 0.05]
 # Targets outside this box are rejected (guard "workspace").
