@@ -1,0 +1,116 @@
+"""`sleevelink interpreter`: the Zenoh shell around the pure Interpreter core.
+
+Subscribes to one sleeve's gesture and imu streams (and emg when a command
+set uses the fuzzy grasp) and to the perception, events and state of the
+configured robots; publishes robot commands inside the subscriber callback
+(express publishers: decision-to-actuation latency), the interpreter state on
+every change and at --state-hz, and operator feedback.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+
+from protocol.keys import check_id
+from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
+from protocol.runtime import Agent
+from protocol.service import open_agent, service_parser
+
+from .config import DEFAULT_FILE, InterpreterConfig, load_config
+from .core import Interpreter
+from .yamlnode import ConfigError
+
+
+class InterpreterShell:
+    def __init__(self, agent: Agent, core: Interpreter):
+        self.agent = agent
+        self.core = core
+        keys = agent.keys
+        cfg = core.cfg
+        self.cmd_pub = {rid: agent.publisher(keys.robot_cmd(rid)) for rid in cfg.robots}
+        self.feedback_pub = agent.publisher(keys.sleeve_feedback(core.sleeve))
+        self.state_pub = agent.publisher(keys.interpreter_state(agent.id))
+        sleeve = core.sleeve
+        agent.subscribe(keys.sleeve_gesture(sleeve), GestureDecision, self.on_message)
+        agent.subscribe(keys.sleeve_imu(sleeve), ImuSample, self.on_message)
+        if any(s.grasp is not None for s in cfg.sets.values()):
+            # the gesture message carries no EMG; seed 001's grasp reads the raw stream
+            agent.subscribe(keys.sleeve_emg(sleeve), EmgBlock, self.on_message)
+        for rid in cfg.robots:
+            for key, typ in ((keys.robot_perception(rid), Perception), (keys.robot_event(rid), RobotEvent),
+                             (keys.robot_state(rid), RobotState)):
+                agent.subscribe(key, typ, self._robot_handler(rid))
+        agent.status_extra = self.status
+
+    def _robot_handler(self, rid: str):
+        def handler(msg: Message, _key: str) -> None:
+            self.publish(self.core.step(msg, rid))
+        return handler
+
+    def on_message(self, msg: Message, _key: str) -> None:
+        self.publish(self.core.step(msg))
+
+    def publish(self, outputs: list) -> None:
+        for (kind, target), msg in outputs:
+            if kind == "cmd":
+                self.cmd_pub[target].put(msg)
+            elif kind == "feedback":
+                self.feedback_pub.put(msg)
+            else:
+                self.state_pub.put(msg)
+
+    def publish_state(self) -> None:
+        self.state_pub.put(self.core.state_message(time.time_ns()))
+
+    def status(self) -> dict:
+        return {"sleeve": self.core.sleeve, "config": self.core.cfg.path,
+                "vocabulary": self.core.cfg.vocabulary.name, **self.core.status()}
+
+
+def parse_renames(pairs: list[str]) -> dict[str, str]:
+    out = {}
+    for p in pairs:
+        old, sep, new = p.partition("=")
+        if not sep or not old or not new:
+            raise ConfigError(f"--robot {p!r}: expected CONFIGURED_ID=DEPLOYED_ID, e.g. arm1=arm7")
+        out[old] = new
+    return out
+
+
+def load(args) -> InterpreterConfig:
+    cfg = load_config(args.command_sets or args.config or DEFAULT_FILE)
+    return cfg.with_robot_ids(parse_renames(args.robot))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = service_parser("sleevelink interpreter",
+                       "Gestures + arm angles from one sleeve -> robot commands (seed 000 §IV).", default_id="i1")
+    p.add_argument("--sleeve", default="s1", help="sleeve id whose gesture / imu / emg streams to read")
+    p.add_argument("--command-sets", metavar="FILE",
+                   help=f"command-set file (default {DEFAULT_FILE.name}; --config is an alias)")
+    p.add_argument("--robot", action="append", default=[], metavar="OLD=NEW",
+                   help="send a configured robot's commands to another robot id (repeatable)")
+    p.add_argument("--initial-set", help="command set selected at start (default: the file's initial_set)")
+    p.add_argument("--state-hz", type=float, default=5.0, help="state publication rate (>= 5 Hz by default)")
+    args = p.parse_args(argv)
+    try:
+        check_id(args.sleeve, "--sleeve")
+        cfg = load(args)
+        if args.initial_set is not None and args.initial_set not in cfg.sets:
+            raise ConfigError(f"--initial-set {args.initial_set!r}: no such set ({', '.join(cfg.sets)})")
+    except ValueError as e:  # ConfigError, or a bad id
+        print(f"sleevelink interpreter: {e}", file=sys.stderr)
+        return 2
+    if not 0.1 <= args.state_hz <= 1000:
+        print("sleevelink interpreter: --state-hz must be within [0.1, 1000]", file=sys.stderr)
+        return 2
+    if args.initial_set:
+        cfg = replace(cfg, initial_set=args.initial_set)
+    core = Interpreter(cfg, iid=args.id, sleeve=args.sleeve)
+    agent = open_agent("interpreter", args)
+    shell = InterpreterShell(agent, core)
+    agent.every(1.0 / args.state_hz, shell.publish_state, name="state")
+    agent.log.info("sleeve %s, command sets %s, robots %s", args.sleeve, cfg.path, ", ".join(cfg.robots))
+    return agent.run_forever()
