@@ -1,0 +1,408 @@
+"""The ground rover's pure core (seed 000 §IV-B, §IV-C, §IV-D, §V, Table I).
+
+A differential-drive rover (urdf/rover.urdf) in its own PyBullet world:
+
+- VJ drive {linear, angular} under guarded teleoperation: the IR proximity rays
+  and the ledge rays (rover_sensors.py) stop or refuse motion that would hit
+  something or drive off an edge, with a ``guard_tripped`` event; the guard is on
+  unless the command says ``guard: false`` (the command set's choice, per command).
+  VJ stop stops. VJ is continuous: the deadman stops the rover 300 ms after the
+  last one (base.py).
+- SP turn_left_90 / turn_right_90 / u_turn {direction: left|right} closed loop
+  on heading; straight {distance, speed} holding the heading and going around
+  obstacles; dance; stop.
+- PG goal {position, tolerance?, timeout_s?, speed?}: A* on an occupancy grid the
+  rover builds from its own range rays, localised by odometry (optional drift);
+  goal_accepted, goal_progress each second, goal_reached or goal_failed (reason).
+- Peer rovers are mirrored as kinematic boxes from their published poses
+  (``set_peer``), so rover A's world holds rover B where B stands, e.g. in the
+  bridge gap for A to drive across.
+
+The published pose is the odometry estimate (x, y, yaw) with the IMU's z, roll,
+pitch; ``extra.true_pose`` is the simulator's truth, for tests and the demo.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from protocol.messages import Perception, RobotCommand, RobotEvent
+
+from .base import DEFAULT_DEADMAN_MS, Rejected, RobotCore
+from .rover_map import OccupancyGrid
+from .rover_odometry import Odometry, wrap
+from .rover_procedures import Dance, Navigate, Straight, Turn
+from .rover_sensors import AXLE_HEIGHT, DECK_FRONT, DECK_HALF_WIDTH, DECK_REAR, RoverSensors
+
+URDF = Path(__file__).parent / "urdf" / "rover.urdf"
+WHEEL_RADIUS, TRACK = 0.06, 0.30
+DECK_SIZE = (DECK_FRONT - DECK_REAR, 2 * DECK_HALF_WIDTH, 0.12)
+DECK_OFFSET = ((DECK_FRONT + DECK_REAR) / 2, 0.0, 0.04)   # deck centre in the base frame
+WHEEL_FORCE = 6.0            # N m per wheel motor
+ACCEL, ALPHA = 2.0, 8.0      # speed-up limits (m/s^2, rad/s^2); stops are immediate
+# Guard stopping distance d(v) = margin + v * t_react + v^2 / (2 a_brake).
+GUARD_MARGIN, GUARD_REACT_S, GUARD_BRAKE = 0.05, 0.03, 2.0
+MAP_EVERY = 6                # control steps between range-fan map updates while navigating
+SP_NAMES = ("u_turn", "turn_left_90", "turn_right_90", "straight", "dance", "stop")
+
+
+def stop_distance(v: float) -> float:
+    v = abs(v)
+    return GUARD_MARGIN + v * GUARD_REACT_S + v * v / (2 * GUARD_BRAKE)
+
+
+def _parse_start(text: str) -> tuple[tuple, float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ValueError(f"--start {text!r}: expected X,Y,YAW_DEG or X,Y,Z,YAW_DEG") from None
+    if len(vals) == 3:
+        return (vals[0], vals[1], 0.0), vals[2]
+    if len(vals) == 4:
+        return tuple(vals[:3]), vals[3]
+    raise ValueError(f"--start {text!r}: expected X,Y,YAW_DEG or X,Y,Z,YAW_DEG")
+
+
+def _arg(cmd: RobotCommand, name: str, kind, default, lo=-math.inf, hi=math.inf):
+    """An optional command argument, checked (Rejected names the argument)."""
+    v = cmd.args.get(name, default)
+    if kind is bool:
+        if not isinstance(v, bool):
+            raise Rejected(f"args.{name}: expected true or false, got {v!r}")
+        return v
+    if kind is str:
+        if not isinstance(v, str):
+            raise Rejected(f"args.{name}: expected a string, got {v!r}")
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise Rejected(f"args.{name}: {v!r} is not a number in [{lo}, {hi}]")
+    return float(v)
+
+
+class RoverCore(RobotCore):
+    kind = "rover"
+    default_world = "field.yaml"
+
+    def __init__(self, world, rid: str, start: tuple[tuple, float] | None = None,
+                 deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 0.6,
+                 max_angular: float = 2.0, drift_scale: float = 0.0, drift_heading_deg_per_m: float = 0.0):
+        super().__init__(rid, deadman_ms)
+        self.world, self.p = world, world.p
+        if start is None:
+            s = world.spec.start_for(rid)
+            start = (s.position, s.yaw_deg)
+        (sx, sy, sz), syaw = start
+        yaw = math.radians(syaw)
+        self.body = self.p.loadURDF(str(URDF), [sx, sy, sz + AXLE_HEIGHT + 0.002],
+                                    self.p.getQuaternionFromEuler((0, 0, yaw)))
+        joints = {self.p.getJointInfo(self.body, j)[1].decode(): j for j in range(self.p.getNumJoints(self.body))}
+        self.wheels = [joints["wheel_left_joint"], joints["wheel_right_joint"]]
+        # PyBullet reports the base's centre of mass; the base frame is offset from it
+        self._com_offset = np.array(self.p.getDynamicsInfo(self.body, -1)[3])
+        for w in self.wheels:
+            self.p.changeDynamics(self.body, w, lateralFriction=1.0)
+        self.max_linear, self.max_angular = max_linear, max_angular
+        self.sensors = RoverSensors(world, self.body)
+        self.odom = Odometry(sx, sy, yaw, WHEEL_RADIUS, TRACK, drift_scale, drift_heading_deg_per_m)
+        self.grid = self._make_grid(sx, sy)
+        self.peers: dict[str, int] = {}
+        self.sim_t = 0.0
+        self.vj = (0.0, 0.0)            # last VJ targets (linear, angular)
+        self.vj_guard = True
+        self.activity = None            # a procedure or goal (rover_procedures)
+        self.cmd_v = self.cmd_w = 0.0   # rate-limited velocity actually sent to the wheels
+        self.mode = "idle"
+        self.guard = "ok"
+        self.guard_blocking = False
+        self.guard_trips = 0
+        self._events: list[RobotEvent] = []
+        self.true_pos, self.true_rpy = self._truth()
+        self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
+        self._drive(0.0, 0.0)
+
+    # -- construction from the command line ---------------------------------
+    @classmethod
+    def add_arguments(cls, parser) -> None:
+        g = parser.add_argument_group("rover")
+        g.add_argument("--start", metavar="X,Y,YAW_DEG", help="start pose (default: the world's start for this id)")
+        g.add_argument("--max-linear", type=float, default=0.6, help="m/s (VJ speeds above are clamped)")
+        g.add_argument("--max-angular", type=float, default=2.0, help="rad/s")
+        g.add_argument("--odom-drift-scale", type=float, default=0.0, help="odometry distance error (0.02 = 2%%)")
+        g.add_argument("--odom-drift-heading", type=float, default=0.0, metavar="DEG_PER_M",
+                       help="odometry heading drift per metre driven")
+
+    @classmethod
+    def from_args(cls, world, rid: str, args) -> "RoverCore":
+        start = _parse_start(args.start) if args.start else None
+        return cls(world, rid, start=start, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
+                   max_angular=args.max_angular, drift_scale=args.odom_drift_scale,
+                   drift_heading_deg_per_m=args.odom_drift_heading)
+
+    def _make_grid(self, sx: float, sy: float) -> OccupancyGrid:
+        xs, ys = [sx], [sy]
+        for b in self.world.spec.statics:
+            xs += [b.center[0] - b.size[0] / 2, b.center[0] + b.size[0] / 2]
+            ys += [b.center[1] - b.size[1] / 2, b.center[1] + b.size[1] / 2]
+        return OccupancyGrid((min(xs) - 3.0, min(ys) - 3.0), (max(xs) + 3.0, max(ys) + 3.0))
+
+    # -- helpers --------------------------------------------------------------
+    def queue(self, name: str, detail: str = "", **data: Any) -> None:
+        self._events.append(self.event(name, detail, **data))
+
+    def _flush(self) -> list[RobotEvent]:
+        out, self._events = self._events, []
+        return out
+
+    def _truth(self):
+        """The base frame's (axle midpoint's) true position and roll, pitch, yaw."""
+        com, orn = self.p.getBasePositionAndOrientation(self.body)
+        rot = np.array(self.p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        pos = tuple(float(v) for v in np.array(com) - rot @ self._com_offset)
+        return pos, self.p.getEulerFromQuaternion(orn)
+
+    def _drive(self, v: float, w: float) -> None:
+        """Wheel velocity targets for body velocities (v m/s, w rad/s)."""
+        left = (v - w * TRACK / 2) / WHEEL_RADIUS
+        right = (v + w * TRACK / 2) / WHEEL_RADIUS
+        self.p.setJointMotorControlArray(self.body, self.wheels, self.p.VELOCITY_CONTROL,
+                                         targetVelocities=[left, right], forces=[WHEEL_FORCE] * 2)
+
+    def _set_guard(self, state: str, **data: Any) -> None:
+        if state == self.guard:
+            return
+        if state != "ok":
+            self.guard_trips += 1
+            self.queue("guard_tripped", state.replace("_", " "), reason=state, **data)
+        elif self.guard != "off":
+            self.queue("guard_cleared", f"guard clear (was {self.guard})", was=self.guard)
+        self.guard = state
+
+    def _guarded(self, v: float, guarded: bool) -> float:
+        """The linear speed the guard allows for a requested v (angular is never blocked)."""
+        self.guard_blocking = False
+        if not guarded:
+            self.guard = "off"   # the command set switched it off for this command
+            return v
+        if v == 0.0:
+            self._set_guard("ok")
+            return v
+        r = self.reading
+        need = stop_distance(max(abs(v), abs(self.odom.v)))
+        if v > 0 and (r.ledge_front or r.ir_front < need):
+            reason = "ledge_front" if r.ledge_front else "obstacle_front"
+            self._set_guard(reason, distance_m=round(r.ir_front, 3), speed=round(v, 3))
+            self.guard_blocking = True
+            return 0.0
+        if v < 0 and (r.ledge_back or r.ir_back < need):
+            reason = "ledge_back" if r.ledge_back else "obstacle_back"
+            self._set_guard(reason, distance_m=round(r.ir_back, 3), speed=round(v, 3))
+            self.guard_blocking = True
+            return 0.0
+        self._set_guard("ok")
+        return v
+
+    def _end_activity(self, status: str) -> None:
+        a, self.activity = self.activity, None
+        is_goal = isinstance(a, Navigate) and a.name == "goal"
+        if status == "done":
+            if is_goal:
+                true_err = math.hypot(a.goal[0] - self.true_pos[0], a.goal[1] - self.true_pos[1])
+                self.queue("goal_reached", f"within {a.remaining(self):.2f} m of the goal",
+                           goal=list(a.goal), error_m=round(a.remaining(self), 3), true_error_m=round(true_err, 3))
+            else:
+                self.queue("procedure_done", a.name, procedure=a.name)
+        else:
+            reason = status.removeprefix("failed: ")
+            self.queue("goal_failed" if is_goal else "procedure_failed", reason,
+                       reason=reason, **({"goal": list(a.goal)} if is_goal else {"procedure": a.name}))
+        self.mode = "idle"
+
+    # -- RobotCore hooks ------------------------------------------------------
+    def halt(self, reason: str) -> None:
+        self.vj = (0.0, 0.0)
+        self.cmd_v = self.cmd_w = 0.0
+        self._drive(0.0, 0.0)
+        if self.activity is not None:
+            self._end_activity(f"failed: {reason}")
+        self.mode = "estop" if reason == "estop" else "stopped"
+
+    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        if cmd.ctype == "VJ":
+            self._apply_vj(cmd)
+        elif cmd.ctype == "SP":
+            self._apply_sp(cmd)
+        elif cmd.ctype == "PG" and cmd.name == "goal":
+            self._apply_goal(cmd)
+        else:
+            raise Rejected(f"a rover takes VJ drive/stop, SP, PG goal and STOP, not {cmd.ctype} {cmd.name}")
+        return self._flush()
+
+    def _apply_vj(self, cmd: RobotCommand) -> None:
+        guard = _arg(cmd, "guard", bool, True)
+        if self.activity is not None:
+            self._end_activity("failed: overridden by VJ")
+        if cmd.name == "stop":
+            self.halt("vj stop")
+            return
+        lin = max(-self.max_linear, min(self.max_linear, cmd.args["linear"]))
+        ang = max(-self.max_angular, min(self.max_angular, cmd.args["angular"]))
+        self.vj, self.vj_guard, self.mode = (lin, ang), guard, "vj"
+        # refuse at once, in the callback, what the latest readings say is unsafe
+        if self._guarded(lin, guard) == 0.0 and lin != 0.0:
+            self.cmd_v = 0.0
+            self._drive(0.0, self.cmd_w)
+
+    def _apply_sp(self, cmd: RobotCommand) -> None:
+        if cmd.name not in SP_NAMES:
+            raise Rejected(f"a rover has no procedure {cmd.name!r} (it has {', '.join(SP_NAMES)})")
+        if self.activity is not None:
+            self._end_activity(f"failed: replaced by SP {cmd.name}")
+        self.vj = (0.0, 0.0)
+        yaw = self.odom.yaw
+        if cmd.name == "stop":
+            self.halt("stop")
+            self.queue("procedure_done", "stop", procedure="stop")
+            return
+        if cmd.name == "turn_left_90":
+            act = Turn(cmd.name, yaw, math.pi / 2)
+        elif cmd.name == "turn_right_90":
+            act = Turn(cmd.name, yaw, -math.pi / 2)
+        elif cmd.name == "u_turn":
+            direction = _arg(cmd, "direction", str, "left")
+            if direction not in ("left", "right"):
+                raise Rejected(f"args.direction: {direction!r} is not left or right")
+            act = Turn(cmd.name, yaw, math.pi if direction == "left" else -math.pi)
+            act.target = wrap(yaw + (math.pi - 1e-6 if direction == "left" else -math.pi + 1e-6))
+        elif cmd.name == "straight":
+            act = Straight(cmd.name, self, _arg(cmd, "distance", float, 2.0, 0.05, 100.0),
+                           _arg(cmd, "speed", float, 0.3, 0.05, self.max_linear))
+        else:
+            act = Dance(cmd.name, self.sim_t)
+        self.activity, self.mode = act, f"sp:{cmd.name}"
+        self.queue("procedure_started", cmd.name, procedure=cmd.name)
+
+    def _apply_goal(self, cmd: RobotCommand) -> None:
+        tol = _arg(cmd, "tolerance", float, 0.15, 0.02, 5.0)
+        timeout = _arg(cmd, "timeout_s", float, 90.0, 1.0, 3600.0)
+        speed = _arg(cmd, "speed", float, 0.4, 0.05, self.max_linear)
+        goal = cmd.args["position"][:2]
+        if not self.grid.inside(self.grid.index(goal)):
+            raise Rejected(f"args.position: goal {list(goal)} is outside the rover's map")
+        if self.activity is not None:
+            self._end_activity("failed: replaced by a new goal")
+        self.vj = (0.0, 0.0)
+        self.activity, self.mode = Navigate("goal", self, goal, tol, timeout, speed), "pg"
+        self.queue("goal_accepted", f"goal {goal[0]:.2f}, {goal[1]:.2f}", goal=list(goal),
+                   distance_m=round(self.activity.remaining(self), 3))
+
+    def physics_step(self, now_ns: int) -> list[RobotEvent]:
+        self.true_pos, self.true_rpy = self._truth()
+        js = self.p.getJointStates(self.body, self.wheels)
+        self.odom.update(js[0][1], js[1][1], self.true_rpy[2], self.dt)
+        self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
+        if self.activity is not None and self.steps % MAP_EVERY == 0:
+            self._map()
+        if self.activity is not None:
+            v, w, status = self.activity.step(self)
+            guarded = True
+        else:
+            (v, w), status, guarded = self.vj, None, self.vj_guard
+        v = self._guarded(v, guarded)
+        if status is not None:
+            self._end_activity(status)
+            v = w = 0.0
+        self._ramp(v, w)
+        self.p.stepSimulation()
+        self.sim_t += self.dt
+        return self._flush()
+
+    def _ramp(self, v: float, w: float) -> None:
+        """Limit speed-ups; slowing down and stopping are immediate."""
+        def toward(cur: float, want: float, rate: float) -> float:
+            if abs(want) <= abs(cur) or cur * want < 0:
+                return want if cur * want >= 0 else 0.0
+            return cur + max(-rate * self.dt, min(rate * self.dt, want - cur))
+        self.cmd_v = toward(self.cmd_v, v, ACCEL)
+        self.cmd_w = toward(self.cmd_w, w, ALPHA)
+        self._drive(self.cmd_v, self.cmd_w)
+
+    def _map(self) -> None:
+        """Range fan and ledge drops into the grid, placed by odometry (what the rover knows)."""
+        origins, ends, hits, _ = self.sensors.fan(self.true_pos, self.true_rpy[2])
+        to_odom = self._truth_to_odom()
+        self.grid.add_rays(to_odom(origins), to_odom(ends), hits)
+        if self.reading.ledge_points:
+            self.grid.add_obstacles(to_odom(np.asarray(self.reading.ledge_points)))
+
+    def _truth_to_odom(self):
+        dyaw = self.odom.yaw - self.true_rpy[2]
+        c, s = math.cos(dyaw), math.sin(dyaw)
+        t = np.array(self.true_pos[:2])
+        o = np.array([self.odom.x, self.odom.y])
+        rot = np.array([[c, -s], [s, c]])
+        return lambda pts: (np.asarray(pts) - t) @ rot.T + o
+
+    def state_fields(self) -> dict[str, Any]:
+        pos, rpy = self.true_pos, self.true_rpy
+        return {
+            "mode": self.mode,
+            "pose": (self.odom.x, self.odom.y, pos[2], rpy[0], rpy[1], self.odom.yaw),
+            "velocity": (self.odom.v, self.odom.w),
+            "guard": self.guard,
+            "extra": {
+                "true_pose": [round(float(v), 4) for v in (*pos, *rpy)],
+                "odom_error_m": round(math.hypot(pos[0] - self.odom.x, pos[1] - self.odom.y), 4),
+                "ir_front_m": round(self.reading.ir_front, 3),
+                "ir_back_m": round(self.reading.ir_back, 3),
+                "ledge_front": self.reading.ledge_front,
+                "ledge_back": self.reading.ledge_back,
+                "activity": getattr(self.activity, "name", ""),
+                "peers": sorted(self.peers),
+            },
+        }
+
+    def status_fields(self) -> dict[str, Any]:
+        return {"guard_trips": self.guard_trips, "vj": list(self.vj), "vj_guard": self.vj_guard,
+                "activity": getattr(self.activity, "name", ""), "peers": sorted(self.peers),
+                "odom_distance_m": round(self.odom.distance, 3)}
+
+    # -- peers and perception ---------------------------------------------------
+    def set_peer(self, peer_id: str, kind: str, pose: tuple) -> None:
+        """Mirror another rover's deck as a kinematic box at its published pose."""
+        if kind != "rover":
+            return
+        if peer_id not in self.peers:
+            self.peers[peer_id] = self.world.add_kinematic_box(f"peer:{peer_id}", DECK_SIZE)
+        x, y, z, roll, pitch, yaw = pose
+        orn = self.p.getQuaternionFromEuler((roll, pitch, yaw))
+        rot = np.array(self.p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        centre = np.array([x, y, z]) + rot @ np.array(DECK_OFFSET)
+        self.p.resetBasePositionAndOrientation(self.peers[peer_id], centre.tolist(), orn)
+
+    def perception(self, now_ns: int) -> Perception:
+        """What the range fan sees now: one object per body hit, at the mean hit point."""
+        _, ends, hits, bodies = self.sensors.fan(self.true_pos, self.true_rpy[2])
+        to_odom = self._truth_to_odom()
+        seen: dict[int, list] = {}
+        for end, hit, b in zip(ends, hits, bodies):
+            if hit:
+                seen.setdefault(b, []).append(end)
+        objects = []
+        for b, pts in seen.items():
+            name = self.world.names.get(b, f"body{b}")
+            lo, hi = self.p.getAABB(b)
+            mean = to_odom(np.mean(pts, axis=0)[None, :])[0]
+            objects.append({"id": name, "cls": "rover" if name.startswith("peer:") else self._role(name),
+                            "position": (float(mean[0]), float(mean[1]), float((lo[2] + hi[2]) / 2)),
+                            "size": tuple(float(h - l) for l, h in zip(lo, hi))})
+        return Perception(t_ns=now_ns, frame="world", objects=tuple(objects))
+
+    def _role(self, name: str) -> str:
+        for b in self.world.spec.statics:
+            if b.id == name:
+                return "obstacle" if b.role == "box" else b.role
+        return "object"
