@@ -127,11 +127,11 @@ def router_listen(m: dict) -> list[str]:
 
 def _tls_block(m: dict, name: str, listening: bool) -> dict:
     d = m["tls"]["dir"]
-    block = {"root_ca_certificate": f"{d}/ca.pem",
+    # enable_mtls on both sides: the router asks for, and the client presents, a certificate
+    block = {"root_ca_certificate": f"{d}/ca.pem", "enable_mtls": True,
              "connect_certificate": f"{d}/{name}.pem", "connect_private_key": f"{d}/{name}.key"}
     if listening:
-        block.update({"listen_certificate": f"{d}/{name}.pem", "listen_private_key": f"{d}/{name}.key",
-                      "enable_mtls": True})
+        block.update({"listen_certificate": f"{d}/{name}.pem", "listen_private_key": f"{d}/{name}.key"})
     return block
 
 

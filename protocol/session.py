@@ -44,6 +44,9 @@ class ZenohSettings:
     listen: list[str] = field(default_factory=list)
     config_file: str | None = None
     multicast_scouting: bool = False
+    # False when the mode is only the default: then a config file's own mode wins
+    # (a deployment's client config must not silently become a peer that bypasses the router)
+    mode_given: bool = True
 
     def validate(self) -> "ZenohSettings":
         if self.mode not in MODES:
@@ -60,8 +63,10 @@ class ZenohSettings:
         env = os.environ
         connect = list(getattr(args, "connect", None) or _split(env.get(ENV_CONNECT)))
         listen = list(getattr(args, "listen", None) or _split(env.get(ENV_LISTEN)))
+        mode = getattr(args, "mode", None) or env.get(ENV_MODE)
         return cls(
-            mode=getattr(args, "mode", None) or env.get(ENV_MODE) or "peer",
+            mode=mode or "peer",
+            mode_given=bool(mode),
             connect=connect,
             listen=listen,
             config_file=getattr(args, "zenoh_config", None) or env.get(ENV_CONFIG) or None,
@@ -69,7 +74,7 @@ class ZenohSettings:
 
     def to_cli(self) -> list[str]:
         """Flags that reproduce these settings for a child process."""
-        out = ["--mode", self.mode]
+        out = ["--mode", self.mode] if self.mode_given or not self.config_file else []
         for ep in self.connect:
             out += ["--connect", ep]
         for ep in self.listen:
@@ -92,7 +97,10 @@ class ZenohSettings:
         else:
             conf = zenoh.Config()
         try:
-            conf.insert_json5("mode", json.dumps(self.mode))
+            if self.mode_given or not self.config_file:
+                conf.insert_json5("mode", json.dumps(self.mode))
+            else:
+                self.mode = json.loads(conf.get_json("mode"))
             if self.connect:
                 conf.insert_json5("connect/endpoints", json.dumps(self.connect))
             if self.listen:

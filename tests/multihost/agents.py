@@ -2,6 +2,7 @@
 
     python tests/multihost/agents.py robot  --id rover-1 [--deadman 0.3] [zenoh flags]
     python tests/multihost/agents.py driver --id drv-1 --robots rover-1,rover-2 [--rate 40]
+    python tests/multihost/agents.py inject --id intruder --robot rover-1 [--estop] [--count 50]
 
 ``robot`` applies VJ drive commands inside its subscriber callback (after the
 stale and sequence checks of the shared interface), stops by itself when no
@@ -16,12 +17,15 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 import numpy as np
 
-from protocol.messages import Estop, RobotCommand, RobotState
+from protocol.keys import Keys
+from protocol.messages import Estop, RobotCommand, RobotState, encode
 from protocol.runtime import now_ns
 from protocol.service import open_agent, service_parser
+from protocol.session import ZenohSettings
 
 
 class DriveCore:
@@ -144,8 +148,33 @@ def run_driver(argv: list[str]) -> int:
     return agent.run_forever()
 
 
+def run_inject(argv: list[str]) -> int:
+    """Put well-formed drive commands (or an e-stop) from a bare session: an intruder's view."""
+    p = service_parser("agents.py inject", "put commands on a robot's key or the e-stop")
+    p.add_argument("--robot", help="robot id whose cmd key to put on")
+    p.add_argument("--estop", action="store_true", help="put an engaged e-stop instead")
+    p.add_argument("--count", type=int, default=50)
+    p.add_argument("--period", type=float, default=0.02)
+    args = p.parse_args(argv)
+    keys = Keys(args.namespace)
+    session = ZenohSettings.from_args(args).open()
+    for seq in range(1, args.count + 1):
+        t = now_ns()
+        if args.estop:
+            key, msg = keys.estop(), Estop(seq=seq, t_ns=t, engaged=True, source=args.id)
+        else:
+            key = keys.robot_cmd(args.robot)
+            msg = RobotCommand(seq=seq, t_ns=t, ctype="VJ", name="drive", args={"linear": 1.0, "angular": 0.0},
+                               ttl_ms=300, source=args.id, decision_t_ns=t)
+        session.put(key, encode(msg))
+        time.sleep(args.period)
+    session.close()
+    print(f"put {args.count} on {key}")
+    return 0
+
+
 def main(argv: list[str]) -> int:
-    roles = {"robot": run_robot, "driver": run_driver}
+    roles = {"robot": run_robot, "driver": run_driver, "inject": run_inject}
     if not argv or argv[0] not in roles:
         print(f"usage: agents.py {{{'|'.join(roles)}}} --id ID [options]", file=sys.stderr)
         return 2

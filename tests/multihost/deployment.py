@@ -36,7 +36,7 @@ def _load_render():
 render = _load_render()
 
 
-def test_agent(role: str) -> list[str]:
+def agent_command(role: str) -> list[str]:
     return [sys.executable, AGENTS, role]
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from deployment import test_agent
+from deployment import agent_command
 
 
 def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_kind: str = "embedded",
@@ -13,8 +13,8 @@ def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_k
     hosts = {"router": "10.77.0.1", "station": "10.77.0.2", "interp": "10.77.0.3"}
     hosts.update({f"h-{r}": f"10.77.0.{10 + i}" for i, r in enumerate(robots)})
     agents = [{"service": "interpreter", "id": "interp-1", "host": "interp",
-               "command": test_agent("driver"), "args": ["--robots", ",".join(robots)]}]
-    agents += [{"service": "robot", "id": r, "host": f"h-{r}", "command": test_agent("robot"), "args": []}
+               "command": agent_command("driver"), "args": ["--robots", ",".join(robots)]}]
+    agents += [{"service": "robot", "id": r, "host": f"h-{r}", "command": agent_command("robot"), "args": []}
                for r in robots]
     m = {"namespace": namespace, "hosts": hosts, "router": {"host": "router", "kind": router_kind},
          "operators": ["station"], "agents": agents}
