@@ -72,6 +72,10 @@ class ArmCore(RobotCore):
         self._perception: Perception | None = None
         self.results: dict[str, Any] = {}
 
+    def event(self, name: str, detail: str = "", /, **data: Any) -> RobotEvent:
+        # positional-only, so data may carry a field called "name" (cmd_rejected does)
+        return RobotEvent(t_ns=self.now_ns, event=name, detail=detail, data=data)
+
     # -- commands ------------------------------------------------------------
     def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
         key = (cmd.ctype, cmd.name)
@@ -100,7 +104,7 @@ class ArmCore(RobotCore):
         lo, hi = np.array(self.world.workspace_min), np.array(self.world.workspace_max)
         if np.any(target < lo) or np.any(target > hi):
             raise Rejected(f"workspace: target {np.round(target, 3).tolist()} is outside the box "
-                           f"{list(lo)} .. {list(hi)}")
+                           f"{list(self.world.workspace_min)} .. {list(self.world.workspace_max)}")
         if target[2] < self.world.table_top + TABLE_CLEARANCE and self._over_table(target):
             raise Rejected(f"table: target z {target[2]:.3f} is less than {TABLE_CLEARANCE} m "
                            f"above the table top at {self.world.table_top:.3f}")

@@ -10,6 +10,8 @@ import importlib
 
 KINDS: dict[str, str] = {
     "rover": "robot_agents.rover:RoverCore",
+    "arm": "robot_agents.arm:ArmCore",
+    "hand": "robot_agents.hand:HandCore",
 }
 
 
