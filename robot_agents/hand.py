@@ -100,6 +100,8 @@ class HandCore(RobotCore):
 
     # -- RobotCore hooks ---------------------------------------------------------
     def halt(self, reason: str) -> None:
+        # hold where the fingers are, not where their lagging command already was
+        self.cmd = self.joint_angles()
         self.goal = self.cmd.copy()
         self.mode = "stopped" if reason != "estop" else "estop"
 
