@@ -1,0 +1,99 @@
+"""Seed 001's MAV2 onset and fuzzy latch; seed 004's stabilisation filter."""
+
+import numpy as np
+import pytest
+
+from protocol.messages import EmgBlock
+from interpreter.config import Channel, GraspConfig, load_config
+from interpreter.core import Interpreter
+from interpreter.grasp import RULES, GraspController, fuzzy_position, mav2, normalise, rms
+from interpreter.stabilise import Stabiliser
+from interp_stream import T0, commands
+
+
+def test_mav2_rms_and_normalisation_by_hand():
+    # N = 8: w = 4i/N for i < 2, 1 for 2 <= i <= 6, 4(N - i)/N after: 0.5, 1, 1, 1, 1, 1, 0.5, 0
+    assert mav2(np.ones(8)) == pytest.approx(6 / 8)
+    assert mav2(-2 * np.ones(8)) == pytest.approx(12 / 8)       # absolute value
+    assert rms(np.array([3.0, 4.0])) == pytest.approx(np.sqrt(12.5))
+    assert normalise(0.25, 0.0, 0.5) == pytest.approx(5.0)      # eq. 24 onto 0..10
+    assert normalise(0.1, 0.1, 0.3) == 0.0 and normalise(0.9, 0.1, 0.3) == 10.0
+
+
+def test_fuzzy_rule_base_and_latch():
+    assert RULES.size == 175                                   # 5 x 5 x 7, seed 001
+    assert fuzzy_position(0.0, 0.0, 0.0) == pytest.approx(0.0)  # relaxed and open: stays open
+    pos = 0.0
+    for _ in range(5):
+        pos = fuzzy_position(8.0, 0.5, pos)                    # a strong squeeze closes
+    squeezed = pos
+    assert squeezed > 0.85
+    for _ in range(100):
+        pos = fuzzy_position(0.3, 0.3, pos)                    # EMG relaxes in the hold phase
+    assert pos >= squeezed - 0.01                              # the last-state input latches it
+    assert fuzzy_position(0.2, 8.0, pos) == pytest.approx(0.0)  # extensor dominates: open
+
+
+def _emg(fs, ms, flex_amp, ext_amp, t0, channels=16):
+    n = int(fs * ms / 1000)
+    t = np.arange(n) / fs
+    x = np.zeros((n, channels), np.float32)
+    x[:, 0] = flex_amp * np.sin(2 * np.pi * 80 * t)
+    x[:, 8] = ext_amp * np.sin(2 * np.pi * 95 * t)
+    return EmgBlock(t_ns=t0, fs=fs, samples=x)
+
+
+def _positions(g, phases, fs=1000.0):
+    t, out = T0, []
+    for ms, flex, ext in phases:
+        for k in range(ms // 50):  # 50-sample blocks, as the sleeve streams them
+            b = _emg(fs, 50, flex, ext, t)
+            out.append([p for _t, p in g.feed(b.samples, b.fs, b.t_ns)])
+            t += 50_000_000
+    return out
+
+
+def test_grasp_onset_latch_and_release_over_emg_windows():
+    g = GraspController(GraspConfig("fingers", Channel(0, 0.0, 0.5), Channel(8, 0.0, 0.5)))
+    steps = _positions(g, [(500, 0.01, 0.01), (500, 0.4, 0.01), (1000, 0.01, 0.01), (400, 0.01, 0.4)])
+    flat = [p for s in steps for p in s]
+    assert len(flat) == 2400 // 50 - 3        # one per 50 ms step once the 200 ms window is full
+    rest, squeeze, hold, release = flat[:7], flat[7:17], flat[17:37], flat[37:]
+    assert max(rest) == 0.0                   # no onset: the gripper stays open
+    assert squeeze[0] == 0.0 and squeeze[-1] > 0.6   # MAV2 onset once the window fills with the squeeze
+    assert min(hold) >= squeeze[-1] - 0.02    # latched while the EMG relaxes
+    assert release[-1] == 0.0 and not g.launched
+
+
+def test_hand_grasp_set_sends_finger_closures_from_emg():
+    core = Interpreter(load_config())
+    core.set_name = "hand1_grasp"
+    core._enter_set()
+    outs = []
+    t = T0
+    for flex in [0.01] * 4 + [0.4] * 8:
+        outs += core.step(_emg(1000.0, 50, flex, 0.01, t))
+        t += 50_000_000
+    cmds = commands(outs)
+    assert {c[:3] for c in cmds} == {("hand1", "MM", "fingers")}
+    last = cmds[-1][3]["closure"]
+    assert len(set(last)) == 1 and last[0] > 0.6
+    bad = core.step(EmgBlock(t_ns=t, fs=1000.0, samples=np.zeros((10, 4), np.float32)))
+    assert commands(bad) == [] and "reads channel 8" in core.last_error
+
+
+def test_stabilisation_mean_rate_limit_deadband_clamp_and_hold():
+    s = Stabiliser(3, 0.03, 0.005, (-1, -1, -1), (1, 1, 1))
+    ms = 1_000_000
+    v = lambda x: np.array([x, 0.0, 0.0])
+    assert s.step(v(0.0), 0)[0] == 0.0
+    assert s.step(v(0.03), 10 * ms) is None                               # 10 ms < 30 ms: wait
+    assert s.step(v(0.06), 40 * ms)[0] == pytest.approx(0.03)             # mean of 0, 0.03, 0.06
+    assert s.step(v(0.062), 80 * ms)[0] == pytest.approx(0.152 / 3)
+    assert s.step(v(0.06), 120 * ms)[0] == pytest.approx(0.182 / 3)
+    assert s.step(v(0.061), 160 * ms)[0] == pytest.approx(0.182 / 3)      # moved 0.3 mm < 5 mm deadband
+    assert s.step(None, 200 * ms)[0] == pytest.approx(0.182 / 3)          # lost input: hold last valid
+    assert s.step(v(float("nan")), 240 * ms)[0] == pytest.approx(0.182 / 3)
+    for k in range(3):
+        out = s.step(v(5.0), (280 + 40 * k) * ms)
+    assert out[0] == 1.0                                                   # workspace clamp
