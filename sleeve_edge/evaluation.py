@@ -1,0 +1,152 @@
+"""Offline evaluation on recorded sessions with the dataset's reference split.
+
+myo-readings (its SOURCE.md): per session, gesture repetitions 1-4 train and 5
+on test; the rest file 0.txt: first two thirds train, last third test. The
+rest runs between repetitions in files 1..7 are not used. One-shot:
+repetition 1 of each gesture and the first 2 s of 0.txt train; same test part.
+Cross-session: each session is tested (same test part) by a model trained on
+the training parts of the participant's other sessions.
+
+reps (LibEMG): repetitions in --train-reps train, the others test; one-shot
+trains on the first 2 s of the first training repetition of each class.
+
+Accuracy is per window: a rejected decision counts as rest; the vote runs
+along each test part in time order.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .features import extract
+from .filters import StreamingFilter, filter_offline
+from .postprocess import vote_sequence
+from .settings import Settings
+from .sources.recording import Session
+from .model_store import EdgeModel
+from .training import Part, train, window_features
+from .windows import to_samples
+
+PROTOCOLS = ("within-session", "one-shot", "cross-session")
+ONE_SHOT_S = 2.0
+
+
+def filtered(session: Session, s: Settings) -> dict[str, np.ndarray]:
+    """Each file filtered as one stream, as the live filter would see it."""
+    return {src: filter_offline(x, session.fs, s.filter) for src, x in session.signals.items()}
+
+
+def _is_rest_file(source: str) -> bool:
+    return source.replace("\\", "/").rsplit("/", 1)[-1] == "0.txt"
+
+
+def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool) -> tuple[list[Part], list[Part]]:
+    train_parts, test_parts = [], []
+    for seg in session.segments:
+        x = sig[seg.source][seg.start:seg.stop]
+        if _is_rest_file(seg.source):
+            cut = int(round(len(x) * 2 / 3))
+            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:cut]
+            train_parts.append((head, seg.label))
+            test_parts.append((x[cut:], seg.label))
+        elif seg.label != 0:
+            last_train = 1 if one_shot else 4
+            (train_parts if seg.rep <= last_train else test_parts).append((x, seg.label))
+    return train_parts, test_parts
+
+
+def reps_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
+               train_reps: tuple[int, ...]) -> tuple[list[Part], list[Part]]:
+    train_parts, test_parts, first = [], [], {}
+    for seg in session.segments:
+        x = sig[seg.source][seg.start:seg.stop]
+        if seg.rep in train_reps:
+            if one_shot:
+                if first.setdefault(seg.label, seg.rep) == seg.rep:
+                    train_parts.append((x[:int(ONE_SHOT_S * session.fs)], seg.label))
+            else:
+                train_parts.append((x, seg.label))
+        else:
+            test_parts.append((x, seg.label))
+    return train_parts, test_parts
+
+
+@dataclass
+class SessionResult:
+    id: str
+    accuracy: float
+    n_test_windows: int
+    n_train_windows: int
+
+
+def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int, int]:
+    """(correct, total) windows over the test parts."""
+    s = model.settings
+    correct = total = 0
+    for x, label in test_parts:
+        f = window_features(x, model.fs, s)
+        if not len(f):
+            continue
+        pred, conf = model.classifier.predict(f)
+        pred = np.where(conf < s.reject_threshold, rest, pred)
+        pred = vote_sequence(pred, s.vote)
+        correct += int((pred == label).sum())
+        total += len(pred)
+    return correct, total
+
+
+def evaluate_split(session: Session, train_parts: list[Part], test_parts: list[Part],
+                   s: Settings) -> tuple[SessionResult, EdgeModel]:
+    model = train(train_parts, session.fs, session.n_channels, session.class_names, s)
+    correct, total = score(model, test_parts)
+    acc = correct / total if total else float("nan")
+    return SessionResult(session.id, acc, total, model.report["n_train_windows"]), model
+
+
+def participant(session_id: str) -> str:
+    return session_id.split("-")[0]
+
+
+def splits(sessions: list[Session], protocol: str, s: Settings, fmt: str,
+           train_reps: tuple[int, ...] = ()):
+    """(session, train parts, test parts) for every session under the protocol."""
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol {protocol!r}: choose from {', '.join(PROTOCOLS)}")
+
+    def cut(sess: Session, one_shot: bool):
+        sig = filtered(sess, s)
+        if fmt == "reps":
+            return reps_split(sess, sig, one_shot, train_reps)
+        return myo_split(sess, sig, one_shot)
+
+    if protocol != "cross-session":
+        for sess in sessions:
+            yield (sess, *cut(sess, protocol == "one-shot"))
+        return
+    own = {sess.id: cut(sess, False) for sess in sessions}
+    for sess in sessions:
+        others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]
+        if not others:
+            continue
+        train_parts = [p for o in others for p in own[o.id][0]]
+        yield sess, train_parts, own[sess.id][1]
+
+
+def compute_ms_per_window(model: EdgeModel, x: np.ndarray, n_windows: int = 300) -> float:
+    """Mean time of one window on the streaming path: filter one step of new samples, features, classify."""
+    s = model.settings
+    length, step = to_samples(s.window_ms, model.fs), to_samples(s.step_ms, model.fs)
+    flt = StreamingFilter(model.fs, x.shape[1], s.filter)
+    buf = flt(x[:length])
+    times = []
+    for i in range(n_windows):
+        a = (length + i * step) % max(len(x) - step, 1)
+        block = x[a:a + step]
+        t0 = time.perf_counter()
+        buf = np.concatenate((buf[len(block):], flt(block)))
+        model.classifier.predict(extract(buf[None], s.features))
+        times.append(time.perf_counter() - t0)
+    return float(np.mean(times) * 1000.0)

@@ -1,0 +1,65 @@
+"""Streaming band-pass and notch filtering that keeps its state across blocks.
+
+Second-order sections (scipy sosfilt) with the filter state carried from one
+block to the next, so filtering a signal block by block gives exactly the
+offline result of filtering it in one go.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    band_hz: tuple[float, float] | None = (20.0, 450.0)
+    notch_hz: float | None = 50.0
+    notch_q: float = 30.0
+    order: int = 4
+
+
+def design(fs: float, s: FilterSettings) -> np.ndarray | None:
+    """SOS of the band-pass (upper edge clipped below Nyquist) cascaded with the notch; None if neither applies."""
+    nyq = fs / 2.0
+    sections = []
+    if s.band_hz is not None:
+        lo, hi = s.band_hz
+        hi = min(hi, 0.95 * nyq)
+        if lo >= hi:
+            raise ValueError(f"band-pass {lo}-{s.band_hz[1]} Hz leaves nothing below Nyquist {nyq} Hz")
+        sections.append(signal.butter(s.order, [lo, hi], btype="bandpass", fs=fs, output="sos"))
+    if s.notch_hz is not None and s.notch_hz < 0.95 * nyq:
+        b, a = signal.iirnotch(s.notch_hz, s.notch_q, fs=fs)
+        sections.append(signal.tf2sos(b, a))
+    return np.vstack(sections) if sections else None
+
+
+class StreamingFilter:
+    """Filter (n_samples, n_channels) blocks; state persists between calls."""
+
+    def __init__(self, fs: float, n_channels: int, settings: FilterSettings = FilterSettings()):
+        self.fs = fs
+        self.n_channels = n_channels
+        self.sos = design(fs, settings)
+        self.reset()
+
+    def reset(self) -> None:
+        # zero initial state: a stream starts from silence, as the offline reference does
+        self.zi = None if self.sos is None else np.zeros((self.sos.shape[0], 2, self.n_channels))
+
+    def __call__(self, block: np.ndarray) -> np.ndarray:
+        x = np.asarray(block, dtype=np.float64)
+        if self.sos is None or len(x) == 0:
+            return x
+        y, self.zi = signal.sosfilt(self.sos, x, axis=0, zi=self.zi)
+        return y
+
+
+def filter_offline(x: np.ndarray, fs: float, settings: FilterSettings = FilterSettings()) -> np.ndarray:
+    """The whole signal at once, from zero state: the reference the stream must equal."""
+    sos = design(fs, settings)
+    x = np.asarray(x, dtype=np.float64)
+    return x if sos is None else signal.sosfilt(sos, x, axis=0)

@@ -1,0 +1,1 @@
+"""Where samples come from: the simulated BioSleeve, recorded datasets, MCAP recordings."""

@@ -1,0 +1,42 @@
+"""From labelled signal parts to a trained EdgeModel: windows, features, classifier, force range."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import classifiers
+from .features import extract
+from .force import ForceRange, rho
+from .model_store import EdgeModel
+from .settings import Settings
+from .windows import to_samples, windows
+
+Part = tuple[np.ndarray, int]  # (filtered samples, label)
+
+
+def window_features(x: np.ndarray, fs: float, s: Settings) -> np.ndarray:
+    """Feature rows of every window wholly inside x."""
+    w = windows(x, to_samples(s.window_ms, fs), to_samples(s.step_ms, fs))
+    if len(w) == 0:
+        return np.zeros((0, 0))
+    return extract(w.astype(np.float64, copy=False), s.features)
+
+
+def featurise(parts: list[Part], fs: float, s: Settings) -> tuple[np.ndarray, np.ndarray]:
+    X, y = [], []
+    for x, label in parts:
+        f = window_features(x, fs, s)
+        if len(f):
+            X.append(f)
+            y.append(np.full(len(f), label))
+    if not X:
+        raise ValueError(f"no training window: every part is shorter than {s.window_ms} ms")
+    return np.concatenate(X), np.concatenate(y)
+
+
+def train(parts: list[Part], fs: float, n_channels: int, class_names: tuple[str, ...],
+          s: Settings, model_id: str = "") -> EdgeModel:
+    X, y = featurise(parts, fs, s)
+    clf = classifiers.make(s.classifier).fit(X, y)
+    return EdgeModel(s, fs, n_channels, tuple(class_names), clf, ForceRange.fit(rho(X), y), model_id,
+                     report={"n_train_windows": int(len(X))})
