@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import deque
 from dataclasses import replace
+
+import numpy as np
 
 from protocol.keys import check_id
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
@@ -27,6 +30,7 @@ class InterpreterShell:
     def __init__(self, agent: Agent, core: Interpreter):
         self.agent = agent
         self.core = core
+        self.handle_us: deque[float] = deque(maxlen=2000)  # decode-to-published time of each decision
         keys = agent.keys
         cfg = core.cfg
         self.cmd_pub = {rid: agent.publisher(keys.robot_cmd(rid)) for rid in cfg.robots}
@@ -50,7 +54,10 @@ class InterpreterShell:
         return handler
 
     def on_message(self, msg: Message, _key: str) -> None:
+        t = time.perf_counter()
         self.publish(self.core.step(msg))
+        if isinstance(msg, GestureDecision):
+            self.handle_us.append((time.perf_counter() - t) * 1e6)
 
     def publish(self, outputs: list) -> None:
         for (kind, target), msg in outputs:
@@ -65,8 +72,14 @@ class InterpreterShell:
         self.state_pub.put(self.core.state_message(time.time_ns()))
 
     def status(self) -> dict:
+        timing = {}
+        if self.handle_us:
+            h = np.asarray(self.handle_us)
+            timing = {"decision_handling_us": {"p50": round(float(np.percentile(h, 50)), 1),
+                                               "p99": round(float(np.percentile(h, 99)), 1),
+                                               "n": len(h)}}
         return {"sleeve": self.core.sleeve, "config": self.core.cfg.path,
-                "vocabulary": self.core.cfg.vocabulary.name, **self.core.status()}
+                "vocabulary": self.core.cfg.vocabulary.name, **self.core.status(), **timing}
 
 
 def parse_renames(pairs: list[str]) -> dict[str, str]:
