@@ -185,8 +185,9 @@ class RobotCore(ABC):
         raise NotImplementedError(f"{cls.__name__} does not build from the command line")
 
     # -- what the shell and tests call --------------------------------------
-    def event(self, name: str, detail: str = "", **data: Any) -> RobotEvent:
-        return RobotEvent(t_ns=self.now_ns, event=name, detail=detail, data=data)
+    def event(self, event: str, detail: str = "", /, **data: Any) -> RobotEvent:
+        """A RobotEvent stamped now; ``data`` keys are free (even ``name``)."""
+        return RobotEvent(t_ns=self.now_ns, event=event, detail=detail, data=data)
 
     def handle(self, cmd: RobotCommand, now_ns: int,
                clock: Callable[[], int] | None = None) -> list[RobotEvent]:

@@ -88,7 +88,7 @@ class RoverCore(RobotCore):
     default_world = "field.yaml"
 
     def __init__(self, world, rid: str, start: tuple[tuple, float] | None = None,
-                 deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 0.6,
+                 deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 1.0,
                  max_angular: float = 2.0, drift_scale: float = 0.0, drift_heading_deg_per_m: float = 0.0):
         super().__init__(rid, deadman_ms)
         self.world, self.p = world, world.p
@@ -129,7 +129,7 @@ class RoverCore(RobotCore):
     def add_arguments(cls, parser) -> None:
         g = parser.add_argument_group("rover")
         g.add_argument("--start", metavar="X,Y,YAW_DEG", help="start pose (default: the world's start for this id)")
-        g.add_argument("--max-linear", type=float, default=0.6, help="m/s (VJ speeds above are clamped)")
+        g.add_argument("--max-linear", type=float, default=1.0, help="m/s (VJ speeds above are clamped)")
         g.add_argument("--max-angular", type=float, default=2.0, help="rad/s")
         g.add_argument("--odom-drift-scale", type=float, default=0.0, help="odometry distance error (0.02 = 2%%)")
         g.add_argument("--odom-drift-heading", type=float, default=0.0, metavar="DEG_PER_M",
@@ -150,8 +150,8 @@ class RoverCore(RobotCore):
         return OccupancyGrid((min(xs) - 3.0, min(ys) - 3.0), (max(xs) + 3.0, max(ys) + 3.0))
 
     # -- helpers --------------------------------------------------------------
-    def queue(self, name: str, detail: str = "", **data: Any) -> None:
-        self._events.append(self.event(name, detail, **data))
+    def queue(self, event: str, detail: str = "", /, **data: Any) -> None:
+        self._events.append(self.event(event, detail, **data))
 
     def _flush(self) -> list[RobotEvent]:
         out, self._events = self._events, []
@@ -281,7 +281,7 @@ class RoverCore(RobotCore):
             act = Straight(cmd.name, self, _arg(cmd, "distance", float, 2.0, 0.05, 100.0),
                            _arg(cmd, "speed", float, 0.3, 0.05, self.max_linear))
         else:
-            act = Dance(cmd.name, self.sim_t)
+            act = Dance(cmd.name, self.sim_t, yaw)
         self.activity, self.mode = act, f"sp:{cmd.name}"
         self.queue("procedure_started", cmd.name, procedure=cmd.name)
 

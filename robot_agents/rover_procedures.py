@@ -13,7 +13,7 @@ import math
 
 from .rover_odometry import wrap
 
-TURN_TOL = math.radians(0.5)    # settled within half a degree (the test bars are 3 and 5)
+TURN_TOL = math.radians(0.25)   # settled within a quarter degree (the test bars are 3 and 5)
 TURN_SETTLE_S = 0.15
 TURN_GAIN, TURN_MAX, TURN_MIN = 3.0, 1.5, 0.12
 HEADING_GAIN, CROSS_GAIN = 3.0, 2.0
@@ -42,14 +42,16 @@ class Turn:
 
 
 class Dance:
-    """A timed wiggle: (linear, angular, seconds) segments, open loop, guarded."""
+    """A timed wiggle of (linear, angular, seconds) segments, open loop and guarded,
+    then a closed-loop turn back to the heading it started from."""
 
     SEGMENTS = ((0.0, 2.0, 0.4), (0.0, -2.0, 0.8), (0.0, 2.0, 0.4),
-                (0.2, 0.0, 0.5), (-0.2, 0.0, 0.5), (0.0, 3.0, 2.1))
+                (0.2, 0.0, 0.5), (-0.2, 0.0, 0.5), (0.0, 3.0, 2.0))
 
-    def __init__(self, name: str, t0: float):
+    def __init__(self, name: str, t0: float, yaw0: float):
         self.name = name
         self.t0 = t0
+        self.back = Turn(name, yaw0, 0.0)
 
     def step(self, core):
         t = core.sim_t - self.t0
@@ -57,7 +59,7 @@ class Dance:
             if t < d:
                 return v, w, None
             t -= d
-        return 0.0, 0.0, "done"
+        return self.back.step(core)
 
 
 class Navigate:

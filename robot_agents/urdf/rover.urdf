@@ -2,13 +2,14 @@
 <!-- A small differential-drive rover (seed 000 §V: a LANdroid-sized ground robot).
      Base frame: the midpoint of the wheel axle, x forward, z up (axle 0.06 m above ground).
      Deck 0.50 x 0.36 x 0.12 m, bottom 0.04 m and top 0.16 m above ground, centred 0.05 m
-     behind the axle so the weight rests on the two wheels and the rear caster; the front
-     caster sits 5 mm up and only touches when the rover pitches forward under braking.
+     behind the axle. The mass sits low (axle height) and 0.08 m behind the axle, so the
+     weight rests on the two wheels (2/3) and the rear caster, and braking at the wheels'
+     friction limit cannot pitch it forward; the front caster sits 5 mm up as a bumper.
      Its flat top lets another rover drive across it (the bridge task). -->
 <robot name="rover">
   <link name="base">
     <inertial>
-      <origin xyz="-0.05 0 0.04"/>
+      <origin xyz="-0.08 0 0.0"/>
       <mass value="4.0"/>
       <inertia ixx="0.048" iyy="0.088" izz="0.127" ixy="0" ixz="0" iyz="0"/>
     </inertial>
