@@ -3,6 +3,7 @@
     python tests/multihost/agents.py robot  --id rover-1 [--deadman 0.3] [zenoh flags]
     python tests/multihost/agents.py driver --id drv-1 --robots rover-1,rover-2 [--rate 40]
     python tests/multihost/agents.py inject --id intruder --robot rover-1 [--estop] [--count 50]
+    python tests/multihost/agents.py watch  --id station --robot rover-1 [--seconds 10]
 
 ``robot`` applies VJ drive commands inside its subscriber callback (after the
 stale and sequence checks of the shared interface), stops by itself when no
@@ -15,6 +16,7 @@ Both answer status like every agent, so the harness reads them with
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
@@ -22,7 +24,8 @@ import time
 import numpy as np
 
 from protocol.keys import Keys
-from protocol.messages import Estop, RobotCommand, RobotState, encode
+from protocol.messages import Estop, RobotCommand, RobotState, decode, encode
+from protocol.schema import ProtocolError
 from protocol.runtime import now_ns
 from protocol.service import open_agent, service_parser
 from protocol.session import ZenohSettings
@@ -37,7 +40,7 @@ class DriveCore:
         self.angular = 0.0
         self.pose = [0.0, 0.0, 0.0]  # x, y, yaw
         self.last_cmd_ns = 0
-        self.last_seq: dict[str, int] = {}
+        self.last_seq: dict[str, tuple[int, int]] = {}  # source -> (seq, t_ns)
         self.estop = False
         self.applied = 0
         self.stale = 0
@@ -52,10 +55,12 @@ class DriveCore:
         if cmd.t_ns + cmd.ttl_ms * 1_000_000 < t_ns:
             self.stale += 1
             return
-        if cmd.seq <= self.last_seq.get(cmd.source, 0):
+        last_seq, last_t = self.last_seq.get(cmd.source, (0, 0))
+        # a seq that went back with a stamp a second newer is a restarted publisher, not a reorder
+        if cmd.seq <= last_seq and cmd.t_ns < last_t + 1_000_000_000:
             self.out_of_order += 1
             return
-        self.last_seq[cmd.source] = cmd.seq
+        self.last_seq[cmd.source] = (cmd.seq, cmd.t_ns)
         if self.estop:
             return
         if cmd.ctype == "VJ" and cmd.name == "drive":
@@ -130,7 +135,8 @@ def run_driver(argv: list[str]) -> int:
     p = service_parser("agents.py driver", "test interpreter: holds VJ drive for every robot")
     p.add_argument("--robots", required=True, help="comma-separated robot ids")
     p.add_argument("--rate", type=float, default=40.0, help="commands per second per robot")
-    p.add_argument("--linear", type=float, default=0.5)
+    p.add_argument("--linear", type=float, default=0.0, help="m/s")
+    p.add_argument("--angular", type=float, default=0.8, help="rad/s (turning on the spot keeps clear of obstacles)")
     args = p.parse_args(argv)
     agent = open_agent("interpreter", args)
     robots = [r for r in args.robots.split(",") if r]
@@ -140,7 +146,7 @@ def run_driver(argv: list[str]) -> int:
         t = now_ns()
         for pub in pubs.values():
             pub.put(RobotCommand(t_ns=t, ctype="VJ", name="drive",
-                                 args={"linear": args.linear, "angular": 0.0},
+                                 args={"linear": args.linear, "angular": args.angular},
                                  ttl_ms=300, source=args.id, decision_t_ns=t))
 
     agent.every(1.0 / args.rate, send, name="drive")
@@ -173,8 +179,32 @@ def run_inject(argv: list[str]) -> int:
     return 0
 
 
+def run_watch(argv: list[str]) -> int:
+    """Print one JSON line per RobotState of a robot (receive time, speed) for a while."""
+    p = service_parser("agents.py watch", "log a robot's state stream")
+    p.add_argument("--robot", required=True)
+    p.add_argument("--seconds", type=float, default=10.0)
+    args = p.parse_args(argv)
+    keys = Keys(args.namespace)
+    session = ZenohSettings.from_args(args).open()
+
+    def on_state(sample) -> None:
+        try:
+            st = decode(sample.payload.to_bytes(), RobotState)
+        except ProtocolError:
+            return
+        print(json.dumps({"recv_ns": now_ns(), "t_ns": st.t_ns, "linear": st.velocity[0],
+                          "angular": st.velocity[1], "estop": st.estop}), flush=True)
+
+    sub = session.declare_subscriber(keys.robot_state(args.robot), on_state)
+    time.sleep(args.seconds)
+    sub.undeclare()
+    session.close()
+    return 0
+
+
 def main(argv: list[str]) -> int:
-    roles = {"robot": run_robot, "driver": run_driver, "inject": run_inject}
+    roles = {"robot": run_robot, "driver": run_driver, "inject": run_inject, "watch": run_watch}
     if not argv or argv[0] not in roles:
         print(f"usage: agents.py {{{'|'.join(roles)}}} --id ID [options]", file=sys.stderr)
         return 2

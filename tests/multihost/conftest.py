@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import sys
 from pathlib import Path
@@ -31,6 +32,20 @@ def _no_stale_namespaces():
     if _REASON is None:
         sweep_stale()
     yield
+
+
+FIGURES_FILE = Path(__file__).resolve().parents[2] / "out" / "multihost" / "figures.json"
+
+
+@pytest.fixture(scope="session")
+def figures():
+    """Measured recovery figures, printed and written to out/multihost/figures.json."""
+    found: dict[str, float] = {}
+    yield found
+    if found:
+        FIGURES_FILE.parent.mkdir(parents=True, exist_ok=True)
+        FIGURES_FILE.write_text(json.dumps(found, indent=2, sort_keys=True) + "\n")
+        print("\nmultihost figures:", json.dumps(found, sort_keys=True))
 
 
 @pytest.fixture

@@ -81,6 +81,10 @@ class Deployment:
     def agent(self, aid: str) -> dict:
         return next(a for a in self.m["agents"] if a["id"] == aid)
 
+    def router_ids(self) -> set[str]:
+        """The embedded router is an agent with a status; zenohd is not."""
+        return {self.m["router"]["id"]} if self.m["router"]["kind"] == "embedded" else set()
+
     def router_argv(self) -> list[str]:
         argv = render.router_argv(self.m, str(self.config("router")))
         if argv[0] == "zenohd":
@@ -130,6 +134,37 @@ class Deployment:
 
     def status_of(self, aid: str) -> dict | None:
         return self.statuses().get(aid)
+
+
+    def watch(self, robot: str, seconds: float) -> Proc:
+        """Log the robot's state stream from the station (see agents.py watch)."""
+        op = self.m["operators"][0]
+        argv = [*agent_command("watch"), "--id", op, "--zenoh-config", str(self.config(op)),
+                "--namespace", self.m["namespace"], "--robot", robot, "--seconds", str(seconds)]
+        return self.net.start(self.m["router"]["host"], f"watch-{robot}-{len(self.net.procs)}", argv)
+
+
+def watched(proc: Proc) -> list[dict]:
+    """The JSON lines a watch process printed."""
+    out = []
+    for line in proc.output().splitlines():
+        if line.startswith("{"):
+            try:
+                out.append(json.loads(line))
+            except ValueError:
+                pass
+    return out
+
+
+def is_moving(sample: dict) -> bool:
+    return abs(sample["angular"]) > 0.1 or abs(sample["linear"]) > 0.05
+
+
+def applied(status: dict | None) -> int:
+    """Commands a robot applied, from its status (the rover keeps them under counters)."""
+    if not status:
+        return 0
+    return int(status.get("counters", {}).get("applied", status.get("applied", 0)))
 
 
 def parse_cli_statuses(text: str) -> dict[str, dict]:

@@ -4,18 +4,29 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from deployment import agent_command
+import pytest
+
+from deployment import agent_command, zenohd_path
+
+# Both routers of docs/deploy.md: the embedded one always, zenohd where it is installed.
+ROUTERS = [
+    "embedded",
+    pytest.param("zenohd", marks=pytest.mark.skipif(zenohd_path() is None, reason=(
+        "zenohd is not installed (deploy/ci/install-multihost.sh builds it); the embedded router is tested"))),
+]
 
 
 def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_kind: str = "embedded",
                    namespace: str = "sleevelink") -> dict:
-    """router + station (operator, zenoh-cli) + interpreter + one host per robot."""
+    """router + station (operator, zenoh-cli) + interpreter + one host per rover.
+
+    The rovers are the real robot agents; the interpreter holds a turn-on-the-spot
+    drive for all of them (tests/multihost/agents.py driver)."""
     hosts = {"router": "10.77.0.1", "station": "10.77.0.2", "interp": "10.77.0.3"}
     hosts.update({f"h-{r}": f"10.77.0.{10 + i}" for i, r in enumerate(robots)})
     agents = [{"service": "interpreter", "id": "interp-1", "host": "interp",
                "command": agent_command("driver"), "args": ["--robots", ",".join(robots)]}]
-    agents += [{"service": "robot", "id": r, "host": f"h-{r}", "command": agent_command("robot"), "args": []}
-               for r in robots]
+    agents += [{"service": "robot", "id": r, "host": f"h-{r}", "args": ["rover"]} for r in robots]
     m = {"namespace": namespace, "hosts": hosts, "router": {"host": "router", "kind": router_kind},
          "operators": ["station"], "agents": agents}
     if tls:

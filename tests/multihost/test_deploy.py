@@ -6,30 +6,31 @@ import json
 
 import pytest
 
-from deployment import Deployment, sleevelink, wait_for
-from scenarios import fleet_manifest
+from deployment import Deployment, applied, sleevelink, wait_for
+from scenarios import ROUTERS, fleet_manifest
 
 pytestmark = pytest.mark.multihost
 ROBOTS = ["rover-1", "rover-2"]
 
 
-def test_agents_on_separate_hosts_drive_and_answer_status_via_zenoh_cli(net, tmp_path):
-    d = Deployment(net, fleet_manifest(tmp_path, ROBOTS), tmp_path)
+@pytest.mark.parametrize("router_kind", ROUTERS)
+def test_agents_on_separate_hosts_drive_and_answer_status_via_zenoh_cli(net, tmp_path, router_kind):
+    d = Deployment(net, fleet_manifest(tmp_path, ROBOTS, router_kind=router_kind), tmp_path)
     d.start_all()
-    want = {"router", "interp-1", *ROBOTS}
+    want = {*d.router_ids(), "interp-1", *ROBOTS}
     st = wait_for("every agent's status via zenoh-cli", lambda: (s := d.statuses()) and want <= set(s) and s, 30)
     # each agent reports its own host (its namespace's hostname), so they really are apart
     assert st["rover-1"]["host"] == "h-rover-1" and st["interp-1"]["host"] == "interp"
-    assert st["router"]["kind"] == "router" and st["router"]["host"] == "router"
-    # commands cross two links (interp -> router -> robot host) and move both robots
-    moved = wait_for("both robots driving", lambda: all(
-        (s := d.status_of(r)) and s["moving"] and s["distance"] > 0.05 for r in ROBOTS), 15)
-    assert moved
+    if router_kind == "embedded":
+        assert st["router"]["kind"] == "router" and st["router"]["host"] == "router"
+    # commands cross two links (interp -> router -> robot host) and turn both rovers
+    wait_for("both rovers driven", lambda: all(applied(d.status_of(r)) > 20 for r in ROBOTS), 20)
     st = d.statuses()
     for r in ROBOTS:
-        lat = st[r]["latency_ms"]
-        assert lat["n"] > 10 and 0 < lat["p50"] < 50, lat
-        assert st[r]["stale"] == 0 and st[r]["out_of_order"] == 0
+        lat = st[r]["latency"]
+        assert lat["n"] > 20 and 0 < lat["p50_ms"] < 50, lat
+        assert st[r]["counters"]["stale"] == 0 and st[r]["counters"]["out_of_order"] == 0, st[r]["counters"]
+        assert abs(st[r]["vj"][1]) > 0.5, st[r]["vj"]
 
 
 def test_sleevelink_status_from_the_station_lists_the_same_agents(net, tmp_path):

@@ -7,16 +7,10 @@ import time
 
 import pytest
 
-from deployment import Deployment, make_certs, agent_command, wait_for, zenohd_path
-from scenarios import fleet_manifest
+from deployment import Deployment, agent_command, applied, make_certs, wait_for
+from scenarios import ROUTERS, fleet_manifest
 
 pytestmark = pytest.mark.multihost
-
-ROUTERS = [
-    "embedded",
-    pytest.param("zenohd", marks=pytest.mark.skipif(zenohd_path() is None, reason=(
-        "zenohd is not installed (deploy/ci/install-multihost.sh builds it); the embedded router is tested"))),
-]
 
 
 def inject(d: Deployment, host: str, identity: str, config, *flags: str):
@@ -35,15 +29,15 @@ def test_only_the_interpreter_may_command_a_robot(net, tmp_path, router_kind):
     assert r.returncode == 0, r.stderr
     time.sleep(0.5)
     st = d.status_of("rover-1")
-    assert st["applied"] == 0 and st["distance"] == 0.0 and not st["moving"], st
+    assert st["counters"]["received"] == 0 and st["vj"] == [0.0, 0.0], st
     assert st["messages_in"].get("sleevelink/robot/rover-1/cmd", 0) == 0, st["messages_in"]
     # the interpreter's identity may, over the same router
     d.start("interp-1")
-    wait_for("rover-1 driven by interp-1", lambda: (s := d.status_of("rover-1")) and s["applied"] > 10, 20)
+    wait_for("rover-1 driven by interp-1", lambda: applied(d.status_of("rover-1")) > 10, 20)
     # the station may engage the e-stop, which latches the robot
     r = inject(d, "station", "station", d.config("station"), "--estop", "--count", "3")
     assert r.returncode == 0, r.stderr
-    wait_for("rover-1 e-stopped", lambda: (s := d.status_of("rover-1")) and s["estop"] and not s["moving"], 10)
+    wait_for("rover-1 e-stopped", lambda: (s := d.status_of("rover-1")) and s["estop"] and s["vj"] == [0.0, 0.0], 10)
 
 
 @pytest.mark.parametrize("router_kind", ROUTERS)
@@ -77,5 +71,5 @@ def test_a_client_without_a_valid_certificate_cannot_join(net, tmp_path, router_
     r = inject(d, "interp", "interp-1", rogue, "--robot", "rover-1", "--count", "5")
     assert r.returncode != 0, r.stdout + r.stderr
     st = d.status_of("rover-1")
-    assert st["applied"] == 0 and st["distance"] == 0.0, st
-    assert set(d.statuses()) == {"router", "rover-1"}
+    assert st["counters"]["received"] == 0, st["counters"]
+    assert set(d.statuses()) == {*d.router_ids(), "rover-1"}

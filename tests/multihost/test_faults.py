@@ -1,0 +1,95 @@
+"""Faults across hosts: a dead interpreter, a pulled cable, a router restart."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from deployment import Deployment, applied, is_moving, wait_for, watched
+from scenarios import ROUTERS, fleet_manifest
+
+pytestmark = pytest.mark.multihost
+DEADMAN_MS = 300  # the rover's default (shared interface)
+TICK_MS = 1000 / 240  # its control step
+
+
+def first_stop_after(samples: list[dict], t_ns: int) -> float | None:
+    """ms from t_ns until the robot reported itself still, or None."""
+    for s in samples:
+        if s["recv_ns"] > t_ns and not is_moving(s):
+            return (s["recv_ns"] - t_ns) / 1e6
+    return None
+
+
+def moving_after(samples: list[dict], t_ns: int) -> bool:
+    return any(s["recv_ns"] > t_ns and is_moving(s) for s in samples)
+
+
+def started_rover(net, tmp_path, robots=("rover-1",), router_kind="embedded") -> Deployment:
+    d = Deployment(net, fleet_manifest(tmp_path, list(robots), router_kind=router_kind), tmp_path)
+    d.start_all()
+    for r in robots:
+        wait_for(f"{r} driven", lambda r=r: applied(d.status_of(r)) > 20, 30)
+    return d
+
+
+def test_killed_interpreter_rover_stops_within_deadman_and_obeys_a_new_one(net, tmp_path, figures):
+    d = started_rover(net, tmp_path)
+    w = d.watch("rover-1", seconds=9)
+    wait_for("the watch sees the rover turning", lambda: any(is_moving(s) for s in watched(w)), 5)
+    t_kill = time.time_ns()
+    d.procs["interp-1"].kill9()
+    time.sleep(1.5)
+    t_restart = time.time_ns()
+    d.start("interp-1")
+    wait_for("the rover turning again", lambda: moving_after(watched(w), t_restart), 15)
+    stop_ms = first_stop_after(watched(w), t_kill)
+    assert stop_ms is not None
+    # the last command left at most one drive period (25 ms) before the kill
+    assert stop_ms <= DEADMAN_MS + 4 * TICK_MS + 50, stop_ms
+    assert not moving_after([s for s in watched(w) if s["recv_ns"] < t_restart], t_kill + int(stop_ms * 1e6))
+    figures["interpreter_kill_stop_ms"] = round(stop_ms, 1)
+
+
+@pytest.mark.parametrize("router_kind", ROUTERS)
+def test_pulled_cable_stops_the_rover_and_it_rejoins_when_plugged_back(net, tmp_path, router_kind, figures):
+    d = started_rover(net, tmp_path, router_kind=router_kind)
+    pid = d.procs["rover-1"].pid
+    w = d.watch("rover-1", seconds=1.0)
+    wait_for("a state sample", lambda: watched(w), 5)
+    d.net.link_down("h-rover-1")
+    t_down = time.time_ns()
+    # the rover's own deadman stops it: read its state on its own host... via status once back
+    time.sleep(4.0)  # longer than the 3 s lease: the router forgets the rover
+    st = d.statuses()
+    assert "rover-1" not in st and "interp-1" in st, sorted(st)
+    d.net.link_up("h-rover-1")
+    t_up = time.time_ns()
+    back = wait_for("rover-1 back in status", lambda: d.status_of("rover-1"), 20)
+    rejoin_s = (time.time_ns() - t_up) / 1e9
+    assert back["pid"] == pid, "the rover was not restarted"
+    assert back["counters"]["deadman_trips"] >= 1, back["counters"]
+    before = applied(back)
+    wait_for("rover-1 obeying again", lambda: applied(d.status_of("rover-1")) > before + 20, 10)
+    figures[f"cable_rejoin_s[{router_kind}]"] = round(rejoin_s, 2)
+    assert t_down < t_up
+
+
+@pytest.mark.parametrize("router_kind", ROUTERS)
+def test_router_restart_agents_reconnect_without_restarting(net, tmp_path, router_kind, figures):
+    d = started_rover(net, tmp_path, robots=("rover-1", "rover-2"), router_kind=router_kind)
+    pids = {a: d.procs[a].pid for a in ("interp-1", "rover-1", "rover-2")}
+    d.procs["router"].kill9()
+    time.sleep(1.0)
+    t_restart = time.time_ns()
+    d.start_router()
+    want = {"interp-1", "rover-1", "rover-2"}
+    st = wait_for("every agent back", lambda: (s := d.statuses()) and want <= set(s) and s, 30)
+    reconnect_s = (time.time_ns() - t_restart) / 1e9
+    assert {a: st[a]["pid"] for a in want} == pids
+    for r in ("rover-1", "rover-2"):
+        before = applied(d.status_of(r))
+        wait_for(f"{r} obeying again", lambda r=r, b=before: applied(d.status_of(r)) > b + 20, 10)
+    assert all(d.procs[a].alive() for a in want)
+    figures[f"router_reconnect_s[{router_kind}]"] = round(reconnect_s, 2)
