@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from protocol.messages import Estop
 
-from rover_helpers import body_speed, hold_vj, rover, send, wheel_speed
+from tests.robot_agents.rover_helpers import body_speed, hold_vj, rover, send, wheel_speed
 
 MS = 1_000_000
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from rover_helpers import clearance, contacts, hold_vj, rover, send
+from tests.robot_agents.rover_helpers import clearance, contacts, hold_vj, rover, send
 
 # The interpreter's shipped VJ forward range (eq. 1 v_min .. v_max) is 0.1 .. 1.0 m/s.
 SPEEDS = (0.1, 0.4, 0.7, 1.0)
