@@ -259,7 +259,7 @@ def _robot(rid: str, n: Node) -> RobotConfig:
         shoulder=_vec(n, "shoulder", d.shoulder, 3),
         yaw_offset_deg=_num(n, "yaw_offset_deg", d.yaw_offset_deg, -180.0, 180.0),
         ground_z=_num(n, "ground_z", d.ground_z, -1e3, 1e3),
-        max_range_m=_num(n, "max_range_m", d.max_range_m, 0.01, 1e4),
+        max_range_m=_num(n, "max_range_m", d.max_range_m, 0.01, 1000.0),  # PG goals are within +-1000 m
         gamma_deg=_num(n, "gamma_deg", d.gamma_deg, 0.0, 180.0),
         mimic=_mimic(n.opt("mimic")), line=n.line,
     )
@@ -326,7 +326,8 @@ def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
         if kind != "rover":
             raise n.child("type").error(f"VJ drives a rover; robot {robot.id} is a {kind}")
         command = n.req("command").string(VJ_COMMANDS)
-        speed = n.req("speed").vec(2, 0.0, 10.0)
+        # RobotCommand bounds: linear within 5 m/s, angular within 10 rad/s
+        speed = n.req("speed").vec(2, 0.0, 5.0 if command in ("forward", "backward") else 10.0)
         if speed[0] > speed[1]:
             raise n.child("speed").error("expected [v_min, v_max] with v_min <= v_max")
         return Rule(gesture, ctype, command, above, below, speed=speed, line=n.line)
