@@ -130,8 +130,10 @@ def _split(v: str | None) -> list[str]:
 
 
 def _one_line(e: BaseException) -> str:
+    """The first line of a Zenoh error, without the Rust source location it carries."""
     text = str(e).strip().splitlines()
-    return text[0] if text else type(e).__name__
+    line = text[0] if text else type(e).__name__
+    return re.sub(r"\s+at /\S+\.rs:\d+\.?$", "", line)
 
 
 def add_zenoh_args(p) -> None:

@@ -1,0 +1,96 @@
+"""Shared fixtures: free loopback ports and agent processes that are always cleaned up."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SLEEVELINK = [sys.executable, "-m", "protocol.cli"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def endpoint(port: int) -> str:
+    return f"tcp/127.0.0.1:{port}"
+
+
+class Procs:
+    """Start processes in their own process group; kill every group at teardown."""
+
+    def __init__(self) -> None:
+        self.procs: list[subprocess.Popen] = []
+
+    def start(self, argv: list[str], **kw) -> subprocess.Popen:
+        kw.setdefault("stdout", subprocess.PIPE)
+        kw.setdefault("stderr", subprocess.STDOUT)
+        kw.setdefault("text", True)
+        env = {**os.environ, "PYTHONUNBUFFERED": "1", **kw.pop("env", {})}
+        p = subprocess.Popen(argv, cwd=ROOT, start_new_session=True, env=env, **kw)
+        self.procs.append(p)
+        return p
+
+    def sleevelink(self, *args: str, **kw) -> subprocess.Popen:
+        return self.start([*SLEEVELINK, *args], **kw)
+
+    def cleanup(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + 3
+        for p in self.procs:
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
+@pytest.fixture
+def procs():
+    ps = Procs()
+    yield ps
+    ps.cleanup()
+
+
+def wait_for(pred, timeout: float = 10.0, interval: float = 0.1, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    last = None
+    while time.monotonic() < deadline:
+        last = pred()
+        if last:
+            return last
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
+
+
+def open_client(port: int, timeout: float = 15.0):
+    """A Zenoh client session to a local agent, retried while the agent starts up."""
+    from protocol.session import SessionError, ZenohSettings
+
+    settings = ZenohSettings(mode="client", connect=[endpoint(port)])
+
+    def attempt():
+        try:
+            return settings.open()
+        except SessionError:
+            return None
+
+    return wait_for(attempt, timeout=timeout, interval=0.2, what=f"zenoh on port {port}")
