@@ -13,10 +13,11 @@ from typing import Generator
 
 import numpy as np
 
-from .arm_sim import DT, IK_PERIOD_STEPS, ArmSim
+from .arm_sim import DT, IK_PERIOD_STEPS, ArmSim, down_orientation
 
 Motion = Generator[None, None, object]
 EE_TOL = 0.004  # m: a Cartesian move is done within this of its target
+ORIENT_TOL = 0.03  # rad: and the gripper within this of its commanded orientation
 SETTLED_SPEED = 0.05  # rad/s: and with every joint slower than this
 
 
@@ -47,7 +48,7 @@ def move_ee(sim: ArmSim, target, yaw: float, speed: float = 0.3, timeout_s: floa
         if k % IK_PERIOD_STEPS == 0 or k + 1 == n_line:
             sim.set_goal(sim.ik(start + frac * (target - start), yaw))
         yield
-        if frac >= 1.0 and _settled(sim, target):
+        if frac >= 1.0 and _settled(sim, target, yaw):
             return
     err = np.linalg.norm(sim.ee_pose()[0] - target)
     raise ProcedureFailed(f"could not reach {np.round(target, 3).tolist()} (still {err * 100:.1f} cm away)")
@@ -68,6 +69,8 @@ def gripper(sim: ArmSim, closure: float, seconds: float = 0.6) -> Motion:
     yield from wait(seconds)
 
 
-def _settled(sim: ArmSim, target: np.ndarray) -> bool:
-    return (np.linalg.norm(sim.ee_pose()[0] - target) < EE_TOL
+def _settled(sim: ArmSim, target: np.ndarray, yaw: float) -> bool:
+    pos, orn = sim.ee_pose()
+    turn = 2 * math.acos(min(1.0, abs(float(np.dot(orn, down_orientation(yaw))))))
+    return (np.linalg.norm(pos - target) < EE_TOL and turn < ORIENT_TOL
             and np.abs(sim.joint_speeds()).max() < SETTLED_SPEED)

@@ -9,7 +9,7 @@ from protocol.messages import Estop
 from robot_agents.arm import ArmCore
 from robot_agents.world import WORLDS_DIR, WorldError
 
-from arm_helpers import T0, named, run_until, send
+from tests.robot_agents.arm_helpers import T0, named, run_until, send
 
 IDS = ("block", "can", "cube")
 
@@ -138,3 +138,59 @@ def test_bad_world_file_names_file_and_field(tmp_path):
     bad.write_text((WORLDS_DIR / "table.yaml").read_text().replace("max: [0.85, 0.5, 0.7]", "max: [0.1, 0.5, 0.7]"))
     with pytest.raises(WorldError, match=r"w.yaml: workspace: min .* must be below max"):
         ArmCore("bad", str(bad))
+
+
+def test_grasp_b_turns_the_wrist_a_quarter_turn():
+    arm = ArmCore("arm-b")
+    arm.now_ns = T0
+    send(arm, "SP", "grasp_b")
+    events = run_until(arm, ("procedure_done", "procedure_failed"), 5)
+    assert named(events, "procedure_done") and arm.grasp_type == "grasp_b"
+    yaw = arm.state().pose[5]
+    assert abs(abs(yaw) - np.pi / 2) < 0.05
+    arm.close()
+
+
+def test_a_pick_that_cannot_lift_is_retried_once_then_fails_with_a_reason():
+    arm = scanned_arm()
+    body = arm.sim.objects["cube"]
+    arm.world.world.p.changeDynamics(body, -1, mass=50.0)  # far beyond what the fingers can hold
+    send(arm, "PG", "pick", object_id="cube")
+    events = run_until(arm, ("procedure_done", "procedure_failed"), 40)
+    tries = named(events, "grasp_result")
+    assert [e.data["success"] for e in tries] == [False, False]
+    failed = named(events, "procedure_failed")
+    assert failed and "after 2 tries" in failed[0].detail and failed[0].data["reason"]
+    assert arm.sim.object_position("cube")[2] < 0.03  # still on the table
+    assert arm.held is None
+    arm.close()
+
+
+def test_unexpected_contact_halts_the_arm():
+    arm = ArmCore("arm-c")
+    arm.now_ns = T0
+    send(arm, "MM", "ee", position=[0.45, 0.0, 0.2])
+    arm.run(0.1)
+    p, client = arm.world.world.p, arm.sim.client
+    elbow = p.getLinkState(arm.sim.robot, 3)[4]
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.06, 0.06, 0.06])
+    p.createMultiBody(0, col, -1, elbow)  # something where the elbow is
+    events = arm.run(2 * arm.dt)
+    tripped = named(events, "guard_tripped")
+    assert tripped and tripped[0].data["guard"] == "contact" and arm.guard.startswith("contact")
+    assert np.array_equal(arm.sim.q_goal, arm.sim.q_cmd)
+    assert client == arm.world.world.p._client
+    arm.close()
+
+
+def test_fsm_delta_moves_the_grasp_point_in_the_base_frame():
+    arm = ArmCore("arm-f")
+    arm.now_ns = T0
+    start = arm.sim.ee_pose()[0]
+    for _ in range(20):  # 20 small steps forward, one every 50 ms
+        send(arm, "FSM", "delta", dp=[0.005, 0.0, 0.0], drot=[0.0, 0.0, 0.0])
+        arm.run(0.05)
+    arm.run(0.25)
+    moved = arm.sim.ee_pose()[0] - start
+    assert moved[0] == pytest.approx(0.1, abs=0.01) and abs(moved[1]) < 0.01 and abs(moved[2]) < 0.01
+    arm.close()

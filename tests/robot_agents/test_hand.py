@@ -8,7 +8,7 @@ import pytest
 from protocol.messages import Estop
 from robot_agents.hand import HandCore
 
-from arm_helpers import T0, named, send
+from tests.robot_agents.arm_helpers import T0, named, send
 
 
 def hand(world: str = "hand.yaml") -> HandCore:
