@@ -8,7 +8,7 @@ import pytest
 from protocol.messages import GestureDecision, ImuSample, Perception, RobotEvent, RobotState, encode
 from interpreter.config import load_config
 from interpreter.core import Interpreter
-from interp_stream import T0, commands, feedback, run, seg, stream
+from tests.interpreter.interp_stream import T0, commands, feedback, run, seg, stream
 
 UP = (0.0, 80.0, 0.0)  # forearm vertical: the CS pose
 OBJECTS = ({"id": "obj1", "cls": "box", "position": (0.5, -0.15, 0.05), "size": (0.05, 0.05, 0.05)},

@@ -7,7 +7,7 @@ from scipy.spatial.transform import Rotation
 from interpreter.config import FsmConfig, load_config
 from interpreter.core import Interpreter
 from interpreter.fsm import FsmTeleop, Mode, transition
-from interp_stream import commands, feedback, run, seg, stream
+from tests.interpreter.interp_stream import commands, feedback, run, seg, stream
 
 ROLES = [f"G{i}" for i in range(1, 13)]
 T, R, C, F = "translation", "rotation", "coarse", "fine"

@@ -8,7 +8,7 @@ from interpreter.config import Channel, GraspConfig, load_config
 from interpreter.core import Interpreter
 from interpreter.grasp import RULES, GraspController, fuzzy_position, mav2, normalise, rms
 from interpreter.stabilise import Stabiliser
-from interp_stream import T0, commands
+from tests.interpreter.interp_stream import T0, commands
 
 
 def test_mav2_rms_and_normalisation_by_hand():
