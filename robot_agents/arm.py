@@ -30,7 +30,7 @@ from protocol.schema import ProtocolError, Vec
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
-from .arm_pick import Grasp, choose_yaw, pick, put_down
+from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
 from .arm_sim import FINGER_JOINTS, ArmSim
 from .arm_world import ArmWorld, arm_world
 from .base import Rejected, RobotCore
@@ -153,7 +153,7 @@ class ArmCore(RobotCore):
             yield from move_joints(self.sim, self.world.home)
         objects = self.camera.scan(self.sim.objects, self.classes)
         self.perceived = {o["id"]: o for o in objects}
-        self._perception = Perception(t_ns=self.now_ns, frame="arm_world", objects=tuple(objects))
+        self._perception = Perception(t_ns=self.now_ns, frame="world", objects=tuple(objects))
         self._emit("mode", f"scan found {len(objects)} objects", scan=tuple(o["id"] for o in objects))
 
     def _pick(self, oid: str) -> list[RobotEvent]:
@@ -284,11 +284,22 @@ class ArmCore(RobotCore):
             self.guard = "ok"
             self._emit("guard_cleared", "no unexpected contact", guard="contact")
         if self.sim.steps % 8 == 0:
+            self._check_held()
             fastest = float(np.abs(self.sim.joint_speeds()).max())
             if fastest > OVERSPEED * self.sim.max_joint_speed:
                 self.halt("overspeed")
                 self.guard = "overspeed"
                 self._emit("guard_tripped", f"a joint moved at {fastest:.2f} rad/s", guard="overspeed")
+
+    def _check_held(self) -> None:
+        """An object let go outside put_down (the operator opened the gripper) is no longer held."""
+        if self.held is None or self.procedure is not None:
+            return
+        oid = self.held.object_id
+        if max(self.sim.finger_contacts(oid)) < TOUCH_N:
+            self.held = None
+            self._emit("grasp_result", f"{oid} left the fingers", object_id=oid, success=False,
+                       reason="released")
 
     def _may_touch(self) -> set[str] | dict:
         """What the fingers may touch: the object being picked or held, else any object

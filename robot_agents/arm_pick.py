@@ -34,7 +34,6 @@ PLACE_CLEARANCE = 0.004  # m the object's bottom stops above the table before re
 class Grasp:
     object_id: str
     yaw: float
-    offset: np.ndarray  # object centre minus grasp point, at the grasp
     pick_spot: np.ndarray  # where the object stood (centre)
     release_closure: float  # the gripper opens only this far to let go: the neighbours stay clear
     lift_m: float = 0.0
@@ -125,7 +124,6 @@ def _try_pick(sim: ArmSim, oid: str, estimate: dict, yaw: float) -> Motion:
     if min(sim.finger_contacts(oid)) < TOUCH_N:
         raise ProcedureFailed("the object is not between both fingers after closing")
     grasp_point = sim.ee_pose()[0]
-    offset = sim.object_position(oid) - grasp_point
     yield from move_ee(sim, grasp_point + (0, 0, LIFT_DZ), yaw, speed=0.15)
     force = 0.0
     lift = 0.0
@@ -138,7 +136,7 @@ def _try_pick(sim: ArmSim, oid: str, estimate: dict, yaw: float) -> Motion:
         if min(forces) < TOUCH_N:
             raise ProcedureFailed("the object slipped out from between the fingers")
         force = sum(forces)
-    return Grasp(oid, yaw, offset, rest, open_closure, lift_m=float(lift), force_n=float(force))
+    return Grasp(oid, yaw, rest, open_closure, lift_m=float(lift), force_n=float(force))
 
 
 def put_down(sim: ArmSim, grasp: Grasp, spot, size) -> Motion:

@@ -19,7 +19,6 @@ from .arm_world import ArmWorld
 DT = 1.0 / 240.0
 ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
-HAND_LINKS = frozenset((8, 9, 10, 11))
 EE_LINK = 11  # panda_grasptarget: between the finger pads
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)

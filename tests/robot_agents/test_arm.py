@@ -194,3 +194,17 @@ def test_fsm_delta_moves_the_grasp_point_in_the_base_frame():
     moved = arm.sim.ee_pose()[0] - start
     assert moved[0] == pytest.approx(0.1, abs=0.01) and abs(moved[1]) < 0.01 and abs(moved[2]) < 0.01
     arm.close()
+
+
+def test_opening_the_gripper_on_a_held_object_lets_it_go():
+    arm = scanned_arm()
+    send(arm, "PG", "pick", object_id="can")
+    run_until(arm, ("procedure_done", "procedure_failed"), 20)
+    assert arm.held is not None
+    send(arm, "MM", "gripper", closure=0.0)
+    events = arm.run(1.0)
+    let_go = named(events, "grasp_result")
+    assert let_go and let_go[0].data["reason"] == "released" and arm.held is None
+    assert arm.state().extra["grasp_force_n"] == 0.0
+    assert named(send(arm, "SP", "put_down"), "cmd_rejected")
+    arm.close()
