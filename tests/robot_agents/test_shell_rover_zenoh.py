@@ -1,0 +1,210 @@
+"""A rover agent as its own process over real Zenoh on loopback: VJ moves it, the
+deadman stops it, e-stop latches, bad payloads are counted, peers are mirrored,
+and its status JSON is readable with zenoh-cli."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from protocol.keys import Keys
+from protocol.messages import Estop, RobotCommand, decode, encode
+
+KEYS = Keys()
+ROOT = Path(__file__).resolve().parents[2]
+ZENOH_CLI = Path(sys.executable).with_name("zenoh")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_rover(rid: str, port: int, *extra: str) -> subprocess.Popen:
+    argv = [sys.executable, "-m", "protocol.cli", "robot", "rover", "--id", rid,
+            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
+    return subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(5)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(5)
+
+
+def open_session(*ports: int) -> zenoh.Session:
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{p}" for p in ports]))
+    conf.insert_json5("listen/endpoints", '["tcp/127.0.0.1:0"]')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    return zenoh.open(conf)
+
+
+def status(s: zenoh.Session, rid: str, timeout: float = 15.0) -> dict:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for r in s.get(KEYS.status("robot", rid), timeout=1.0):
+            if r.ok is not None:
+                return json.loads(r.ok.payload.to_bytes())
+        time.sleep(0.2)
+    raise AssertionError(f"no status from {rid}")
+
+
+class Listener:
+    """Latest states and all events of one robot."""
+
+    def __init__(self, s: zenoh.Session, rid: str):
+        self.lock = threading.Lock()
+        self.states, self.events = [], []
+        self._subs = [s.declare_subscriber(KEYS.robot_state(rid), self._on(self.states)),
+                      s.declare_subscriber(KEYS.robot_event(rid), self._on(self.events))]
+
+    def _on(self, into):
+        def cb(sample):
+            msg = decode(sample.payload.to_bytes())
+            with self.lock:
+                into.append((time.monotonic(), msg))
+        return cb
+
+    def state(self):
+        with self.lock:
+            return self.states[-1][1] if self.states else None
+
+    def event_names(self):
+        with self.lock:
+            return [m.event for _, m in self.events]
+
+    def event_time(self, name):
+        with self.lock:
+            return next((t for t, m in self.events if m.event == name), None)
+
+
+def wait_for(pred, timeout=5.0, what="condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = pred()
+        if v:
+            return v
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture
+def rover1():
+    port = free_port()
+    proc = start_rover("rover1", port)
+    s = open_session(port)
+    try:
+        status(s, "rover1")
+        yield s, port, proc
+    finally:
+        s.close()
+        stop(proc)
+
+
+class Driver:
+    def __init__(self, s: zenoh.Session, rid: str):
+        self.pub = s.declare_publisher(KEYS.robot_cmd(rid), express=True)
+        self.seq = 0
+
+    def send(self, ctype="VJ", name="drive", **args):
+        self.seq += 1
+        t = time.time_ns()
+        self.pub.put(encode(RobotCommand(seq=self.seq, t_ns=t, ctype=ctype, name=name, args=args,
+                                         source="test", ttl_ms=500, decision_t_ns=t)))
+
+    def hold(self, seconds: float, linear: float):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.send(linear=linear, angular=0.0)
+            time.sleep(0.04)
+
+
+def test_vj_moves_the_rover_then_the_deadman_stops_it(rover1):
+    s, _, _ = rover1
+    lis = Listener(s, "rover1")
+    wait_for(lis.state, what="a state")
+    x0 = lis.state().pose[0]
+    drv = Driver(s, "rover1")
+    drv.hold(1.0, 0.4)
+    t_last = time.monotonic()
+    assert lis.state().pose[0] > x0 + 0.2 and lis.state().mode == "vj"
+    t_dead = wait_for(lambda: lis.event_time("deadman"), 2.0, "the deadman event")
+    # 300 ms after the last command, plus a step, plus delivery on a shared machine
+    assert 0.25 <= t_dead - t_last <= 0.45
+    time.sleep(0.3)
+    st = lis.state()
+    assert st.mode == "stopped" and abs(st.velocity[0]) < 0.02
+    info = status(s, "rover1")
+    assert info["counters"]["deadman_trips"] == 1 and info["counters"]["applied"] >= 20
+    assert info["latency"]["n"] >= 20 and info["latency"]["p99_ms"] < 50
+    assert info["robot_kind"] == "rover" and info["deadman"]["deadman_ms"] == 300
+    assert 20 <= len(lis.states) / (time.monotonic() - lis.states[0][0]) <= 60   # state >= 20 Hz
+
+
+def test_estop_latches_over_zenoh_and_bad_payloads_are_counted(rover1):
+    s, _, _ = rover1
+    lis = Listener(s, "rover1")
+    drv = Driver(s, "rover1")
+    drv.hold(0.5, 0.4)
+    estop = s.declare_publisher(KEYS.estop())
+    estop.put(encode(Estop(t_ns=time.time_ns(), engaged=True, source="test", reason="drill")))
+    wait_for(lambda: "estop" in lis.event_names(), 2.0, "the estop event")
+    drv.hold(0.5, 0.4)                                  # ignored while latched
+    st = wait_for(lambda: lis.state() if lis.state().estop else None, 2.0, "estop in state")
+    assert abs(st.velocity[0]) < 0.05 and st.mode == "estop"
+    s.put(KEYS.robot_cmd("rover1"), b"\x93not a command")
+    info = status(s, "rover1")
+    assert info["estop"] is True and info["counters"]["estop_blocked"] > 5
+    assert info["decode_errors"] == 1 and info["handler_errors"] == 0
+    estop.put(encode(Estop(t_ns=time.time_ns(), engaged=False, source="test")))
+    wait_for(lambda: "estop_cleared" in lis.event_names(), 2.0, "estop_cleared")
+    x = lis.state().pose[0]
+    drv.hold(0.6, 0.4)
+    assert lis.state().pose[0] > x + 0.1
+
+
+def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
+    s, port1, _ = rover1
+    port2 = free_port()
+    proc2 = start_rover("rover2", port2, "--connect", f"tcp/127.0.0.1:{port1}")
+    try:
+        wait_for(lambda: "rover2" in status(s, "rover1")["peers"], 15.0, "rover1 mirroring rover2")
+        if not ZENOH_CLI.exists():
+            pytest.skip("zenoh-cli is not installed")
+        out = subprocess.run([str(ZENOH_CLI), "--mode", "peer", "--connect", f"tcp/127.0.0.1:{port1}",
+                              "--cfg", "scouting/multicast/enabled:false",
+                              "get", "-s", KEYS.status("robot", "rover1"), "--decoder", "text"],
+                             capture_output=True, text=True, timeout=20)
+        line = next(ln for ln in out.stdout.splitlines() if "robot_kind" in ln)
+        info = json.loads(line[line.index("{"):])
+        assert info["robot_kind"] == "rover" and "latency" in info and "rover2" in info["peers"]
+    finally:
+        stop(proc2)
+
+
+def test_a_bad_world_file_is_a_clear_error(tmp_path):
+    bad = tmp_path / "w.yaml"
+    bad.write_text("boxes:\n  - {id: a, center: [1, 2], size: [1, 1, 1]}\n")
+    out = subprocess.run([sys.executable, "-m", "protocol.cli", "robot", "rover", "--id", "r",
+                          "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    assert out.returncode == 2
+    assert "w.yaml: boxes[0].center" in out.stderr and "Traceback" not in out.stderr
