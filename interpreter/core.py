@@ -31,7 +31,8 @@ Output = list[tuple[Target, Message]]
 VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
             "left": ("angular", 1.0), "right": ("angular", -1.0)}
 FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
-FORCE_EVENTS = ("grasp_result", "contact")
+FORCE_CUE_S = 0.5                     # each force cue lasts this long ...
+FORCE_RENEW_NS = 400_000_000          # ... and is renewed this often while the grip holds
 
 
 class Interpreter:
@@ -53,6 +54,7 @@ class Interpreter:
         self.last_command: dict[str, Any] = {}
         self.last_error = ""
         self.mm_ref: tuple | None = None         # (hand position, end-effector position) at MM entry
+        self.force_cue: tuple = (0.0, 0)         # (intensity, t_ns) of the last grasp-force cue
         self._emitted_state: tuple | None = None
         self._enter_set()
 
@@ -82,6 +84,7 @@ class Interpreter:
                 self.objects[origin] = msg.objects
             elif isinstance(msg, RobotState):
                 self.poses[origin] = msg.pose
+                self._on_force(_state_force(msg), origin, msg.t_ns, out)
             elif isinstance(msg, RobotEvent):
                 self._on_event(msg, origin, out)
             else:
@@ -332,12 +335,27 @@ class Interpreter:
 
     # -- robot events -------------------------------------------------------
     def _on_event(self, e: RobotEvent, origin: str, out: Output) -> None:
-        if e.event in FORCE_EVENTS and "force" in e.data:
-            force = float(e.data["force"])
-            intensity = float(np.clip(force / self.cfg.feedback.force_full_scale_n, 0.0, 1.0))
-            out.append(self._feedback(e.t_ns, "vibration", intensity, 0.2, f"{origin}: grasp force {force:.1f} N"))
+        if e.event == "grasp_result" and "grasp_force_n" in e.data:
+            self._on_force(float(e.data["grasp_force_n"]), origin, e.t_ns, out, force_cue=True)
         elif e.event in FAILURE_EVENTS:
             out.append(self._feedback(e.t_ns, "text", 0.0, 0.0, f"{origin}: {e.event} {e.detail}".strip()))
+
+    def _on_force(self, force: float | None, origin: str, t_ns: int, out: Output,
+                  force_cue: bool = False) -> None:
+        """Seed 001's haptic grasp feedback: the selected robot's grip force as vibration intensity.
+
+        Intensity = force / force_full_scale_n in steps of 0.1; a cue goes out when the step
+        changes, and is renewed every FORCE_RENEW_NS while the force lasts.
+        """
+        if force is None or origin != self.active.robot:
+            return
+        level = round(float(np.clip(force / self.cfg.feedback.force_full_scale_n, 0.0, 1.0)), 1)
+        last_level, last_t = self.force_cue
+        renew = level > 0.0 and t_ns - last_t >= FORCE_RENEW_NS
+        if force_cue or level != last_level or renew:
+            self.force_cue = (level, t_ns)
+            out.append(self._feedback(t_ns, "vibration", level, FORCE_CUE_S,
+                                      f"{origin}: grasp force {force:.1f} N"))
 
     # -- outputs ------------------------------------------------------------
     def _cmd(self, robot: str, ctype: str, name: str, args: dict, decision_t_ns: int) -> tuple:
@@ -369,4 +387,13 @@ def _continuous_kind(rule) -> str | None:
         return "VJ"
     if rule.ctype == "MM":
         return "MM ee" if rule.command == "ee" else "MM"
+    return None
+
+
+def _state_force(m: RobotState) -> float | None:
+    """Grip force a robot reports in its state: an arm's grasp_force_n, a hand's finger forces summed."""
+    if "grasp_force_n" in m.extra:
+        return float(m.extra["grasp_force_n"])
+    if "finger_force_n" in m.extra:
+        return float(sum(m.extra["finger_force_n"]))
     return None

@@ -151,11 +151,22 @@ def test_mm_end_effector_follows_the_arm_relative_to_the_entry_pose(cfg):
     assert len(ee) == 8
 
 
-def test_grasp_force_event_becomes_vibration_intensity(cfg):
+def test_grasp_force_becomes_vibration_intensity(cfg):
     core = Interpreter(cfg)
-    outs = core.step(RobotEvent(t_ns=T0, event="grasp_result", data={"force": 5.0}), "hand1")
-    f = feedback(outs)[0]
-    assert (f.cue, f.intensity) == ("vibration", pytest.approx(0.25))  # 5 N of a 20 N full scale
+    hand = lambda t, f: RobotState(t_ns=t, kind="hand", extra={"finger_force_n": f})
+    assert feedback(core.step(hand(T0, [2.0, 2.0, 1.0, 1.0]), "hand1")) == []   # not the selected robot
+    core.set_name = "hand1"
+    core._enter_set()
+    cue = feedback(core.step(hand(T0, [2.0, 2.0, 1.0, 1.0]), "hand1"))[0]
+    assert (cue.cue, cue.intensity, cue.duration_s) == ("vibration", 0.3, 0.5)   # 6 N of a 20 N full scale
+    assert cue.text == "hand1: grasp force 6.0 N"
+    assert feedback(core.step(hand(T0 + 10**8, [2.0, 2.0, 1.0, 1.1]), "hand1")) == []  # same step: quiet
+    assert feedback(core.step(hand(T0 + 4 * 10**8, [2.0, 2.0, 1.0, 1.0]), "hand1"))[0].intensity == 0.3  # renewed
+    assert feedback(core.step(hand(T0 + 5 * 10**8, [0.0] * 4), "hand1"))[0].intensity == 0.0    # released
+    core.set_name = "arm1"
+    core._enter_set()
+    outs = core.step(RobotEvent(t_ns=T0, event="grasp_result", data={"grasp_force_n": 10.0}), "arm1")
+    assert feedback(outs)[0].intensity == 0.5
     outs = core.step(RobotEvent(t_ns=T0, event="goal_failed", detail="ledge ahead"), "rover1")
     assert feedback(outs)[0].text == "rover1: goal_failed ledge ahead"
 
