@@ -3,13 +3,16 @@
 
     python deploy/render.py deploy/hosts/three-hosts.yaml --out build/deploy
 
-The manifest (deploy/hosts/*.yaml) is `sleevelink up`'s agent list with a
-``host`` on every agent, plus the hosts' addresses, where the router runs and,
-optionally, the TLS directory. For each host it writes:
+The manifest (deploy/hosts/*.yaml) is a `sleevelink up` manifest
+(protocol/manifest.py: agents with service, id, args, command) with a ``host``
+on every agent, plus three sections of its own: ``hosts`` (name -> address),
+``router`` (host, kind embedded|zenohd, port) and, optionally, ``tls`` (the
+certificate directory on every host) and ``operators`` (identities of people
+at the station, allowed the e-stop). For each host it writes:
 
     <host>/zenoh/<agent id>.json5   client config: the router's endpoint, TLS identity
     <host>/zenoh/router.json5       on the router's host: listen, TLS, access control
-    <host>/manifest.yaml            the agents of that host, for `sleevelink up`
+    <host>/manifest.yaml            that host's agents, for `sleevelink up` there
     <host>/systemd/*.service        one unit per agent (and the router)
 
 With TLS, each agent's certificate common name is its id, and the router's
@@ -50,14 +53,15 @@ class ManifestError(ValueError):
 
 
 def load_manifest(path: str | Path) -> dict:
+    """The launcher checks the agent list (protocol.manifest); this adds the host sections."""
+    from protocol.manifest import ManifestError as LaunchError, load_manifest as load_launch
+
     path = Path(path)
     try:
-        m = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ManifestError(f"{path}: cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        raise ManifestError(f"{path}: not YAML: {str(e).splitlines()[0]}") from None
-    return check_manifest(m, str(path))
+        launch = load_launch(path)
+    except LaunchError as e:
+        raise ManifestError(str(e)) from None
+    return check_manifest(launch.raw, f"manifest {path}")
 
 
 def check_manifest(m, where: str = "manifest") -> dict:
@@ -85,7 +89,7 @@ def check_manifest(m, where: str = "manifest") -> dict:
         at = f"{where}: agents[{i}]"
         if not isinstance(a, dict):
             raise ManifestError(f"{at}: expected a mapping with service, id, host")
-        if a.get("service") not in SERVICE_KIND:
+        if a.get("service") not in SERVICE_KIND and not a.get("command"):
             raise ManifestError(f"{at}.service: {a.get('service')!r} is not one of {', '.join(SERVICE_KIND)}")
         _name(a.get("id"), f"{at}.id")
         if a["id"] in seen:
@@ -93,6 +97,7 @@ def check_manifest(m, where: str = "manifest") -> dict:
         seen.add(a["id"])
         if a.get("host") not in hosts:
             raise ManifestError(f"{at}.host: {a.get('host')!r} is not one of hosts ({', '.join(hosts)})")
+        a.setdefault("service", "custom")
         a.setdefault("args", [])
         if not isinstance(a["args"], list):
             raise ManifestError(f"{at}.args: expected a list of strings")
@@ -100,6 +105,8 @@ def check_manifest(m, where: str = "manifest") -> dict:
         _name(op, f"{where}: operators")
     m.setdefault("namespace", "sleevelink")
     m.setdefault("config_dir", "/etc/sleevelink/zenoh")
+    m.setdefault("install_dir", "/opt/sleevelink")  # the checkout whose .venv holds sleevelink
+    m.setdefault("name", "sleevelink")
     tls = m.get("tls")
     if tls is not None and not (isinstance(tls, dict) and isinstance(tls.get("dir"), str)):
         raise ManifestError(f"{where}: tls: expected {{dir: PATH}} (the certificates of deploy/tls/make-certs.sh)")
@@ -182,6 +189,8 @@ def access_control(m: dict, roles: dict[str, list[str]] | None = None) -> dict:
     subjects, policies = [], []
     identities = [(a["id"], a["service"]) for a in m["agents"]] + [(op, "operator") for op in m["operators"]]
     for ident, role in identities:
+        if role == "custom":
+            raise ManifestError(f"agent {ident}: a custom command needs a service (its role) under tls")
         if role not in roles:
             raise ManifestError(f"{ROLES_FILE}: no role {role!r} (needed by {ident})")
         keys = [k.format(ns=ns, id=ident) for k in roles[role]]
@@ -216,22 +225,29 @@ def router_argv(m: dict, config_path: str) -> list[str]:
 
 
 def host_manifest(m: dict, host: str) -> dict:
-    """The agents of one host in the launcher's manifest format."""
+    """The agents of one host in the launcher's manifest format (protocol/manifest.py)."""
     cdir = m["config_dir"]
     agents = []
     for a in m["agents"]:
         if a["host"] == host:
-            entry = {"service": a["service"], "id": a["id"], "args": a["args"],
-                     "zenoh_config": f"{cdir}/{a['id']}.json5"}
-            if a.get("command"):
-                entry["command"] = a["command"]
+            entry = {"service": a["service"], "id": a["id"], "host": host,
+                     "args": [*a["args"], "--zenoh-config", f"{cdir}/{a['id']}.json5"]}
+            for k in ("command", "restart", "env"):
+                if a.get(k):
+                    entry[k] = a[k]
+            if entry["service"] == "custom":
+                del entry["service"]
             agents.append(entry)
-    return {"namespace": m["namespace"], "host": host, "agents": agents}
+    return {"name": f"{m['name']}-{host}", "namespace": m["namespace"],
+            "zenoh": {"mode": "client", "connect": [router_endpoint(m)]}, "agents": agents}
 
 
-def systemd_unit(description: str, argv: list[str]) -> str:
-    return UNIT_TEMPLATE.read_text().replace("@DESCRIPTION@", description).replace(
-        "@EXEC@", " ".join(argv))
+def systemd_unit(m: dict, description: str, argv: list[str]) -> str:
+    """systemd wants an absolute ExecStart: the virtualenv's sleevelink, cargo's zenohd."""
+    exe = {"sleevelink": f"{m['install_dir']}/.venv/bin/sleevelink", "zenohd": "/usr/local/bin/zenohd"}
+    argv = [exe.get(argv[0], argv[0]), *argv[1:]]
+    return (UNIT_TEMPLATE.read_text().replace("@DESCRIPTION@", description)
+            .replace("@EXEC@", " ".join(argv)).replace("@INSTALL_DIR@", m["install_dir"]))
 
 
 def render(m: dict, out: Path) -> list[Path]:
@@ -248,16 +264,18 @@ def render(m: dict, out: Path) -> list[Path]:
     r = m["router"]
     put(f"{r['host']}/zenoh/router.json5", _json(router_config(m)))
     put(f"{r['host']}/systemd/sleevelink-router.service",
-        systemd_unit(f"sleevelink Zenoh router ({r['kind']})", router_argv(m, f"{cdir}/router.json5")))
+        systemd_unit(m, f"sleevelink Zenoh router ({r['kind']})", router_argv(m, f"{cdir}/router.json5")))
     for a in m["agents"]:
         put(f"{a['host']}/zenoh/{a['id']}.json5", _json(client_config(m, a["id"])))
         put(f"{a['host']}/systemd/sleevelink-{a['id']}.service",
-            systemd_unit(f"sleevelink {a['service']} {a['id']}", agent_argv(m, a, f"{cdir}/{a['id']}.json5")))
+            systemd_unit(m, f"sleevelink {a['service']} {a['id']}", agent_argv(m, a, f"{cdir}/{a['id']}.json5")))
     for op in m["operators"]:
         host = r["host"]
         put(f"{host}/zenoh/{op}.json5", _json(client_config(m, op)))
     for host in m["hosts"]:
-        put(f"{host}/manifest.yaml", yaml.safe_dump(host_manifest(m, host), sort_keys=False))
+        hm = host_manifest(m, host)
+        if hm["agents"]:
+            put(f"{host}/manifest.yaml", yaml.safe_dump(hm, sort_keys=False))
     return written
 
 

@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
+import yaml
+
 from netns import Network, Proc
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -63,8 +65,10 @@ def wait_for(what: str, fn: Callable[[], Any], timeout: float, period: float = 0
 class Deployment:
     def __init__(self, net: Network, manifest: dict, workdir: Path):
         self.net = net
-        self.m = render.check_manifest(manifest, "test manifest")
         self.workdir = workdir
+        self.manifest_file = workdir / "hosts.yaml"
+        self.manifest_file.write_text(yaml.safe_dump(manifest, sort_keys=False))
+        self.m = render.load_manifest(self.manifest_file)
         self.out = workdir / "rendered"
         self.procs: dict[str, Proc] = {}
         for host, addr in self.m["hosts"].items():

@@ -1,0 +1,96 @@
+"""deploy/render.py and deploy/zenoh/: the configs a deployment installs (no root needed)."""
+
+from __future__ import annotations
+
+import json
+import string
+from pathlib import Path
+
+import pytest
+import yaml
+import zenoh
+
+from deployment import ROOT, render
+
+MANIFEST = ROOT / "deploy" / "hosts" / "three-hosts.yaml"
+
+
+def test_three_host_manifest_renders_per_host_files(tmp_path):
+    m = render.load_manifest(MANIFEST)
+    written = {p.relative_to(tmp_path).as_posix() for p in render.render(m, tmp_path)}
+    assert {"station/zenoh/router.json5", "station/zenoh/interp-1.json5", "robot-host/zenoh/rover1.json5",
+            "sleeve-host/manifest.yaml", "robot-host/systemd/sleevelink-rover1.service"} <= written
+    rover = json.loads((tmp_path / "robot-host/zenoh/rover1.json5").read_text())
+    assert rover["mode"] == "client" and rover["connect"]["endpoints"] == ["tls/192.168.50.10:7447"]
+    assert rover["transport"]["link"]["tls"]["connect_certificate"] == "/etc/sleevelink/tls/rover1.pem"
+    unit = (tmp_path / "station/systemd/sleevelink-router.service").read_text()
+    assert "ExecStart=/usr/local/bin/zenohd -c /etc/sleevelink/zenoh/router.json5" in unit
+    host = yaml.safe_load((tmp_path / "robot-host/manifest.yaml").read_text())
+    assert [a["id"] for a in host["agents"]] == ["rover1", "arm1", "hand1"]
+    assert host["zenoh"] == {"mode": "client", "connect": ["tls/192.168.50.10:7447"]}
+    for p in written:
+        if p.endswith(".json5"):
+            zenoh.Config.from_json5((tmp_path / p).read_text())  # Zenoh itself accepts every config
+
+
+def _puts(acl: dict, ident: str) -> list[str]:
+    policy = next(p for p in acl["policies"] if p["subjects"] == [ident])
+    rules = {r["id"]: r for r in acl["rules"]}
+    return [k for rid in policy["rules"] for k in rules[rid]["key_exprs"]
+            if rules[rid]["flows"] == ["ingress"] and "put" in rules[rid]["messages"]]
+
+
+def test_access_control_gives_robot_commands_to_interpreters_only():
+    acl = render.access_control(render.load_manifest(MANIFEST))
+    assert acl["default_permission"] == "deny" and acl["enabled"]
+    assert "sleevelink/robot/*/cmd" in _puts(acl, "interp-1")
+    for ident in ("sleeve-1", "recorder", "rover1", "arm1", "station"):
+        assert not any("/cmd" in k for k in _puts(acl, ident)), ident
+    assert "sleevelink/estop" in _puts(acl, "station") and "sleevelink/estop" in _puts(acl, "interp-1")
+    assert "sleevelink/estop" not in _puts(acl, "rover1")
+    assert _puts(acl, "rover1") == ["sleevelink/robot/rover1/state", "sleevelink/robot/rover1/event",
+                                    "sleevelink/robot/rover1/perception"]
+    assert {"id": "rover1", "cert_common_names": ["rover1"]} in acl["subjects"]
+
+
+@pytest.mark.parametrize("template,name,tls", [("client.json5", "rover1", False), ("client-tls.json5", "rover1", True),
+                                               ("router.json5", "router", False)])
+def test_templates_say_what_render_writes(template, name, tls):
+    m = render.load_manifest(MANIFEST)
+    if not tls:
+        m = {**m, "tls": None}
+    values = {"ROUTER_ADDR": "192.168.50.10", "ROUTER_PORT": "7447", "TLS_DIR": "/etc/sleevelink/tls", "NAME": name}
+    text = string.Template((ROOT / "deploy" / "zenoh" / template).read_text()).substitute(values)
+    got = json.loads(str(zenoh.Config.from_json5(text)))
+    conf = render.router_config(m) if name == "router" else render.client_config(m, name)
+    want = json.loads(str(zenoh.Config.from_json5(json.dumps(conf))))
+    assert got == want
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda m: m["agents"][0].update(host="nowhere"), "agents[0].host: 'nowhere' is not one of hosts"),
+    (lambda m: m["router"].update(host="moon"), "router.host: must name one of hosts"),
+    (lambda m: m["router"].update(kind="nginx"), "router.kind: 'nginx' is not one of embedded, zenohd"),
+    (lambda m: m.update(tls="yes"), "tls: expected {dir: PATH}"),
+    (lambda m: m["agents"].append(dict(m["agents"][0])), "appears twice"),
+])
+def test_bad_manifests_name_the_field(tmp_path, edit, message):
+    m = yaml.safe_load(MANIFEST.read_text())
+    edit(m)
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(m))
+    with pytest.raises(render.ManifestError, match=".*".join(map(_re, message.split("*")))):
+        render.load_manifest(f)
+
+
+def _re(s: str) -> str:
+    import re
+    return re.escape(s)
+
+
+def test_render_cli_reports_a_bad_manifest_in_one_line(tmp_path, capsys):
+    f = tmp_path / "m.yaml"
+    f.write_text("agents: [\n")
+    assert render.main([str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("render: manifest") and "not valid YAML line" in err and len(err.splitlines()) == 1
