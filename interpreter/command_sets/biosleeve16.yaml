@@ -14,32 +14,35 @@ feedback:
   switch_cue_s: 0.2
   force_full_scale_n: 20.0
 
-# The operator's shoulder in each robot's world frame (field frame: x forward from
-# the operator, z up); yaw_offset_deg is the forearm yaw that points along that world's +x.
+# The operator's shoulder in each robot's world frame; yaw_offset_deg is the forearm yaw
+# that points along that world's +x. The rovers' world is the field frame (x forward from
+# the operator at the origin, z up, ground z = 0; robot_agents/worlds/field.yaml). The arm's
+# world has its base at the origin and the table top at z = 0 (worlds/table.yaml): the
+# operator stands 0.5 m behind the base, shoulder 0.65 m above the table top.
 robots:
   rover1:
     kind: rover
-    shoulder: [-2.0, 0.0, 1.4]
+    shoulder: [0.0, 0.0, 1.4]
     yaw_offset_deg: 0.0
     ground_z: 0.0
     max_range_m: 15.0
   rover2:
     kind: rover
-    shoulder: [-2.0, 0.0, 1.4]
+    shoulder: [0.0, 0.0, 1.4]
     yaw_offset_deg: 0.0
     ground_z: 0.0
     max_range_m: 15.0
   arm1:
     kind: arm
-    shoulder: [-0.8, 0.0, 1.4]
+    shoulder: [-0.5, 0.0, 0.65]
     yaw_offset_deg: 0.0
     gamma_deg: 15.0
     mimic:
       link_length_m: 0.3
       alpha: 1.0
       ee_home: [0.4, 0.0, 0.3]
-      workspace_min: [-0.8, -0.8, 0.02]
-      workspace_max: [0.8, 0.8, 1.0]
+      workspace_min: [0.2, -0.5, 0.02]     # inside the arm's own workspace guard
+      workspace_max: [0.85, 0.5, 0.7]
       average_samples: 3
       min_interval_s: 0.03
       deadband_m: 0.005
