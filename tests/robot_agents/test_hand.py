@@ -7,6 +7,7 @@ import pytest
 
 from protocol.messages import Estop
 from robot_agents.hand import HandCore
+from robot_agents.world import WorldError
 
 from tests.robot_agents.arm_helpers import T0, named, send
 
@@ -110,3 +111,21 @@ def test_hand_refuses_arm_commands():
     out = send(h, "PG", "pick", object_id="cube")
     assert out[0].event == "cmd_rejected"
     h.close()
+
+
+def test_hand_physics_is_deterministic_for_a_command_sequence():
+    def run() -> np.ndarray:
+        h = hand("hand_object.yaml")
+        hold(h, [1, 0.5, 1, 1], seconds=0.6)
+        hold(h, [0.2, 1, 0, 1], seconds=0.4)
+        out = np.concatenate([h.joint_angles(), h.world.p.getBasePositionAndOrientation(h.world.body["block"])[0]])
+        h.close()
+        return out
+    assert np.array_equal(run(), run())
+
+
+def test_bad_force_limit_in_the_world_file_is_named(tmp_path):
+    bad = tmp_path / "h.yaml"
+    bad.write_text("kind: hand\nground: false\nhand: {force_limit_n: -1}\n")
+    with pytest.raises(WorldError, match=r"h.yaml: hand.force_limit_n"):
+        HandCore("bad", str(bad))
