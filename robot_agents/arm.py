@@ -13,7 +13,8 @@ Commands (what ``apply`` accepts; everything else is refused with a reason):
 Guards: the workspace box and the table top (targets refused with cmd_rejected),
 joint limits (IK solutions clamped), joint speed (rate-limited targets, and a
 halt if a joint runs faster than its limit allows), and a halt on any
-unexpected contact (an arm link touching anything, a finger touching the table).
+unexpected contact (an arm link touching anything; a finger touching the table,
+or an object other than the one being picked or held).
 """
 
 from __future__ import annotations
