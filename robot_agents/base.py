@@ -136,6 +136,8 @@ class RobotCore(ABC):
     kind: str = ""
     default_world: str = ""
     dt: float = 1.0 / CONTROL_HZ
+    # (ctype, name, args) the bench sends first so the world is as busy as in use
+    bench_commands: tuple = ()
 
     def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS):
         self.id = rid

@@ -86,6 +86,8 @@ def _arg(cmd: RobotCommand, name: str, kind, default, lo=-math.inf, hi=math.inf)
 class RoverCore(RobotCore):
     kind = "rover"
     default_world = "field.yaml"
+    # navigating (range fan, mapping, A*) is the rover's busiest mode
+    bench_commands = (("PG", "goal", {"position": [6.0, -1.5, 0.0]}),)
 
     def __init__(self, world, rid: str, start: tuple[tuple, float] | None = None,
                  deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 1.0,

@@ -48,17 +48,14 @@ class OccupancyGrid:
 
     def add_rays(self, origins: np.ndarray, ends: np.ndarray, hits: np.ndarray) -> None:
         """Ray hits mark their end cell; the cells before it are seen free."""
-        free = []
-        for o, e in zip(origins, ends):
-            n = max(1, int(np.linalg.norm(e - o) / (self.cell * 0.5)))
-            t = np.linspace(0.0, 1.0, n, endpoint=False)[:, None]
-            free.append(o + (e - o) * t)
-        if free:
-            f = self._cells(np.concatenate(free))
-            self.logodds[f[:, 0], f[:, 1]] -= MISS
+        n = max(1, int(np.linalg.norm(ends - origins, axis=1).max() / (self.cell * 0.5)))
+        t = np.linspace(0.0, 1.0, n, endpoint=False)[None, :, None]
+        free = self._cells((origins[:, None, :] + (ends - origins)[:, None, :] * t).reshape(-1, 2))
+        free = np.unique(free, axis=0)   # a cell crossed by several rays is one miss
+        self.logodds[free[:, 0], free[:, 1]] -= MISS
         if hits.any():
             h = self._cells(ends[hits])
-            self.logodds[h[:, 0], h[:, 1]] += HIT + MISS  # undo the miss at the hit cell
+            self.logodds[h[:, 0], h[:, 1]] += HIT + MISS  # + MISS: offsets the miss its own ray may have left
         np.clip(self.logodds, -CLAMP, CLAMP, out=self.logodds)
         self._blocked = None
 
@@ -69,27 +66,23 @@ class OccupancyGrid:
             self.logodds[h[:, 0], h[:, 1]] = CLAMP
             self._blocked = None
 
-    def _grow(self, occ: np.ndarray, k: int) -> np.ndarray:
-        disk = np.hypot(*np.mgrid[-k:k + 1, -k:k + 1]) <= k
-        return ndimage.binary_dilation(occ, structure=disk) if occ.any() else occ
-
     def layers(self) -> tuple[np.ndarray, np.ndarray]:
         """(hard, near): cells the rover's centre must not enter / should avoid."""
         if self._blocked is None:
             occ = self.logodds > OCCUPIED
-            self._blocked = (self._grow(occ, self.hard_cells), self._grow(occ, self.inflate_cells))
+            if occ.any():
+                dist = ndimage.distance_transform_edt(~occ)   # cells to the nearest occupied cell
+                self._blocked = (dist <= self.hard_cells, dist <= self.inflate_cells)
+            else:
+                self._blocked = (occ, occ)
         return self._blocked
 
     def blocked(self) -> np.ndarray:
         return self.layers()[0]
 
     def path_blocked(self, path: list[tuple[float, float]]) -> bool:
-        b = self.blocked()
-        for xy in path:
-            ij = self.index(xy)
-            if self.inside(ij) and b[ij]:
-                return True
-        return False
+        ij = self._cells(np.asarray(path, float))
+        return bool(self.blocked()[ij[:, 0], ij[:, 1]].any())
 
     def plan(self, start_xy, goal_xy) -> list[tuple[float, float]] | None:
         """A* over 8-connected cells (hard cells excluded except the start's own

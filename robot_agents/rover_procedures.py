@@ -75,7 +75,7 @@ class Navigate:
         self.t0 = core.sim_t
         self.deadline = core.sim_t + timeout_s
         self.path: list | None = None
-        self.last_plan = -math.inf
+        self.last_plan = self.last_check = -math.inf
         self.no_path_since: float | None = None
         self.next_progress = core.sim_t + self.PROGRESS_S
         self.best = math.inf
@@ -106,7 +106,9 @@ class Navigate:
             self.next_progress += self.PROGRESS_S
             core.queue("goal_progress", f"{left:.2f} m to go", remaining_m=round(left, 3),
                        goal=list(self.goal))
-        due = core.sim_t - self.last_plan >= self.REPLAN_S
+        due = core.sim_t - max(self.last_plan, self.last_check) >= self.REPLAN_S
+        if due and self.path is not None:
+            self.last_check = core.sim_t
         if self.path is None or (due and (core.guard_blocking or core.grid.path_blocked(self.path))):
             if self.path is None and not due:  # no path yet: retry at the replan rate
                 return 0.0, 0.0, None

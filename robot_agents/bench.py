@@ -1,0 +1,152 @@
+"""`sleevelink bench robots [--json OUT]`: each robot kind's world at 240 Hz.
+
+For every kind in the registry (robot_agents/registry.py):
+- ``realtime_factor``: the pure core stepped flat out in this process, simulated
+  seconds per wall second;
+- ``cpu_share``: the real agent (`sleevelink robot <kind>`, its own process with
+  its Zenoh session, state publishing and status) paced at real time; its CPU
+  time (user + system, from /proc) over wall time, as a share of one core.
+Both runs first send the kind's ``bench_commands`` so the robot is working
+(the rover navigates to a goal). Numbers go to stdout and, with --json, to a
+file under the key ``robots``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from tqdm import tqdm
+
+from protocol.keys import Keys
+from protocol.messages import RobotCommand, encode
+from protocol.session import ZenohSettings
+
+from .registry import KINDS, core_class
+from .shell import build_core, build_parser
+
+T0 = 1_000_000_000_000_000_000
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
+    return [RobotCommand(seq=i + 1, t_ns=t_ns, ctype=c, name=n, args=dict(a), source="bench",
+                         ttl_ms=600_000, decision_t_ns=t_ns)
+            for i, (c, n, a) in enumerate(kind_cls.bench_commands)]
+
+
+def flat_out(kind: str, rid: str, seconds: float) -> float:
+    """Simulated seconds per wall second, the core alone, as fast as it goes."""
+    core = build_core(kind, build_parser(kind).parse_args(["--id", rid]))
+    core.now_ns = T0
+    for cmd in _commands(type(core), T0):
+        core.handle(cmd, T0)
+    step_ns = int(round(core.dt * 1e9))
+    n = int(round(seconds / core.dt))
+    t, start = T0, time.perf_counter()
+    for _ in range(n):
+        t += step_ns
+        core.control_step(t)
+    return n * core.dt / (time.perf_counter() - start)
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")   # utime + stime
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
+    """The real agent at real time: CPU share of one core over ``seconds`` after ``warmup``."""
+    port = _free_port()
+    argv = [sys.executable, "-m", "protocol.cli", "robot", kind, "--id", rid,
+            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING"]
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        session = _connect(port, proc, rid)
+        try:
+            keys = Keys()
+            for cmd in _commands(core_class(kind), time.time_ns()):
+                session.put(keys.robot_cmd(rid), encode(cmd))
+            time.sleep(warmup)
+            cpu0, wall0 = _cpu_seconds(proc.pid), time.monotonic()
+            time.sleep(seconds)
+            cpu, wall = _cpu_seconds(proc.pid) - cpu0, time.monotonic() - wall0
+            status = _status(session, keys, rid)
+        finally:
+            session.close()
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+    return {"cpu_share": cpu / wall, "paced_realtime_factor": status.get("realtime_factor_achieved"),
+            "mode": status.get("mode")}
+
+
+def _connect(port: int, proc: subprocess.Popen, rid: str):
+    settings = ZenohSettings(mode="peer", connect=[f"tcp/127.0.0.1:{port}"])
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"the agent exited: {proc.stderr.read().decode()[-500:]}")
+        try:
+            s = settings.open()
+        except Exception:
+            time.sleep(0.2)
+            continue
+        if _status(s, Keys(), rid, probe=True):
+            return s
+        s.close()
+        time.sleep(0.2)
+    raise RuntimeError(f"the agent on port {port} did not come up in 30 s")
+
+
+def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:
+    for _ in range(1 if probe else 10):
+        for r in session.get(keys.status("robot", rid), timeout=1.0):
+            if r.ok is not None:
+                return json.loads(r.ok.payload.to_bytes())
+        time.sleep(0.1)
+    return {}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="sleevelink bench robots", description=__doc__.splitlines()[0])
+    p.add_argument("--json", metavar="OUT", help="write the results here")
+    p.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated (default {','.join(KINDS)})")
+    p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds flat out (default 20)")
+    p.add_argument("--paced-seconds", type=float, default=5.0, help="wall seconds measured at real time")
+    p.add_argument("--warmup", type=float, default=2.0, help="wall seconds before measuring at real time")
+    args = p.parse_args(argv)
+    kinds = [k for k in args.kinds.split(",") if k]
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown:
+        p.error(f"--kinds: unknown {unknown}; known: {', '.join(KINDS)}")
+    rows = []
+    for kind in tqdm(kinds, desc="robots", file=sys.stderr):
+        rid = f"bench-{kind}"
+        row = {"kind": kind, "id": rid, "realtime_factor": round(flat_out(kind, rid, args.seconds), 2)}
+        row.update({k: (round(v, 4) if isinstance(v, float) else v)
+                    for k, v in paced(kind, rid, args.paced_seconds, args.warmup).items()})
+        rows.append(row)
+        print(f"{kind:6s} realtime_factor {row['realtime_factor']:7.2f}   cpu_share {row['cpu_share']:.3f}"
+              f"   (paced at {row['paced_realtime_factor']}x real time, mode {row['mode']})")
+    out = {"robots": rows, "control_hz": 240, "flat_out_sim_s": args.seconds,
+           "paced_wall_s": args.paced_seconds, "cpu_count": os.cpu_count()}
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0
