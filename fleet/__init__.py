@@ -1,0 +1,1 @@
+"""Fleet tools: MCAP recorder, replay, replay-based checks, rerun visualisation, benchmarks."""

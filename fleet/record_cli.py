@@ -1,0 +1,112 @@
+"""`sleevelink record`: the recorder agent (and `sleevelink record repair`).
+
+Samples come through Zenoh FIFO channel handlers (no Python callback per
+sample on Zenoh's threads); the main thread drains them into the recorder.
+When the FIFO is full Zenoh waits, and publishers with congestion control
+BLOCK wait with it, so nothing is lost while the disk keeps up.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import zenoh
+
+from protocol.runtime import Agent
+from protocol.service import open_agent, service_parser
+
+from .recorder import Recorder, RecorderConfig
+
+BATCH = 4096  # samples drained per FIFO before the chunk timer is checked again
+IDLE_S = 0.002
+
+
+def build_parser():
+    p = service_parser("sleevelink record", "record Zenoh traffic to MCAP", default_id="recorder")
+    p.add_argument("--out", default="recordings", metavar="DIR", help="directory for .mcap files")
+    p.add_argument("--keys", action="append", metavar="KEYEXPR",
+                   help="key expression to record, repeatable (default '<namespace>/**')")
+    rot = p.add_mutually_exclusive_group()
+    rot.add_argument("--rotate-mb", type=float, metavar="N", help="start a new file after N MB")
+    rot.add_argument("--rotate-s", type=float, metavar="N", help="start a new file after N seconds")
+    p.add_argument("--manifest", metavar="FILE", help="deployment manifest kept as MCAP metadata")
+    p.add_argument("--chunk-s", type=float, default=1.0, help="close a chunk after this much data (s)")
+    p.add_argument("--fifo", type=int, default=1 << 16, help="Zenoh FIFO capacity (samples)")
+    p.add_argument("--status-timeout", type=float, default=1.0,
+                   help="how long to collect every agent's status at start (s)")
+    p.add_argument("--no-fsync", action="store_true", help="do not fsync after each chunk")
+    return p
+
+
+def start_metadata(agent: Agent, args, keys: list[str]) -> list[tuple[str, dict[str, str]]]:
+    meta = [("recorder", {"id": agent.id, "namespace": agent.keys.namespace, "keys": json.dumps(keys),
+                          "started_ns": str(time.time_ns()), "host": agent.status()["host"]})]
+    if args.manifest:
+        meta.append(("manifest", {"path": args.manifest, "text": Path(args.manifest).read_text()}))
+    statuses = {}
+    for reply in agent.session.get(agent.keys.all_status(), timeout=args.status_timeout):
+        if reply.ok is not None:
+            key = str(reply.ok.key_expr)
+            if key != agent.keys.status(agent.kind, agent.id):
+                statuses[key] = reply.ok.payload.to_string()
+    meta.append(("status", statuses))
+    return meta
+
+
+def drain(subs: list, rec: Recorder, limit: int) -> int:
+    n = 0
+    for sub in subs:
+        for _ in range(limit):
+            s = sub.try_recv()
+            if s is None:
+                break
+            data = s.payload.to_bytes()
+            if data:  # a delete carries no payload
+                rec.on_sample(str(s.key_expr), data, time.time_ns())
+            n += 1
+    return n
+
+
+def run(agent: Agent, rec: Recorder, subs: list) -> None:
+    agent.install_signal_handlers()
+    agent.state = "recording"
+    while not agent.stopping:
+        n = drain(subs, rec, BATCH)
+        rec.tick(time.time_ns())
+        if rec.stopped.is_set() and agent.state == "recording":
+            agent.state = f"stopped: {rec.error}"
+        if not n:
+            time.sleep(IDLE_S)
+    drain(subs, rec, 1 << 30)  # what arrived before the stop
+    for sub in subs:
+        sub.undeclare()
+
+
+def main(argv: list[str]) -> int:
+    argv = list(argv)
+    if argv and argv[0] == "repair":
+        from .repair import main as repair_main
+        return repair_main(argv[1:])
+    args = build_parser().parse_args(argv)
+    if args.manifest and not Path(args.manifest).is_file():
+        print(f"sleevelink record: manifest {args.manifest}: no such file", file=sys.stderr)
+        return 2
+    agent = open_agent("recorder", args)
+    keys = args.keys or [agent.keys.all()]
+    cfg = RecorderConfig(
+        out_dir=args.out, rec_id=agent.id, namespace=agent.keys.namespace, chunk_s=args.chunk_s,
+        rotate_bytes=int(args.rotate_mb * 1e6) if args.rotate_mb else None,
+        rotate_s=args.rotate_s, fsync=not args.no_fsync)
+    rec = Recorder(cfg, agent.log)
+    agent.status_extra = rec.status
+    try:
+        subs = [agent.session.declare_subscriber(k, zenoh.handlers.FifoChannel(args.fifo)) for k in keys]
+        rec.start(start_metadata(agent, args, keys))
+        run(agent, rec, subs)
+    finally:
+        rec.finish()
+        agent.close()
+    return 1 if rec.error else 0

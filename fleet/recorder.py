@@ -1,0 +1,256 @@
+"""The recorder: Zenoh samples in, chunked MCAP files out.
+
+Two threads. The receive thread (``on_sample``, ``tick``) stamps the receive
+time, reads seq and t_ns from the envelope and appends the payload bytes as
+received to the chunk in progress; the chunk closes after ``chunk_s`` seconds
+of data or ``chunk_bytes`` bytes. The writer thread compresses and writes
+finished chunks, metadata and attachments in order. A bounded queue between
+them means a slow disk slows the receive thread, which lets the Zenoh FIFO
+fill, which blocks the publishers (congestion control BLOCK): back-pressure
+instead of loss.
+
+One MCAP channel per key, message encoding ``msgpack`` (the MCAP registry's
+well-known name) with schema id 0: msgpack is self-describing and the message
+type travels in the channel metadata (``type``). Keys ending in
+``/calibration`` carry a JSON calibration report: it is recorded as a message
+on a ``json`` channel and also kept as an attachment.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import logging
+import os
+import queue
+import threading
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any
+
+from mcap.records import Channel
+
+from protocol.keys import Keys
+
+from .envelope import seq_and_time
+from .mcap_out import ChunkBuilder, McapFile
+
+CALIBRATION_CHUNK = "calibration"
+
+
+@dataclass
+class RecorderConfig:
+    out_dir: str
+    rec_id: str = "recorder"
+    namespace: str = "sleevelink"
+    chunk_s: float = 1.0
+    chunk_bytes: int = 1 << 20
+    rotate_bytes: int | None = None
+    rotate_s: float | None = None
+    fsync: bool = True
+    queue_chunks: int = 64
+
+
+class Recorder:
+    def __init__(self, cfg: RecorderConfig, log: logging.Logger | None = None):
+        self.cfg = cfg
+        self.keys = Keys(cfg.namespace)
+        self.log = log or logging.getLogger("sleevelink.recorder")
+        self.builder = ChunkBuilder()
+        self.channels: dict[str, Channel] = {}   # key -> channel, stable over rotation
+        self.cids: dict[str, int] = {}           # keys already declared in the current file
+        self._in_file: set[str] = set()          # channels declared in the current file
+        self._lock = threading.Lock()            # flushed_by_key: written by the writer, read by status
+        self.received = 0
+        self.undecoded = 0                       # publish time fell back to receive time
+        self.not_recorded = 0                    # arrived after recording stopped
+        self.flushed = 0                         # messages in finished chunks on disk
+        self.flushed_by_key: dict[str, int] = defaultdict(int)
+        self.attachments = 0
+        self.files: list[str] = []
+        self.file: McapFile | None = None
+        self.file_started = 0.0
+        self.error = ""
+        self.stopped = threading.Event()         # recording stopped (finished or failed)
+        self._metadata: list[tuple[str, dict[str, str]]] = []
+        self._ops: queue.Queue = queue.Queue(maxsize=cfg.queue_chunks)
+        self._writer = threading.Thread(target=self._write_loop, name="recorder-writer", daemon=True)
+        self._seq_file = 0
+
+    # -- life cycle (receive thread) ----------------------------------------
+    def start(self, metadata: list[tuple[str, dict[str, str]]]) -> None:
+        os.makedirs(self.cfg.out_dir, exist_ok=True)
+        self._metadata = metadata
+        self._writer.start()
+        self._open_next()
+
+    def _open_next(self) -> None:
+        self._seq_file += 1
+        stamp = time.strftime("%Y%m%dT%H%M%S", time.gmtime())
+        path = os.path.join(self.cfg.out_dir, f"{self.cfg.rec_id}-{stamp}-{self._seq_file:03d}.mcap")
+        self.cids = {}
+        self._in_file = set()
+        self.file_started = time.monotonic()
+        self._ops.put(("open", path))
+        for name, data in self._metadata:
+            self._ops.put(("metadata", name, data))
+
+    def finish(self) -> None:
+        """Close the chunk in progress, finish the file (summary, footer) and stop the writer."""
+        if not self._writer.is_alive():
+            return
+        self._close_chunk()
+        self._ops.put(("finish",))
+        self._ops.put(("stop",))
+        self._writer.join()
+
+    # -- hot path (receive thread) ------------------------------------------
+    def on_sample(self, key: str, data: bytes, recv_ns: int) -> None:
+        if self.stopped.is_set():
+            self.not_recorded += 1
+            return
+        cid = self.cids.get(key)
+        if cid is None:
+            cid = self._declare(key, data, recv_ns)
+            if cid is None:
+                return
+        st = seq_and_time(data)
+        if st is None:
+            self.undecoded += 1
+            self.builder.add(cid, 0, recv_ns, recv_ns, data)
+        else:
+            self.builder.add(cid, st[0], recv_ns, st[1], data)
+        self.received += 1
+        if self.builder.size >= self.cfg.chunk_bytes:
+            self._close_chunk()
+
+    def tick(self, now_ns: int) -> None:
+        """Close a chunk that holds chunk_s of data; rotate the file when it is due."""
+        b = self.builder
+        if b.n and now_ns - b.first_ns >= self.cfg.chunk_s * 1e9:
+            self._close_chunk()
+        if self._rotation_due():
+            self._close_chunk()
+            self._ops.put(("finish",))
+            self._open_next()
+
+    def _rotation_due(self) -> bool:
+        c, f = self.cfg, self.file
+        if f is None or self.stopped.is_set() or not f.messages:
+            return False
+        if c.rotate_bytes and f.pos >= c.rotate_bytes:
+            return True
+        return bool(c.rotate_s and time.monotonic() - self.file_started >= c.rotate_s)
+
+    def _close_chunk(self) -> None:
+        if self.builder.n:
+            self._ops.put(("chunk", self.builder.take()))
+
+    def _declare(self, key: str, data: bytes, recv_ns: int) -> int | None:
+        """First message on a key in this file: declare its channel (and keep calibrations)."""
+        ch = self.channels.get(key)
+        calibration = key.rsplit("/", 1)[-1] == CALIBRATION_CHUNK
+        if ch is None:
+            encoding = "json" if calibration else "msgpack"
+            ch = Channel(id=len(self.channels) + 1, topic=key, message_encoding=encoding,
+                         schema_id=0, metadata={"type": self.keys.stream_of(key) or ""})
+            self.channels[key] = ch
+        if key not in self._in_file:
+            self.builder.add_channel(ch)
+            self._in_file.add(key)
+        if calibration:
+            self._attach_calibration(key, data, recv_ns)
+            self.builder.add(ch.id, 0, recv_ns, recv_ns, data)
+            self.received += 1
+            return None  # never cached: every calibration report becomes an attachment
+        self.cids[key] = ch.id
+        return ch.id
+
+    def _attach_calibration(self, key: str, data: bytes, recv_ns: int) -> None:
+        try:
+            report = json.loads(data)
+        except (ValueError, UnicodeDecodeError):
+            self.log.warning("calibration report on %s is not JSON; recorded as a message only", key)
+            return
+        sid = key.split("/")[-2]
+        model = report.get("model_id", "") if isinstance(report, dict) else ""
+        name = f"calibration/{sid}/{model or recv_ns}.json"
+        self._close_chunk()  # the attachment follows the messages before it
+        self._ops.put(("attachment", name, "application/json", bytes(data), recv_ns))
+        self.attachments += 1
+
+    # -- writer thread ------------------------------------------------------
+    def _write_loop(self) -> None:
+        while True:
+            op = self._ops.get()
+            if op[0] == "stop":
+                return
+            if self.stopped.is_set() and op[0] != "open":
+                continue
+            try:
+                self._apply(op)
+            except OSError as e:
+                self._fail(e)
+
+    def _apply(self, op: tuple) -> None:
+        kind = op[0]
+        if kind == "open":
+            if self.stopped.is_set():
+                return
+            self.file = McapFile(op[1], fsync=self.cfg.fsync)
+            self.files.append(op[1])
+            self.log.info("recording to %s", op[1])
+        elif kind == "chunk":
+            self.file.write_chunk(op[1])
+            topics = {c.id: c.topic for c in self.file.channels.values()}
+            with self._lock:
+                self.flushed += op[1].n
+                for cid, idx in op[1].index.items():
+                    self.flushed_by_key[topics[cid]] += len(idx) // 2
+        elif kind == "metadata":
+            self.file.add_metadata(op[1], op[2])
+        elif kind == "attachment":
+            self.file.add_attachment(op[1], op[2], op[3], op[4])
+        elif kind == "finish":
+            self.file.finish()
+            self.file.close()
+            self.log.info("finished %s: %d messages", self.file.path, self.file.messages)
+
+    def _fail(self, e: OSError) -> None:
+        """Stop recording, keep what is on disk, say why in status and log."""
+        what = "disk full" if e.errno == errno.ENOSPC else f"write error ({e.strerror})"
+        self.error = f"{what}: {self.file.path if self.file else self.cfg.out_dir}"
+        self.stopped.set()
+        kept = self.file.messages if self.file else 0
+        if self.file is not None:
+            try:
+                self.file.finish()
+            except OSError:
+                self.file.cut_back()  # no room for the summary: readable up to the last chunk
+            self.file.close()
+        self.log.error("recording stopped, %s; kept %d messages in %s (%d in all)",
+                       self.error, kept, self.file.path if self.file else "-", self.flushed)
+
+    # -- status ---------------------------------------------------------------
+    def _per_channel(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self.flushed_by_key)
+
+    def status(self) -> dict[str, Any]:
+        f = self.file
+        return {
+            "recording": not self.stopped.is_set(),
+            "error": self.error,
+            "file": f.path if f else "",
+            "files": list(self.files),
+            "bytes": f.pos if f else 0,
+            "received": self.received,
+            "flushed": self.flushed,
+            "pending": self.received - self.flushed,
+            "messages_per_channel": self._per_channel(),
+            "channels": len(self.channels),
+            "attachments": self.attachments,
+            "publish_time_fallbacks": self.undecoded,
+            "drops": self.not_recorded,
+        }
