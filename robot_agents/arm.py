@@ -46,6 +46,7 @@ ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "clo
 class ArmCore(RobotCore):
     kind = "arm"
     default_world = "table.yaml"
+    bench_commands = (("PG", "pick", {"object_id": "can"}),)  # look, pick, hold: the arm at work
 
     def __init__(self, rid: str, world: World | str | Path | None = None,
                  deadman_ms: float = 300, max_joint_speed: float = 1.5):
@@ -160,9 +161,8 @@ class ArmCore(RobotCore):
     def _pick(self, oid: str) -> list[RobotEvent]:
         if self.held is not None:
             raise Rejected(f"already holding {self.held.object_id}; put it down first")
-        if oid not in self.perceived:
-            raise Rejected(f"no object {oid!r} in the last scan (seen: {', '.join(self.perceived) or 'none'});"
-                           " SP scan first")
+        if self.perceived and oid not in self.perceived:  # never scanned: the pick looks first
+            raise Rejected(f"no object {oid!r} in the last scan (seen: {', '.join(self.perceived)})")
         other = "grasp_b" if self.grasp_type == "grasp_a" else "grasp_a"
 
         def look() -> Motion:

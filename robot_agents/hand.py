@@ -40,6 +40,7 @@ HAND_PROCEDURES = ("open", "close", "stop")
 class HandCore(RobotCore):
     kind = "hand"
     default_world = "hand.yaml"
+    bench_commands = (("SP", "close", {}),)
 
     def __init__(self, rid: str, world: World | str | Path | None = None, deadman_ms: float = 300,
                  force_limit_n: float | None = None):

@@ -208,3 +208,18 @@ def test_opening_the_gripper_on_a_held_object_lets_it_go():
     assert arm.state().extra["grasp_force_n"] == 0.0
     assert named(send(arm, "SP", "put_down"), "cmd_rejected")
     arm.close()
+
+
+def test_pick_before_any_scan_looks_first():
+    arm = ArmCore("arm-l")
+    arm.now_ns = T0
+    send(arm, "PG", "pick", object_id="cube")
+    events = run_until(arm, ("procedure_done", "procedure_failed"), 20)
+    assert named(events, "grasp_result")[-1].data["success"] and arm.camera.renders == 1
+    arm.close()
+    arm = ArmCore("arm-l2")
+    arm.now_ns = T0
+    send(arm, "PG", "pick", object_id="teapot")
+    events = run_until(arm, ("procedure_done", "procedure_failed"), 20)
+    assert "teapot is not seen" in named(events, "procedure_failed")[0].detail
+    arm.close()
