@@ -82,18 +82,23 @@ class SessionResult:
     n_train_windows: int
 
 
-def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int, int]:
-    """(correct, total) windows over the test parts."""
+def score_predictions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
+    """(truth, decided) label arrays of every test part's windows, after rejection and vote."""
     s = model.settings
-    correct = total = 0
     for x, label in test_parts:
         f = window_features(x, model.fs, s)
         if not len(f):
             continue
         pred, conf = model.classifier.predict(f)
         pred = np.where(conf < s.reject_threshold, rest, pred)
-        pred = vote_sequence(pred, s.vote)
-        correct += int((pred == label).sum())
+        yield np.full(len(f), label), vote_sequence(pred, s.vote)
+
+
+def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int, int]:
+    """(correct, total) windows over the test parts."""
+    correct = total = 0
+    for truth, pred in score_predictions(model, test_parts, rest):
+        correct += int((pred == truth).sum())
         total += len(pred)
     return correct, total
 

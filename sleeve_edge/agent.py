@@ -1,0 +1,249 @@
+"""`sleevelink sleeve --id s1 --source sim|dataset:PATH|mcap:PATH`: the edge sleeve agent (thin shell).
+
+Publishes emg blocks (decimated or off), imu, one gesture decision per window,
+and answers calibration queries on Keys.sleeve_calibration(id). The model is
+stored on this host (--model-dir) and reloaded at start; the simulated sleeve
+calibrates itself from its operator script when no compatible model is stored.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import threading
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from protocol.messages import EmgBlock, ImuSample
+from protocol.service import open_agent, service_parser
+
+from . import model_store
+from .calibration import calibrate
+from .core import EdgeCore
+from .settings import DEFAULTS
+from .sources import script as scripts
+from .sources.live import McapSource, SessionSource, SimSource, open_dataset
+from .sources.recording import LoadError
+from .sources.sim import Nuisances
+
+
+def build_parser():
+    p = service_parser("sleevelink sleeve", "edge sleeve agent: EMG + IMU -> on-device gesture decisions")
+    p.add_argument("--source", default="sim", help="sim | dataset:PATH | mcap:PATH")
+    p.add_argument("--script", help="operator script (YAML) for the simulated sleeve")
+    p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
+    p.add_argument("--recalibrate", action="store_true", help="sim: calibrate from the script even if a model is stored")
+    p.add_argument("--emg-every", type=int, default=1, help="publish every Nth emg block; 0 switches emg off")
+    p.add_argument("--speed", type=float, default=1.0, help="1 = real time; N = N times faster; 0 = as fast as possible")
+    p.add_argument("--fs", type=float, default=1000.0, help="sim sample rate, Hz")
+    p.add_argument("--channels", type=int, default=16, help="sim EMG channels")
+    p.add_argument("--no-nuisances", action="store_true", help="sim: no noise, hum, artefacts, fatigue, shift or drift")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
+    p.add_argument("--block-ms", type=float, default=10.0, help="sim / dataset block length")
+    return p
+
+
+def make_source(args):
+    kind, _, arg = args.source.partition(":")
+    if kind == "sim":
+        sc = scripts.load(args.script) if args.script else scripts.default_script()
+        nz = Nuisances.off() if args.no_nuisances else Nuisances()
+        return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
+    if kind == "dataset" and arg:
+        return SessionSource(open_dataset(arg), args.block_ms, loop=True)
+    if kind == "mcap" and arg:
+        return McapSource(arg, None)
+    raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH or mcap:PATH")
+
+
+def compatible(model, source) -> bool:
+    return (model.settings == DEFAULTS and model.n_channels == source.n_channels
+            and abs(model.fs - source.fs) < 1e-6 and model.class_names == tuple(source.class_names or model.class_names))
+
+
+class SleeveShell:
+    def __init__(self, agent, source, args):
+        self.agent, self.source, self.args = agent, source, args
+        k = agent.keys
+        self.pub_emg = agent.publisher(k.sleeve_emg(agent.id), express=False)
+        self.pub_imu = agent.publisher(k.sleeve_imu(agent.id))
+        self.pub_gesture = agent.publisher(k.sleeve_gesture(agent.id))
+        self.model_path = (args.model_dir or model_store.default_dir()) / agent.id
+        self.core: EdgeCore | None = None
+        self.calibration = "none"
+        self.samples = 0
+        self.blocks = 0
+        self.drops = Counter()
+        self.started = time.monotonic()
+        self.recording: dict | None = None
+        self.recorded: list[tuple[np.ndarray, int]] = []
+        self.names = tuple(source.class_names)
+
+    # -- model -------------------------------------------------------------
+    def load_or_calibrate(self) -> None:
+        try:
+            model = model_store.load(self.model_path)
+            if compatible(model, self.source):
+                self.use(model, "loaded")
+                return
+            self.agent.log.info("stored model %s is for other settings or another source", self.model_path)
+        except model_store.ModelError as e:
+            self.agent.log.info("no stored model: %s", e)
+        if isinstance(self.source, SimSource) and self.source.script.calibration is not None:
+            parts = self.source.calibration_parts()
+            model = calibrate(parts, self.source.fs, self.names, DEFAULTS, model_store.new_model_id(self.agent.id))
+            model_store.save(model, self.model_path)
+            self.use(model, "from script")
+
+    def use(self, model, how: str) -> None:
+        self.core = EdgeCore(model, self.args.pitch_bins)
+        self.calibration = how
+        self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
+
+    # -- streaming ---------------------------------------------------------
+    def run(self) -> None:
+        speed = self.args.speed
+        fs = self.source.fs
+        t_start = time.time_ns()
+        k = 0
+        first_rec_t = None
+        for block in self.source.blocks():
+            if self.agent.stopping:
+                return
+            n = len(block.samples)
+            if block.t_ns is not None:  # a recording: keep its own timing
+                first_rec_t = block.t_ns if first_rec_t is None else first_rec_t
+                due = (block.t_ns - first_rec_t) / 1e9
+                t_first = block.t_ns
+            else:
+                due = (k + n) / fs  # the block's last sample exists at this time
+                t_first = None
+            if speed > 0:
+                wait = t_start / 1e9 + due / speed - time.time()
+                if wait > 0 and self.agent.wait(wait):
+                    return
+            if t_first is None:
+                # real time: stamp with the wall clock now the last sample is generated
+                t_first = (time.time_ns() - int((n - 1) * 1e9 / fs)) if speed == 1.0 else \
+                    t_start + int(k * 1e9 / fs)
+            with self.agent.lock:
+                self._guard(self.on_block, block, t_first)
+            k += n
+
+    def _guard(self, fn, *a) -> None:
+        try:
+            fn(*a)
+        except Exception as e:  # a bad block never stops the stream
+            self.drops[type(e).__name__] += 1
+            self.agent.handler_errors += 1
+            self.agent.last_error = f"{type(e).__name__}: {e}"
+            self.agent.rlog.warning(f"block:{type(e).__name__}", f"block dropped: {e}")
+
+    def on_block(self, block, t_first: int) -> None:
+        fs = self.source.fs
+        emg = EmgBlock(t_ns=t_first, fs=fs, samples=block.samples.astype(np.float32), label=block.label)
+        self.samples += len(block.samples)
+        self.blocks += 1
+        every = self.args.emg_every
+        if every > 0 and self.blocks % every == 0:
+            self.pub_emg.put(emg)
+        for off, fa, ua in block.imu:
+            try:
+                imu = ImuSample(t_ns=t_first + int(off * 1e9 / fs), forearm=fa, upper_arm=ua)
+                ImuSample.from_wire(imu.to_wire())  # range-checks the angles
+            except ValueError as e:
+                self.drops["imu_out_of_range"] += 1
+                self.agent.rlog.warning("imu", f"imu sample dropped: {e}")
+                continue
+            self.pub_imu.put(imu)
+            if self.core:
+                self.core.step(imu)
+        if self.recording is not None:
+            self._record(block)
+        if self.core:
+            for d in self.core.step(emg):
+                self.pub_gesture.put(d)
+
+    # -- calibration over Zenoh --------------------------------------------
+    def _record(self, block) -> None:
+        r = self.recording
+        r["chunks"].append(block.samples)
+        r["have"] += len(block.samples)
+        if r["have"] >= r["need"]:
+            self.recorded.append((np.concatenate(r["chunks"])[: r["need"]], r["label"]))
+            self.recording = None
+
+    def on_calibration(self, query) -> None:
+        try:
+            req = json.loads(query.payload.to_bytes().decode() if query.payload else "{}")
+            if not isinstance(req, dict):
+                raise ValueError("expected a JSON map")
+            reply = self.calibration_action(req)
+        except (ValueError, KeyError, LoadError) as e:
+            reply = {"ok": False, "error": f"{type(e).__name__}: {e}"}
+        query.reply(query.key_expr, json.dumps(reply))
+
+    def calibration_action(self, req: dict) -> dict:
+        action = req.get("action", "status")
+        if action == "start":
+            self.recorded, self.recording = [], None
+            return {"ok": True, "gestures": list(self.names)}
+        if action == "record":
+            name, secs = str(req["gesture"]), float(req.get("seconds", 6.0))
+            if name not in self.names:
+                raise ValueError(f"gesture {name!r} is not one of {', '.join(self.names)}")
+            if not 0 < secs <= 600:
+                raise ValueError(f"seconds {secs} must be in (0, 600]")
+            label = self.names.index(name)
+            if isinstance(self.source, SimSource):
+                self.source.perform(label, secs + 0.5)
+            self.recording = {"label": label, "need": int(secs * self.source.fs), "have": 0, "chunks": []}
+            return {"ok": True, "recording": name, "seconds": secs}
+        if action == "status":
+            r = self.recording
+            return {"ok": True, "recording": r is not None, "progress": (r["have"] / r["need"]) if r else 1.0,
+                    "recorded": [self.names[label] for _, label in self.recorded], "calibration": self.calibration}
+        if action == "train":
+            if len({label for _, label in self.recorded}) < 2:
+                raise ValueError("record at least two gestures before training")
+            s = DEFAULTS.with_(classifier=req.get("classifier"))
+            model = calibrate(self.recorded, self.source.fs, self.names, s, model_store.new_model_id(self.agent.id))
+            model_store.save(model, self.model_path)
+            self.use(model, "operator")
+            return {"ok": True, "model_id": model.model_id, "report": model.report, "path": str(self.model_path)}
+        raise ValueError(f"action {action!r}: expected start, record, status or train")
+
+    def status(self) -> dict:
+        up = max(time.monotonic() - self.started, 1e-9)
+        m = self.core.model if self.core else None
+        return {
+            "source": self.args.source, "fs": self.source.fs, "channels": self.source.n_channels,
+            "samples": self.samples, "sample_rate_hz": round(self.samples / up, 1),
+            "decisions": self.core.decisions if self.core else 0,
+            "decision_rate_hz": round((self.core.decisions if self.core else 0) / up, 2),
+            "model_id": m.model_id if m else "", "calibration": self.calibration,
+            "cv_accuracy": m.report.get("cv_accuracy") if m else None,
+            "settings": m.settings.to_dict() if m else DEFAULTS.to_dict(),
+            "decisions_per_class": dict(self.core.per_class) if self.core else {},
+            "drops": dict(self.drops), "emg_every": self.args.emg_every,
+        }
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        source = make_source(args)
+    except (ValueError, LoadError, scripts.ScriptError) as e:
+        print(f"sleevelink sleeve: {e}", file=sys.stderr)
+        return 2
+    agent = open_agent("sleeve", args)
+    shell = SleeveShell(agent, source, args)
+    agent.status_extra = shell.status
+    shell.load_or_calibrate()
+    agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)
+    threading.Thread(target=shell.run, name="sleeve-source", daemon=True).start()
+    return agent.run_forever()

@@ -1,0 +1,76 @@
+"""The pure core of the sleeve: EMG blocks and IMU samples in, one GestureDecision per window out.
+
+step(message) uses only the messages' own timestamps: a window's decision
+carries t_ns = the time of its last sample, computed from the block's first
+sample time and fs. Replaying a recording into it gives the same decisions.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message
+
+from .features import extract
+from .filters import StreamingFilter
+from .force import rho
+from .model_store import EdgeModel
+from .pitch import PitchBins
+from .postprocess import MajorityVote, reject
+from .windows import Windower, to_samples
+
+
+class EdgeCore:
+    def __init__(self, model: EdgeModel, pitch_bins: int = 0, rest: str = "rest"):
+        self.model = model
+        s = model.settings
+        self.filter = StreamingFilter(model.fs, model.n_channels, s.filter)
+        self.windower = Windower(to_samples(s.window_ms, model.fs), to_samples(s.step_ms, model.fs),
+                                 model.n_channels)
+        self.vote = MajorityVote(s.vote)
+        self.pitch = PitchBins(pitch_bins)
+        self.rest_index = model.class_names.index(rest) if rest in model.class_names else 0
+        self.forearm_pitch: float | None = None
+        self.first_t_ns: int | None = None
+        self.per_class: Counter[str] = Counter()
+        self.decisions = 0
+
+    def step(self, msg: Message) -> list[GestureDecision]:
+        if isinstance(msg, ImuSample):
+            self.forearm_pitch = msg.forearm[1]
+            return []
+        if isinstance(msg, EmgBlock):
+            return self._emg(msg)
+        return []
+
+    def _emg(self, block: EmgBlock) -> list[GestureDecision]:
+        m = self.model
+        if block.samples.shape[1] != m.n_channels:
+            raise ValueError(f"emg.samples: {block.samples.shape[1]} channels, the model has {m.n_channels}")
+        if abs(block.fs - m.fs) > 1e-6 * m.fs:
+            raise ValueError(f"emg.fs: {block.fs} Hz, the model was calibrated at {m.fs} Hz")
+        if self.first_t_ns is None:
+            self.first_t_ns = block.t_ns
+        start_index = self.windower.seen
+        out = []
+        for last, window in self.windower.push(self.filter(block.samples)):
+            t_ns = block.t_ns + int(round((last - start_index) * 1e9 / m.fs))
+            out.append(self.decide(window, t_ns, block.label))
+        return out
+
+    def decide(self, window: np.ndarray, t_ns: int, label: int = -1) -> GestureDecision:
+        m = self.model
+        x = extract(window[None], m.settings.features)
+        pred, conf = m.classifier.predict(x)
+        idx, rejected = reject(int(pred[0]), float(conf[0]), m.settings.reject_threshold, self.rest_index)
+        idx = self.vote(idx)
+        r = float(rho(x)[0])
+        name = m.class_names[idx]
+        self.per_class[name] += 1
+        self.decisions += 1
+        return GestureDecision(
+            t_ns=t_ns, class_name=name, class_index=idx, confidence=float(np.clip(conf[0], 0, 1)),
+            rejected=rejected, rho=r, rho_norm=m.force.normalise(r, idx), pitch_bin=self.pitch(self.forearm_pitch),
+            window_ms=m.settings.window_ms, model_id=m.model_id, label=label)

@@ -1,0 +1,147 @@
+"""Sources as streams of blocks for the agent: the sim, a recorded session, an MCAP recording.
+
+Every source yields ``Block``s: samples (n, channels), the ground-truth label
+(or -1), and IMU readings as (offset in samples from the block start,
+forearm, upper_arm). The agent shell paces and stamps them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from protocol.messages import EmgBlock, ImuSample, decode
+from protocol.schema import ProtocolError
+
+from .myo_readings import load_session, session_folders
+from .recording import LoadError, Session
+from .reps import load_reps
+from .script import Script, ScriptSegment
+from .sim import Nuisances, SimSleeve
+
+
+@dataclass
+class Block:
+    samples: np.ndarray
+    label: int = -1
+    imu: list[tuple[int, tuple, tuple]] = field(default_factory=list)
+    t_ns: int | None = None  # the recording's own time of the first sample (mcap), else None
+
+
+class SimSource:
+    kind = "sim"
+
+    def __init__(self, script: Script, fs: float = 1000.0, n_channels: int = 16, block_ms: float = 10.0,
+                 nuisances: Nuisances = Nuisances(), seed: int = 0, loop: bool = True):
+        self.script, self.fs, self.n_channels = script, fs, n_channels
+        self.class_names = script.vocabulary.names
+        self.sim = SimSleeve(len(self.class_names), fs, n_channels, nuisances=nuisances, seed=seed)
+        self.block = max(1, int(round(block_ms * fs / 1000)))
+        self.loop = loop
+
+    def calibration_parts(self) -> list[tuple[np.ndarray, int]]:
+        """Perform the script's calibration (each gesture held in turn) and return the raw recordings."""
+        segs = self.script.calibration_timeline()
+        self.sim.play(segs)
+        parts = []
+        for seg in segs:
+            x, _labels, _imu = self.sim.read(int(round(seg.duration_s * self.fs)))
+            parts.append((x, seg.gesture))
+        return parts
+
+    def perform(self, gesture: int, seconds: float) -> None:
+        """Interactive drive: hold this gesture next, for this long (then the script resumes)."""
+        seg = ScriptSegment(gesture, seconds, (0.3, 1.0), (0.0,) * 3, (0.0,) * 3, "prompted")
+        self.sim.interrupt([seg])
+
+    def blocks(self) -> Iterator[Block]:
+        while True:
+            if self.sim.k >= self.sim.queued_samples:
+                if not self.loop and self.sim.k > 0 and self.sim.k >= self.sim.queued_samples:
+                    return
+                self.sim.play(self.script.timeline or self.script.calibration_timeline())
+            x, labels, imu = self.sim.read(self.block)
+            yield Block(x, int(labels[-1]), [(i - (self.sim.k - len(x)), fa, ua) for i, fa, ua in imu])
+
+
+class SessionSource:
+    """A recorded session played file by file (labels from the data)."""
+
+    kind = "dataset"
+
+    def __init__(self, session: Session, block_ms: float = 50.0, loop: bool = False):
+        self.session, self.fs, self.n_channels = session, session.fs, session.n_channels
+        self.class_names = session.class_names
+        self.block = max(1, int(round(block_ms * self.fs / 1000)))
+        self.loop = loop
+
+    def blocks(self) -> Iterator[Block]:
+        while True:
+            for src, x in self.session.signals.items():
+                labels = np.full(len(x), -1)
+                for seg in self.session.segments:
+                    if seg.source == src:
+                        labels[seg.start:seg.stop] = seg.label
+                for a in range(0, len(x) - self.block + 1, self.block):
+                    yield Block(x[a:a + self.block], int(labels[a + self.block - 1]))
+            if not self.loop:
+                return
+
+
+def open_dataset(path: str, fmt: str = "auto") -> Session:
+    p = Path(path)
+    if not p.exists():
+        raise LoadError(f"{p}: no such file or folder")
+    if fmt == "reps" or (fmt == "auto" and any(p.glob("R_*_C_*.csv"))):
+        return load_reps(p)
+    folders = session_folders(p)
+    return load_session(folders[0])
+
+
+class McapSource:
+    """EMG and IMU messages of one sleeve from an MCAP recording, in log order."""
+
+    kind = "mcap"
+
+    def __init__(self, path: str, sleeve: str | None = None, warnings: list[str] | None = None):
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise LoadError(f"{self.path}: no such file")
+        self.sleeve = sleeve
+        self.warnings = warnings if warnings is not None else []
+        first = next((m for m in self._messages() if isinstance(m, EmgBlock)), None)
+        if first is None:
+            raise LoadError(f"{self.path}: no sleeve emg messages")
+        self.fs, self.n_channels = first.fs, first.samples.shape[1]
+        self.class_names: tuple[str, ...] = ()
+
+    def _messages(self):
+        from mcap.reader import make_reader
+
+        try:
+            with open(self.path, "rb") as f:
+                for _schema, channel, message in make_reader(f).iter_messages():
+                    parts = channel.topic.split("/")
+                    if len(parts) < 4 or parts[-3] != "sleeve" or parts[-1] not in ("emg", "imu"):
+                        continue
+                    if self.sleeve and parts[-2] != self.sleeve:
+                        continue
+                    try:
+                        yield decode(message.data)
+                    except ProtocolError as e:
+                        self.warnings.append(f"{self.path}: {channel.topic} at log time {message.log_time}: {e}")
+        except Exception as e:  # the mcap reader raises its own error types for a damaged file
+            self.warnings.append(f"{self.path}: stopped reading ({type(e).__name__}: {e})")
+
+    def blocks(self) -> Iterator[Block]:
+        pending_imu: list[ImuSample] = []
+        for m in self._messages():
+            if isinstance(m, ImuSample):
+                pending_imu.append(m)
+            elif isinstance(m, EmgBlock):
+                imu = [(0, s.forearm, s.upper_arm) for s in pending_imu]
+                pending_imu = []
+                yield Block(m.samples, m.label, imu, t_ns=m.t_ns)
