@@ -153,7 +153,8 @@ class ArmCore(RobotCore):
         """Out of the camera's view (home), then one segmented depth image -> perception."""
         if np.abs(self.sim.joints() - np.array(self.world.home)).max() > 0.05:
             yield from move_joints(self.sim, self.world.home)
-        objects = self.camera.scan(self.sim.objects, self.classes)
+        held = self.held.object_id if self.held else None  # in the fingers, not on the table
+        objects = self.camera.scan({i: b for i, b in self.sim.objects.items() if i != held}, self.classes)
         self.perceived = {o["id"]: o for o in objects}
         self._perception = Perception(t_ns=self.now_ns, frame="world", objects=tuple(objects))
         self._emit("mode", f"scan found {len(objects)} objects", scan=tuple(o["id"] for o in objects))

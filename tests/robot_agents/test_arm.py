@@ -223,3 +223,14 @@ def test_pick_before_any_scan_looks_first():
     events = run_until(arm, ("procedure_done", "procedure_failed"), 20)
     assert "teapot is not seen" in named(events, "procedure_failed")[0].detail
     arm.close()
+
+
+def test_a_scan_while_holding_reports_only_what_is_on_the_table(arm):
+    send(arm, "PG", "pick", object_id="block")
+    run_until(arm, ("procedure_done", "procedure_failed"), 20)
+    assert arm.held is not None
+    send(arm, "SP", "scan")
+    run_until(arm, ("procedure_done",), 10)
+    assert sorted(o["id"] for o in arm.perception(arm.now_ns).objects) == ["can", "cube"]
+    send(arm, "SP", "put_down")
+    assert named(run_until(arm, ("procedure_done", "procedure_failed"), 20), "placed")
