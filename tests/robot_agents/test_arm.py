@@ -234,3 +234,15 @@ def test_a_scan_while_holding_reports_only_what_is_on_the_table(arm):
     assert sorted(o["id"] for o in arm.perception(arm.now_ns).objects) == ["can", "cube"]
     send(arm, "SP", "put_down")
     assert named(run_until(arm, ("procedure_done", "procedure_failed"), 20), "placed")
+
+
+def test_pg_goal_moves_the_grasp_point_there_and_says_so():
+    arm = ArmCore("arm-g")
+    arm.now_ns = T0
+    goal = [0.6, -0.15, 0.2]
+    send(arm, "PG", "goal", position=goal)
+    events = run_until(arm, ("procedure_done", "procedure_failed"), 10)
+    assert named(events, "goal_reached")
+    assert np.linalg.norm(arm.sim.ee_pose()[0] - goal) < 0.005
+    assert named(send(arm, "VJ", "drive", linear=0.1, angular=0.0), "cmd_rejected")
+    arm.close()
