@@ -170,6 +170,9 @@ class RobotCore(ABC):
     def set_peer(self, peer_id: str, kind: str, pose: tuple) -> None:
         """Another robot's published pose (the shell mirrors peers); default: ignore."""
 
+    def drop_peer(self, peer_id: str) -> None:
+        """A peer that stopped publishing (the shell calls this after PEER_TIMEOUT_S)."""
+
     def perception(self, now_ns: int) -> Any | None:
         """A Perception message to publish, or None."""
         return None

@@ -385,6 +385,13 @@ class RoverCore(RobotCore):
         centre = np.array([x, y, z]) + rot @ np.array(DECK_OFFSET)
         self.p.resetBasePositionAndOrientation(self.peers[peer_id], centre.tolist(), orn)
 
+    def drop_peer(self, peer_id: str) -> None:
+        body = self.peers.pop(peer_id, None)
+        if body is not None:
+            self.p.removeBody(body)
+            self.world.names.pop(body, None)
+            self.world.body.pop(f"peer:{peer_id}", None)
+
     def perception(self, now_ns: int) -> Perception:
         """What the range fan sees now: one object per body hit, at the mean hit point."""
         _, ends, hits, bodies = self.sensors.fan(self.true_pos, self.true_rpy[2])

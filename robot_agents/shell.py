@@ -31,6 +31,9 @@ from .base import DEFAULT_DEADMAN_MS, RobotCore
 from .registry import core_class
 from .world import World, WorldError
 
+PEER_TIMEOUT_S = 2.0          # a peer silent this long is no longer mirrored
+SWITCH_INTERVAL_S = 0.0005    # hand the GIL to a command callback quickly (LATENCY)
+
 
 def build_parser(kind: str) -> argparse.ArgumentParser:
     cls = core_class(kind)
@@ -99,6 +102,7 @@ class RobotShell:
         self.pub_event = agent.publisher(k.robot_event(core.id), block=True)
         self.pub_perception = agent.publisher(k.robot_perception(core.id))
         self.loop = PhysicsLoop(agent, core, args.realtime_factor, self.publish_events)
+        self.peer_seen: dict[str, float] = {}
 
     def publish_events(self, events) -> None:
         for e in events:
@@ -113,12 +117,20 @@ class RobotShell:
     def on_peer_state(self, msg: RobotState, key: str) -> None:
         peer = key.split("/")[-2]
         if peer != self.core.id:
+            self.peer_seen[peer] = time.monotonic()
             self.core.set_peer(peer, msg.kind, msg.pose)
+
+    def drop_silent_peers(self) -> None:
+        now = time.monotonic()
+        for peer in [p for p, t in self.peer_seen.items() if now - t > PEER_TIMEOUT_S]:
+            del self.peer_seen[peer]
+            self.core.drop_peer(peer)
 
     def publish_state(self) -> None:
         self.pub_state.put(self.core.state(time.time_ns()))
 
     def publish_perception(self) -> None:
+        self.drop_silent_peers()
         msg = self.core.perception(time.time_ns())
         if msg is not None:
             self.pub_perception.put(msg)
@@ -142,6 +154,7 @@ class RobotShell:
 
 def run(kind: str, argv: list[str]) -> int:
     args = build_parser(kind).parse_args(argv)
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     try:
         core = build_core(kind, args)
     except (WorldError, ValueError) as e:

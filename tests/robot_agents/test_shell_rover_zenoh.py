@@ -155,7 +155,7 @@ def test_vj_moves_the_rover_then_the_deadman_stops_it(rover1):
     assert st.mode == "stopped" and abs(st.velocity[0]) < 0.02
     info = status(s, "rover1")
     assert info["counters"]["deadman_trips"] == 1 and info["counters"]["applied"] >= 20
-    assert info["latency"]["n"] >= 20 and info["latency"]["p99_ms"] < 50
+    assert info["latency"]["n"] >= 20 and info["latency"]["p99_ms"] < 5.0   # publish -> applied, loopback
     assert info["robot_kind"] == "rover" and info["deadman"]["deadman_ms"] == 300
     assert 20 <= len(lis.states) / (time.monotonic() - lis.states[0][0]) <= 60   # state >= 20 Hz
 
@@ -208,3 +208,19 @@ def test_a_bad_world_file_is_a_clear_error(tmp_path):
                           "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
     assert "w.yaml: boxes[0].center" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_realtime_factor_runs_the_world_faster():
+    port = free_port()
+    proc = start_rover("fast", port, "--realtime-factor", "5", "--state-hz", "25")
+    s = open_session(port)
+    try:
+        status(s, "fast")
+        time.sleep(1.5)
+        info = status(s, "fast")
+        assert info["realtime_factor_target"] == 5.0
+        assert info["realtime_factor_achieved"] == pytest.approx(5.0, rel=0.15)
+        assert info["sim_steps"] > 240 * 5 * 1.0
+    finally:
+        s.close()
+        stop(proc)
