@@ -1,0 +1,390 @@
+"""`sleevelink bench fleet`: fleet traffic at full rates, robot-free.
+
+Every agent is its own OS process speaking the real protocol through one router:
+- sleeve ``s<i>``: EMG blocks (16 channels, 1 kHz, 20 ms blocks), IMU at 100 Hz and a
+  gesture decision every 25 ms (the shortest window step), stamped when sent;
+- interpreter ``i<i>``: per decision of its sleeve, one VJ drive to each of its robots,
+  published inside the subscriber callback with decision_t_ns = the decision's t_ns;
+- robot ``r<j>``: applies each command in its callback and keeps applied_t_ns -
+  decision_t_ns (decision-to-actuation latency), publishes RobotState at 30 Hz;
+- recorder: subscribes to <ns>/** and counts every message per key, so loss is
+  what the publishers sent minus what it got.
+
+A run is two phases through the same router: unloaded (1 sleeve, 1 robot) and
+loaded (default 8 sleeves, 12 robots, 60 s). Each agent measures its resident
+memory 5 s into the window and at its end. The figures: latency p50 / p99 /
+max, loaded p99 over unloaded p99, messages lost per stream, memory growth.
+
+    sleevelink bench fleet [--sleeves 8] [--robots 12] [--seconds 60] [--json FILE]
+
+Without --connect it starts an embedded router on loopback; tests/multihost/load.py
+runs the same agents in network namespaces, one host each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from .keys import Keys
+from .messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
+from .runtime import now_ns
+from .service import open_agent, service_parser
+
+EMG_BLOCK_S = 0.020
+EMG_CHANNELS = 16
+IMU_PERIOD_S = 0.010
+DECISION_PERIOD_S = 0.025
+STATE_PERIOD_S = 1 / 30
+MEMORY_WARMUP_S = 5.0
+DRAIN_S = 1.5
+ROLES = ("sleeve", "interpreter", "robot", "recorder")
+STREAMS = ("/emg", "/imu", "/gesture", "/cmd", "/state")  # what the bench agents publish
+
+
+def rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+class Window:
+    """The measurement window shared by every agent of a phase (wall-clock seconds)."""
+
+    def __init__(self, start: float, seconds: float):
+        self.start, self.end = start, start + seconds
+
+    def contains(self, t_ns: int) -> bool:
+        """A message belongs to the window by its own stamp, for sender and recorder alike."""
+        return self.start * 1e9 <= t_ns < self.end * 1e9
+
+    def wait_start(self) -> None:
+        time.sleep(max(0.0, self.start - time.time()))
+
+
+class Meter:
+    """Memory at MEMORY_WARMUP_S into the window and at its end."""
+
+    def __init__(self, window: Window):
+        self.window = window
+        self.rss = [0.0, 0.0]
+
+    def run_until_end(self, agent) -> None:
+        time.sleep(max(0.0, self.window.start + MEMORY_WARMUP_S - time.time()))
+        self.rss[0] = rss_mb()
+        time.sleep(max(0.0, self.window.end - time.time()))
+        self.rss[1] = rss_mb()
+
+
+def role_sleeve(agent, args, window: Window, out: dict) -> None:
+    k = agent.keys
+    emg = agent.publisher(k.sleeve_emg(agent.id), block=True)
+    imu = agent.publisher(k.sleeve_imu(agent.id), block=True)
+    gesture = agent.publisher(k.sleeve_gesture(agent.id))
+    rng = np.random.default_rng(abs(hash(agent.id)) % 2**32)
+    n = int(round(EMG_BLOCK_S * 1000))
+    block = rng.normal(0, 0.1, (n, EMG_CHANNELS)).astype(np.float32)
+    sent = {"emg": 0, "imu": 0, "gesture": 0}
+
+    def put(pub, msg, name) -> None:
+        if window.contains(msg.t_ns):
+            pub.put(msg)
+            sent[name] += 1
+
+    agent.every(EMG_BLOCK_S, lambda: put(emg, EmgBlock(t_ns=now_ns(), samples=block), "emg"), "emg")
+    agent.every(IMU_PERIOD_S, lambda: put(imu, ImuSample(t_ns=now_ns()), "imu"), "imu")
+    agent.every(DECISION_PERIOD_S, lambda: put(gesture, GestureDecision(
+        t_ns=now_ns(), class_name="point", class_index=1, confidence=0.9, window_ms=200.0), "gesture"),
+        "gesture")
+    out["counts"] = sent
+
+
+def role_interpreter(agent, args, window: Window, out: dict) -> None:
+    k = agent.keys
+    pubs = [agent.publisher(k.robot_cmd(r)) for r in args.robots.split(",") if r]
+    sent = {p.key: 0 for p in pubs}
+
+    def on_decision(msg: GestureDecision, _key: str) -> None:
+        t = now_ns()
+        for p in pubs:  # inside the callback: the shared interface's latency rule
+            p.put(RobotCommand(t_ns=t, ctype="VJ", name="drive", args={"linear": 0.0, "angular": 0.5},
+                               ttl_ms=300, source=agent.id, decision_t_ns=msg.t_ns))
+            if window.contains(t):
+                sent[p.key] += 1
+
+    agent.subscribe(k.sleeve_gesture(args.sleeve), GestureDecision, on_decision)
+    out["counts"] = sent
+
+
+def role_robot(agent, args, window: Window, out: dict) -> None:
+    k = agent.keys
+    state = agent.publisher(k.robot_state(agent.id))
+    latency: list[float] = []
+    applied = {"decision_t_ns": 0, "t_ns": 0}
+    sent = {k.robot_state(agent.id): 0}
+
+    def on_cmd(cmd: RobotCommand, _key: str) -> None:
+        t = now_ns()
+        applied.update(decision_t_ns=cmd.decision_t_ns, t_ns=t)
+        if window.contains(cmd.t_ns):
+            latency.append((t - cmd.decision_t_ns) / 1e6)
+
+    def publish_state() -> None:
+        t = now_ns()
+        state.put(RobotState(t_ns=t, kind="rover", mode="vj", velocity=(0.0, 0.5),
+                             applied_decision_t_ns=applied["decision_t_ns"], applied_t_ns=applied["t_ns"]))
+        if window.contains(t):
+            sent[state.key] += 1
+
+    agent.subscribe(k.robot_cmd(agent.id), RobotCommand, on_cmd)
+    agent.every(STATE_PERIOD_S, publish_state, "state")
+    out["counts"] = sent
+    out["latency_ms"] = latency
+
+
+def role_recorder(agent, args, window: Window, out: dict) -> None:
+    received: dict[str, int] = {}
+
+    def on_sample(sample) -> None:
+        key = str(sample.key_expr)
+        try:
+            m = decode_map(sample.payload.to_bytes())
+        except Exception:
+            return
+        # count what was sent inside the window: its publisher stamped it there
+        t = m.get("t_ns", 0)
+        if isinstance(t, int) and window.contains(t) and key.endswith(STREAMS):
+            received[key] = received.get(key, 0) + 1
+
+    agent.subscribe_raw(agent.keys.all(), on_sample)
+    out["received"] = received
+
+
+ROLE_FUNCS: dict[str, Callable] = {"sleeve": role_sleeve, "interpreter": role_interpreter,
+                                   "robot": role_robot, "recorder": role_recorder}
+ROLE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot", "recorder": "recorder"}
+
+
+def run_role(argv: list[str]) -> int:
+    """One agent of a phase; prints its figures as one JSON line when the window ends."""
+    p = service_parser("sleevelink bench fleet --role", "one agent of the fleet bench")
+    p.add_argument("--role", choices=ROLES, required=True)
+    p.add_argument("--start", type=float, required=True, help="window start, Unix seconds")
+    p.add_argument("--seconds", type=float, required=True)
+    p.add_argument("--sleeve", default="", help="interpreter: the sleeve it listens to")
+    p.add_argument("--robots", default="", help="interpreter: the robots it commands")
+    args = p.parse_args(argv)
+    window = Window(args.start, args.seconds)
+    agent = open_agent(ROLE_KIND[args.role], args)
+    agent.state = "running"
+    out: dict = {"role": args.role, "id": args.id}
+    with agent.lock:
+        ROLE_FUNCS[args.role](agent, args, window, out)
+    meter = Meter(window)
+    meter.run_until_end(agent)
+    time.sleep(DRAIN_S)  # let the last messages of the window arrive
+    with agent.lock:
+        live = out.pop("counts", None)
+        if live is not None:
+            if args.role == "sleeve":
+                out["sent"] = {getattr(agent.keys, f"sleeve_{s}")(agent.id): c for s, c in live.items()}
+            else:
+                out["sent"] = dict(live)
+        out["received"] = dict(out.get("received", {}))
+        out["latency_ms"] = list(out.get("latency_ms", []))
+        out["rss_mb"] = [round(x, 2) for x in meter.rss]
+        out["handler_errors"] = agent.handler_errors
+        out["decode_errors"] = sum(agent.decode_errors.values())
+    print("RESULT " + json.dumps(out), flush=True)
+    agent.close()
+    return 0
+
+
+# -- a phase: which agents, where, and the figures ---------------------------------
+@dataclass
+class AgentPlan:
+    role: str
+    id: str
+    extra: list[str]
+
+
+def plan(sleeves: int, robots: int) -> list[AgentPlan]:
+    """Sleeve i drives robots i, i+sleeves, ...; every robot has exactly one interpreter."""
+    out = [AgentPlan("recorder", "recorder", [])]
+    out += [AgentPlan("robot", f"r{j}", []) for j in range(robots)]
+    for i in range(sleeves):
+        mine = [f"r{j}" for j in range(robots) if j % sleeves == i]
+        out.append(AgentPlan("interpreter", f"i{i}", ["--sleeve", f"s{i}", "--robots", ",".join(mine)]))
+    out += [AgentPlan("sleeve", f"s{i}", []) for i in range(sleeves)]
+    return out
+
+
+class Handle(Protocol):
+    def wait(self, timeout: float) -> int: ...
+    def output(self) -> str: ...
+
+
+def role_argv(a: AgentPlan, start: float, seconds: float, zenoh_args: list[str]) -> list[str]:
+    return [sys.executable, "-m", "protocol.bench_fleet", "--role", a.role, "--id", a.id,
+            "--start", f"{start:.3f}", "--seconds", str(seconds), *a.extra, *zenoh_args]
+
+
+def run_phase(spawn: Callable[[AgentPlan, list[str]], Handle], zenoh_args: Callable[[AgentPlan], list[str]],
+              sleeves: int, robots: int, seconds: float, startup_s: float) -> dict:
+    """Start every agent, wait for the window to pass, and collect each one's RESULT line."""
+    agents = plan(sleeves, robots)
+    start = time.time() + startup_s
+    handles = [(a, spawn(a, role_argv(a, start, seconds, zenoh_args(a)))) for a in agents]
+    results = []
+    for a, h in handles:
+        code = h.wait(timeout=max(10.0, start + seconds + DRAIN_S + 20 - time.time()))
+        line = next((ln for ln in h.output().splitlines() if ln.startswith("RESULT ")), None)
+        if code != 0 or line is None:
+            raise RuntimeError(f"bench agent {a.id} ({a.role}) failed (exit {code}):\n{h.output()[-2000:]}")
+        results.append(json.loads(line[len("RESULT "):]))
+    late = time.time() - start - seconds
+    return summarise(results, sleeves, robots, seconds, round(late, 2))
+
+
+def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, late_s: float = 0.0) -> dict:
+    lat = np.asarray([x for r in results if r["role"] == "robot" for x in r["latency_ms"]])
+    sent: dict[str, int] = {}
+    for r in results:
+        sent.update(r.get("sent", {}))
+    received = next(r["received"] for r in results if r["role"] == "recorder")
+    lost = {k: n - received.get(k, 0) for k, n in sent.items() if n - received.get(k, 0) != 0}
+    per_stream: dict[str, list[int]] = {}
+    for k, n in sent.items():
+        s = per_stream.setdefault(k.rsplit("/", 1)[1], [0, 0])
+        s[0] += n
+        s[1] += received.get(k, 0)
+    growth = [r["rss_mb"][1] - r["rss_mb"][0] for r in results]
+    cmds_expected = sum(n for k, n in sent.items() if k.endswith("/cmd"))
+    return {
+        "sleeves": sleeves, "robots": robots, "seconds": seconds,
+        "latency_ms": _percentiles(lat),
+        "commands_sent": cmds_expected, "commands_applied": int(lat.size),
+        "recorder": {"sent": sum(sent.values()), "received": sum(received.get(k, 0) for k in sent),
+                     "lost": int(sum(max(0, v) for v in lost.values())),
+                     "per_stream": {s: {"sent": v[0], "recorded": v[1]} for s, v in sorted(per_stream.items())},
+                     "lost_by_key": lost},
+        "memory_mb": {"max_growth": round(max(growth), 2), "mean_growth": round(float(np.mean(growth)), 2),
+                      "max_rss": round(max(r["rss_mb"][1] for r in results), 1)},
+        "errors": sum(r["handler_errors"] + r["decode_errors"] for r in results),
+        "late_s": late_s,
+    }
+
+
+def _percentiles(a: np.ndarray) -> dict:
+    if a.size == 0:
+        return {"n": 0}
+    p50, p99 = np.percentile(a, [50, 99])
+    return {"n": int(a.size), "p50": round(float(p50), 3), "p99": round(float(p99), 3),
+            "max": round(float(a.max()), 3)}
+
+
+def compare(unloaded: dict, loaded: dict) -> dict:
+    """The issue's three bars: p99 within 2x unloaded, nothing lost, memory flat."""
+    ratio = loaded["latency_ms"]["p99"] / max(unloaded["latency_ms"]["p99"], 1e-6)
+    return {"p99_ratio": round(ratio, 2), "p99_within_2x": ratio <= 2.0,
+            "recorder_lost": loaded["recorder"]["lost"], "nothing_lost": loaded["recorder"]["lost"] == 0,
+            "memory_growth_mb": loaded["memory_mb"]["max_growth"],
+            "memory_flat": loaded["memory_mb"]["max_growth"] <= MEMORY_FLAT_MB}
+
+
+MEMORY_FLAT_MB = 5.0  # per agent, from 5 s into the window to its end
+
+
+# -- local run ------------------------------------------------------------------------
+class LocalHandle:
+    def __init__(self, argv: list[str], log: Path):
+        self.log = log
+        fh = open(log, "wb")
+        self.popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        fh.close()
+
+    def wait(self, timeout: float) -> int:
+        try:
+            return self.popen.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            return self.popen.wait()
+
+    def output(self) -> str:
+        return self.log.read_text(errors="replace")
+
+
+def _free_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def report(result: dict) -> str:
+    u, lo, c = result["unloaded"], result["loaded"], result["verdict"]
+    lines = [f"fleet bench: {lo['sleeves']} sleeves, {lo['robots']} robots, {lo['seconds']:.0f} s"]
+    for name, ph in (("unloaded", u), ("loaded", lo)):
+        lat = ph["latency_ms"]
+        lines.append(f"  {name:9s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
+                     f"  max {lat.get('max', 0):.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
+                     f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB")
+    lines.append(f"  p99 loaded/unloaded {c['p99_ratio']:.2f} (<= 2: {c['p99_within_2x']});"
+                 f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB): {c['memory_flat']}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> int:
+    if "--role" in argv:
+        return run_role(argv)
+    p = argparse.ArgumentParser(prog="sleevelink bench fleet", description=__doc__.splitlines()[0])
+    p.add_argument("--sleeves", type=int, default=8)
+    p.add_argument("--robots", type=int, default=12)
+    p.add_argument("--seconds", type=float, default=60.0)
+    p.add_argument("--baseline-seconds", type=float, default=15.0, help="the unloaded phase")
+    p.add_argument("--startup", type=float, default=12.0, help="seconds for every agent to come up")
+    p.add_argument("--json", metavar="FILE", help="write the figures here")
+    p.add_argument("--logs", default="out/bench/fleet-logs", help="one log per agent")
+    args = p.parse_args(argv)
+    if args.sleeves < 1 or args.robots < 1 or args.seconds <= MEMORY_WARMUP_S:
+        p.error(f"need at least 1 sleeve, 1 robot and more than {MEMORY_WARMUP_S:.0f} s")
+    logs = Path(args.logs)
+    logs.mkdir(parents=True, exist_ok=True)
+    ep = f"tcp/127.0.0.1:{_free_port()}"
+    router = subprocess.Popen([sys.executable, "-m", "protocol.cli", "router", "--listen", ep],
+                              stdout=open(logs / "router.log", "wb"), stderr=subprocess.STDOUT)
+    zargs = ["--mode", "client", "--connect", ep]
+    try:
+        time.sleep(1.5)
+        phases = {}
+        for name, s, r, secs in (("unloaded", 1, 1, args.baseline_seconds),
+                                 ("loaded", args.sleeves, args.robots, args.seconds)):
+            print(f"bench fleet: {name}: {s} sleeve(s), {r} robot(s), {secs:.0f} s ...", file=sys.stderr)
+            phases[name] = run_phase(lambda a, argv, n=name: LocalHandle(argv, logs / f"{n}-{a.id}.log"),
+                                     lambda a: zargs, s, r, secs, args.startup)
+    finally:
+        router.terminate()
+        try:
+            router.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            router.kill()
+    result = {**phases, "verdict": compare(phases["unloaded"], phases["loaded"]), "router": "embedded, loopback"}
+    print(report(result))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
