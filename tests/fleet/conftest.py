@@ -1,0 +1,137 @@
+"""Shared helpers for fleet tests: free ports, agent subprocesses, a test agent on Zenoh."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import zenoh
+
+from protocol.runtime import Agent
+from protocol.session import ZenohSettings
+
+ROOT = Path(__file__).resolve().parents[2]
+RERUN = str(Path(sys.executable).parent / "rerun")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(pred, timeout: float = 10.0, step: float = 0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        v = pred()
+        if v:
+            return v
+        time.sleep(step)
+    raise AssertionError(f"timed out after {timeout} s waiting for {pred}")
+
+
+class Proc:
+    """A `sleevelink` subprocess, terminated (then killed) at teardown."""
+
+    def __init__(self, args: list[str], cwd: str | None = None):
+        self.args = args
+        self.p = subprocess.Popen([sys.executable, "-m", "protocol.cli", *args], cwd=cwd or str(ROOT),
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def signal(self, sig: int) -> None:
+        self.p.send_signal(sig)
+
+    def wait(self, timeout: float = 30.0) -> tuple[int, str, str]:
+        out, err = self.p.communicate(timeout=timeout)
+        return self.p.returncode, out, err
+
+    def stop(self) -> None:
+        if self.p.poll() is None:
+            self.p.terminate()
+            try:
+                self.p.communicate(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.communicate()
+
+
+@pytest.fixture
+def procs():
+    started: list[Proc] = []
+
+    def start(*args: str) -> Proc:
+        p = Proc(list(args))
+        started.append(p)
+        return p
+
+    yield start
+    for p in started:
+        p.stop()
+
+
+@pytest.fixture
+def net():
+    """A namespace and a port nobody else uses; the first agent listens, the rest connect."""
+    port = free_port()
+    return {"ns": f"t{port}", "ep": f"tcp/127.0.0.1:{port}"}
+
+
+@pytest.fixture
+def test_agent(net):
+    """An agent of kind 'test' in the test process, connected to the listening agent."""
+    agents: list[Agent] = []
+
+    def make(aid: str = "probe", listen: bool = False) -> Agent:
+        where = {"listen": [net["ep"]]} if listen else {"connect": [net["ep"]]}
+        a = Agent("test", aid, ZenohSettings(**where).validate(), namespace=net["ns"]).open()
+        agents.append(a)
+        return a
+
+    yield make
+    for a in agents:
+        a.close()
+
+
+def query_status(agent: Agent, kind: str, aid: str, timeout: float = 2.0) -> dict | None:
+    for reply in agent.session.get(agent.keys.status(kind, aid), timeout=timeout):
+        if reply.ok is not None:
+            return json.loads(reply.ok.payload.to_string())
+    return None
+
+
+def wait_status(agent: Agent, kind: str, aid: str, pred, timeout: float = 15.0) -> dict:
+    def check():
+        st = query_status(agent, kind, aid, timeout=1.0)
+        return st if st is not None and pred(st) else None
+    return wait_until(check, timeout, step=0.1)
+
+
+def blocking_publisher(agent: Agent, key: str):
+    pub = agent.session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
+    wait_until(lambda: pub.matching_status.matching, 10.0)
+    return pub
+
+
+def sleevelink(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """Run one `sleevelink` command to completion."""
+    return subprocess.run([sys.executable, "-m", "protocol.cli", *args], cwd=str(ROOT),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def mcap_files(d) -> list[str]:
+    return sorted(str(p) for p in Path(d).glob("*.mcap"))
+
+
+def rerun_mcap(cmd: str, path: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, RERUN_ANALYTICS="0")
+    return subprocess.run([RERUN, "mcap", cmd, path], capture_output=True, text=True, timeout=60, env=env)
+
+
+__all__ = ["signal"]
