@@ -73,3 +73,15 @@ def test_rover_b_in_the_gap_lets_rover_a_cross():
     hold_vj(a, 0.4, 10.0)
     assert a.true_pos[0] > 4.0 and a.true_pos[2] > 0.2  # across, on deck_east
     assert a.guard == "ledge_front"                    # and stopped at deck_east's far edge
+
+
+def test_rover_a_crosses_the_bridge_with_sp_straight():
+    b = rover("rover2")
+    send(b, "SP", "straight", distance=1.7)
+    b.run(8.0)
+    a = rover("rover1")
+    a.set_peer("rover2", "rover", b.state().pose)
+    send(a, "SP", "straight", distance=3.0)
+    events = a.run(15.0)
+    assert [e.event for e in events] == ["procedure_done"]   # no guard trip on the way
+    assert a.true_pos[0] == pytest.approx(5.0, abs=0.05) and a.true_pos[2] > 0.2
