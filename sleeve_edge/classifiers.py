@@ -94,20 +94,15 @@ class RbfSvm(Classifier):
         dec = self._decision(self.std(X))
         n = len(self.classes)
         votes = np.zeros((len(X), n))
-        conf_sum = np.zeros((len(X), n))
         p = 0
         for i in range(n):
             for j in range(i + 1, n):
                 win_i = dec[:, p] > 0
                 votes[:, i] += win_i
                 votes[:, j] += ~win_i
-                conf_sum[:, i] += dec[:, p]
-                conf_sum[:, j] -= dec[:, p]
                 p += 1
-        # libsvm's tie-break: votes plus a bounded share of the summed decision values
-        s = votes + conf_sum / (3.0 * (np.abs(conf_sum) + 1.0))
-        conf = votes.max(axis=1) / max(n - 1, 1)
-        return s, conf
+        # as libsvm: most votes wins, a tie goes to the lower class index (argmax takes the first)
+        return votes, votes.max(axis=1) / max(n - 1, 1)
 
     def to_arrays(self):
         arrays = {"mean": self.std.mean, "scale": self.std.scale, "classes": self.classes,

@@ -17,7 +17,8 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, splits
+from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
+from .training import train
 from .settings import DEFAULTS, Settings
 from .sources.myo_readings import load_session, session_folders
 from .sources.recording import LoadError, Session
@@ -48,6 +49,16 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--reject-threshold", type=float)
     e.add_argument("--peers", action="store_true", help="also evaluate seed 000's and LibEMG's pipelines")
     e.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
+    c = sub.add_parser("cv", help="choose settings by cross-validation inside the training split only")
+    c.add_argument("path", type=Path)
+    c.add_argument("--format", choices=FORMATS, default="myo-readings")
+    c.add_argument("--train-reps", default="1,2,3")
+    c.add_argument("--window-ms", type=float)
+    c.add_argument("--step-ms", type=float)
+    c.add_argument("--candidates", default="std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,"
+                   "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda",
+                   help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
+    c.add_argument("--json", type=Path, metavar="OUT")
     return p
 
 
@@ -75,14 +86,23 @@ def load_sessions(path: Path, fmt: str, warnings: list[str]) -> list[Session]:
 
 
 def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_reps: tuple[int, ...],
-        name: str) -> dict[str, Any]:
+        name: str, warnings: list[str]) -> dict[str, Any]:
     rows, model = [], None
     todo = list(splits(sessions, protocol, s, fmt, train_reps))
     for sess, tr, te in tqdm(todo, desc=name, unit="session", file=sys.stderr):
-        res, m = evaluate_split(sess, tr, te, s)
+        try:
+            res, m = evaluate_split(sess, tr, te, s)
+        except ValueError as e:
+            warnings.append(f"session {sess.id} not evaluated ({name}): {e}")
+            continue
+        if res.n_test_windows == 0:
+            warnings.append(f"session {sess.id} not evaluated ({name}): no test window")
+            continue
         model = model or (m, sess)
         rows.append({"id": res.id, "accuracy": res.accuracy, "n_test_windows": res.n_test_windows,
                      "n_train_windows": res.n_train_windows})
+    if not rows:
+        raise LoadError(f"no session could be evaluated ({'; '.join(warnings[-3:])})")
     accs = [r["accuracy"] for r in rows]
     m, sess = model
     compute = compute_ms_per_window(m, next(iter(sess.signals.values())))
@@ -106,8 +126,54 @@ def print_table(results: list[dict[str, Any]]) -> None:
     print(f"{'delay ms':<12}" + "".join(f"{r['controller_delay_ms']:>26.1f}" for r in results))
 
 
+def parse_candidates(text: str) -> list[tuple[str, str]]:
+    """'a,b:svm,c:lda' -> [('a,b', 'svm'), ('c', 'lda')]: a classifier name ends each entry."""
+    out, feats = [], []
+    for tok in text.split(","):
+        name, _, clf = tok.partition(":")
+        feats.append(name)
+        if clf:
+            out.append((",".join(feats), clf))
+            feats = []
+    if feats or not out:
+        raise ValueError(f"candidates {text!r}: each entry must end with :svm, :lda or :l1")
+    return out
+
+
+def cv_main(args: argparse.Namespace) -> int:
+    try:
+        cands = [DEFAULTS.with_(window_ms=args.window_ms, step_ms=args.step_ms, features=f, classifier=c)
+                 for f, c in parse_candidates(args.candidates)]
+        train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
+        warnings: list[str] = []
+        sessions = load_sessions(args.path, args.format, warnings)
+    except (ValueError, LoadError) as e:
+        print(f"sleevelink dataset cv: {e}", file=sys.stderr)
+        return 2
+    fmt = "reps" if args.format == "reps" else "myo"
+    rows = []
+    for s in cands:
+        name = f"{','.join(s.features)}:{s.classifier}"
+        accs = []
+        for sess, tr, _te in tqdm(list(splits(sessions, "within-session", s, fmt, train_reps)), desc=name,
+                                  unit="session", file=sys.stderr):
+            correct = total = 0
+            for ftr, fte in training_folds(tr):
+                c, t = score(train(ftr, sess.fs, sess.n_channels, sess.class_names, s), fte)
+                correct, total = correct + c, total + t
+            accs.append(correct / total)
+        rows.append({"features": list(s.features), "classifier": s.classifier, "window_ms": s.window_ms,
+                     "step_ms": s.step_ms, "cv_mean_accuracy": statistics.fmean(accs)})
+        print(f"{name:<40} cv mean {rows[-1]['cv_mean_accuracy'] * 100:6.2f}%", flush=True)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.action == "cv":
+        return cv_main(args)
     try:
         s = DEFAULTS.with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
                            vote=args.vote, reject_threshold=args.reject_threshold,
@@ -122,13 +188,18 @@ def main(argv: list[str] | None = None) -> int:
     except LoadError as e:
         print(f"sleevelink dataset eval: {e}", file=sys.stderr)
         return 2
+    fmt = "reps" if args.format == "reps" else "myo"
+    try:
+        results = [run(sessions, args.protocol, s, fmt, train_reps,
+                       "default" if argv_has_no_settings(args) else "chosen", warnings)]
+        if args.peers:
+            for name, kw in PEERS.items():
+                results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name, warnings))
+    except LoadError as e:
+        print(f"sleevelink dataset eval: {e}", file=sys.stderr)
+        return 2
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
-    fmt = "reps" if args.format == "reps" else "myo"
-    results = [run(sessions, args.protocol, s, fmt, train_reps, "default" if argv_has_no_settings(args) else "chosen")]
-    if args.peers:
-        for name, kw in PEERS.items():
-            results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name))
     print_table(results)
     if args.json:
         out = dict(results[0])

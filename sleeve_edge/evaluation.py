@@ -140,6 +140,30 @@ def splits(sessions: list[Session], protocol: str, s: Settings, fmt: str,
         yield sess, train_parts, own[sess.id][1]
 
 
+def training_folds(train_parts: list[Part], n_folds: int = 4) -> list[tuple[list[Part], list[Part]]]:
+    """Cross-validation inside the training split only: fold k holds out the k-th of each class's parts.
+
+    For myo-readings that is one gesture repetition out of 1-4 and a quarter
+    of the rest file's training part, so choosing settings this way never
+    looks at the test repetitions.
+    """
+    by_class: dict[int, list[np.ndarray]] = {}
+    for x, label in train_parts:
+        by_class.setdefault(label, []).append(x)
+    pieces: dict[int, list[np.ndarray]] = {
+        label: xs if len(xs) >= n_folds else [c for x in xs for c in np.array_split(x, n_folds)]
+        for label, xs in by_class.items()}
+    folds = []
+    for k in range(n_folds):
+        tr, te = [], []
+        for label, xs in pieces.items():
+            groups = np.array_split(np.arange(len(xs)), n_folds)
+            for g, idx in enumerate(groups):
+                (te if g == k else tr).extend((xs[i], label) for i in idx)
+        folds.append((tr, te))
+    return folds
+
+
 def compute_ms_per_window(model: EdgeModel, x: np.ndarray, n_windows: int = 300) -> float:
     """Mean time of one window on the streaming path: filter one step of new samples, features, classify."""
     s = model.settings

@@ -37,6 +37,8 @@ def featurise(parts: list[Part], fs: float, s: Settings) -> tuple[np.ndarray, np
 def train(parts: list[Part], fs: float, n_channels: int, class_names: tuple[str, ...],
           s: Settings, model_id: str = "") -> EdgeModel:
     X, y = featurise(parts, fs, s)
+    if len(np.unique(y)) < 2:
+        raise ValueError(f"training data holds one class only ({class_names[int(y[0])]}); need two or more")
     clf = classifiers.make(s.classifier).fit(X, y)
     return EdgeModel(s, fs, n_channels, tuple(class_names), clf, ForceRange.fit(rho(X), y), model_id,
                      report={"n_train_windows": int(len(X))})

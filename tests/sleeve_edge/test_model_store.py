@@ -1,0 +1,69 @@
+import json
+
+import numpy as np
+import pytest
+
+from sleeve_edge import model_store
+from sleeve_edge.force import ForceRange, rho
+from sleeve_edge.pitch import PitchBins
+from sleeve_edge.settings import DEFAULTS, Settings
+from sleeve_edge.training import train
+
+
+def parts(seed=0):
+    rng = np.random.default_rng(seed)
+    return [(rng.standard_normal((600, 4)) * (1 + 3 * (np.arange(4) == c)), c) for c in range(3)]
+
+
+@pytest.mark.parametrize("clf", ["svm", "lda", "l1"])
+def test_round_trip_gives_identical_decisions(tmp_path, clf):
+    s = DEFAULTS.with_(classifier=clf)
+    m = train(parts(), 200.0, 4, ("rest", "a", "b"), s, "m1")
+    model_store.save(m, tmp_path / "s1")
+    back = model_store.load(tmp_path / "s1")
+    assert back.settings == s and back.fs == 200.0 and back.class_names == ("rest", "a", "b")
+    rng = np.random.default_rng(4)
+    test = rng.standard_normal((10, 48, 4))
+    from sleeve_edge.features import extract
+    f = extract(test, s.features)
+    np.testing.assert_array_equal(m.classifier.predict(f)[0], back.classifier.predict(f)[0])
+    np.testing.assert_allclose(back.force.rho_max, m.force.rho_max)
+    # the arrays file must load without pickle
+    with np.load(tmp_path / "s1.npz", allow_pickle=False) as z:
+        assert all(z[k].dtype != object for k in z.files)
+
+
+def test_load_rejects_other_formats_and_versions(tmp_path):
+    m = train(parts(), 200.0, 4, ("rest", "a", "b"), DEFAULTS, "m1")
+    meta = model_store.save(m, tmp_path / "s1")
+    doc = json.loads(meta.read_text())
+    doc["version"] = 99
+    meta.write_text(json.dumps(doc))
+    with pytest.raises(model_store.ModelError, match="version 99"):
+        model_store.load(tmp_path / "s1")
+    meta.write_text("{not json")
+    with pytest.raises(model_store.ModelError, match="not JSON"):
+        model_store.load(tmp_path / "s1")
+    with pytest.raises(model_store.ModelError, match="cannot read"):
+        model_store.load(tmp_path / "absent")
+
+
+def test_settings_round_trip_and_delay():
+    s = Settings(window_ms=200, step_ms=50, vote=3)
+    assert Settings.from_dict(json.loads(json.dumps(s.to_dict()))) == s
+    assert s.delay_ms(0.5) == pytest.approx(100 + 50 + 0.5)
+    assert DEFAULTS.delay_ms(1.0) <= 125.0
+
+
+def test_force_range_is_seed000_eq1_normalised():
+    f = ForceRange.fit(np.array([1.0, 3.0, 2.0, 10.0, 20.0]), np.array([0, 0, 0, 1, 1]))
+    assert f.normalise(2.0, 0) == pytest.approx(0.5)
+    assert f.normalise(0.5, 0) == 0.0 and f.normalise(9.0, 0) == 1.0
+    assert f.normalise(15.0, 1) == pytest.approx(0.5)
+    assert rho(np.array([3.0, 4.0]))[0] == pytest.approx(5.0)
+
+
+def test_pitch_bins():
+    b = PitchBins(3)
+    assert [b(-80), b(0), b(89)] == [0, 1, 2]
+    assert PitchBins(0)(10.0) == -1 and b(None) == -1
