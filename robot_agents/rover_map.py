@@ -84,6 +84,10 @@ class OccupancyGrid:
         ij = self._cells(np.asarray(path, float))
         return bool(self.blocked()[ij[:, 0], ij[:, 1]].any())
 
+    def _near_start(self, ij, s) -> bool:
+        """Within the rover's own footprint of the start: it may leave a hard cell it is in."""
+        return max(abs(ij[0] - s[0]), abs(ij[1] - s[1])) <= self.hard_cells + 1
+
     def plan(self, start_xy, goal_xy) -> list[tuple[float, float]] | None:
         """A* over 8-connected cells (hard cells excluded except the start's own
         neighbourhood, near cells at NEAR_COST per step)."""
@@ -103,7 +107,7 @@ class OccupancyGrid:
                 break
             for di, dj, d in steps:
                 nb = (cur[0] + di, cur[1] + dj)
-                if not self.inside(nb) or (b[nb] and max(abs(nb[0] - s[0]), abs(nb[1] - s[1])) > self.hard_cells + 1):
+                if not self.inside(nb) or (b[nb] and not self._near_start(nb, s)):
                     continue
                 c = cost[cur] + d * (NEAR_COST if near[nb] else 1.0)
                 if c < cost.get(nb, math.inf):
