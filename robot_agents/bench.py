@@ -2,7 +2,8 @@
 
 For every kind in the registry (robot_agents/registry.py):
 - ``realtime_factor``: the pure core stepped flat out in this process, simulated
-  seconds per wall second;
+  seconds per wall second (``realtime_factor_cpu``: per CPU second of the
+  stepping thread, which other load on a shared host does not change);
 - ``cpu_share``: the real agent (`sleevelink robot <kind>`, its own process with
   its Zenoh session, state publishing and status) paced at real time; its CPU
   time (user + system, from /proc) over wall time, as a share of one core.
@@ -41,19 +42,21 @@ def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
             for i, (c, n, a) in enumerate(kind_cls.bench_commands)]
 
 
-def flat_out(kind: str, rid: str, seconds: float) -> float:
-    """Simulated seconds per wall second, the core alone, as fast as it goes."""
+def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
+    """Simulated seconds per wall second, and per CPU second of this thread, the core
+    alone as fast as it goes (on a shared host the first also counts others' load)."""
     core = build_core(kind, build_parser(kind).parse_args(["--id", rid]))
     core.now_ns = T0
     for cmd in _commands(type(core), T0):
         core.handle(cmd, T0)
     step_ns = int(round(core.dt * 1e9))
     n = int(round(seconds / core.dt))
-    t, start = T0, time.perf_counter()
+    t, start, cpu = T0, time.perf_counter(), time.thread_time()
     for _ in range(n):
         t += step_ns
         core.control_step(t)
-    return n * core.dt / (time.perf_counter() - start)
+    sim = n * core.dt
+    return sim / (time.perf_counter() - start), sim / (time.thread_time() - cpu)
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -139,11 +142,14 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for kind in tqdm(kinds, desc="robots", file=sys.stderr):
         rid = f"bench-{kind}"
-        row = {"kind": kind, "id": rid, "realtime_factor": round(flat_out(kind, rid, args.seconds), 2)}
+        wall_rtf, cpu_rtf = flat_out(kind, rid, args.seconds)
+        row = {"kind": kind, "id": rid, "realtime_factor": round(wall_rtf, 2),
+               "realtime_factor_cpu": round(cpu_rtf, 2)}
         row.update({k: (round(v, 4) if isinstance(v, float) else v)
                     for k, v in paced(kind, rid, args.paced_seconds, args.warmup).items()})
         rows.append(row)
-        print(f"{kind:6s} realtime_factor {row['realtime_factor']:7.2f}   cpu_share {row['cpu_share']:.3f}"
+        print(f"{kind:6s} realtime_factor {row['realtime_factor']:7.2f} (per CPU second "
+              f"{row['realtime_factor_cpu']:.2f})   cpu_share {row['cpu_share']:.3f}"
               f"   (paced at {row['paced_realtime_factor']}x real time, mode {row['mode']})")
     out = {"robots": rows, "control_hz": 240, "flat_out_sim_s": args.seconds,
            "paced_wall_s": args.paced_seconds, "cpu_count": os.cpu_count()}

@@ -19,7 +19,10 @@ def test_bench_robot_kind(kind, tmp_path, capsys):
     rows = json.loads(out.read_text())["robots"]
     assert [r["kind"] for r in rows] == [kind] and rows[0]["id"] == f"bench-{kind}"
     row = rows[0]
-    assert row["realtime_factor"] >= 10.0, row
+    # the bar on what stepping the world costs; the wall-clock figure also carries
+    # whatever else this shared machine runs meanwhile, so it only has to be plausible
+    assert row["realtime_factor_cpu"] >= 10.0, row
+    assert row["realtime_factor"] >= 3.0 and row["realtime_factor"] <= row["realtime_factor_cpu"] * 1.1, row
     assert 0.0 < row["cpu_share"] <= 0.3, row
     assert row["paced_realtime_factor"] == pytest.approx(1.0, abs=0.1)
     assert kind in capsys.readouterr().out
