@@ -214,6 +214,8 @@ class RobotCore(ABC):
         self.gate.counters.applied += 1
         if cmd.ctype in CONTINUOUS and cmd.name != "stop":
             self.gate.last_continuous_ns = now_ns
+        else:  # the stream ended explicitly, or autonomy (SP, PG) took over: nothing to expire
+            self.gate.last_continuous_ns = None
         self.last_cmd_seq = cmd.seq
         self.applied_decision_t_ns = cmd.decision_t_ns
         self.applied_t_ns = clock() if clock is not None else now_ns

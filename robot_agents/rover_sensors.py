@@ -88,17 +88,20 @@ class RoverSensors:
             body, frac = hits[i][0], hits[i][2]
             ir.append(frac * IR_RANGE if body >= 0 and body != self.body else IR_RANGE)
         ground_z = pos[2] - AXLE_HEIGHT
-        drops, points = [], []
-        for i in range(2 * n_ir, len(hits)):
-            body, frac, hit = hits[i][0], hits[i][2], hits[i][3]
-            drop = body < 0 or body == self.body or hit[2] < ground_z - LEDGE_DROP
-            drops.append(drop)
-            if drop:
-                points.append((float(wf[i][0]), float(wf[i][1])))
-        # drops are ordered [front la0 (L, R), front la1 (L, R), back la0 (L, R), back la1 (L, R)]
+        first = 2 * n_ir
+        drops = []
+        for i in range(first, len(hits)):
+            body, hit = hits[i][0], hits[i][3]
+            drops.append(body < 0 or body == self.body or hit[2] < ground_z - LEDGE_DROP)
+        # drops are ordered [front la0 (L, R), front la1 (L, R), back la0 (L, R), back la1 (L, R)];
+        # a side is a ledge only when both its look-aheads drop, and only a ledge goes on the map
+        # (a seam beside a bridging rover must not block the planner's path across it)
         nl = len(LEDGE_LATERAL)
-        front = any(drops[j] and drops[nl + j] for j in range(nl))
-        back = any(drops[2 * nl + j] and drops[3 * nl + j] for j in range(nl))
+        pairs = [(base + j, base + nl + j) for base in (0, 2 * nl) for j in range(nl)]
+        ledges = [(a, b) for a, b in pairs if drops[a] and drops[b]]
+        front = any(a < 2 * nl for a, _ in ledges)
+        back = any(a >= 2 * nl for a, _ in ledges)
+        points = [(float(wf[first + i][0]), float(wf[first + i][1])) for pair in ledges for i in pair]
         return Reading(min(ir[:n_ir]), min(ir[n_ir:]), front, back, points)
 
     def fan(self, pos, yaw: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
