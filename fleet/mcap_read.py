@@ -8,6 +8,7 @@ what to do, never a traceback.
 from __future__ import annotations
 
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from typing import IO
 
@@ -50,7 +51,7 @@ class Recording:
         try:
             self.reader = make_reader(self._f)
             summary = self.reader.get_summary()
-        except (McapError, ValueError, EOFError, OSError) as e:
+        except (McapError, ValueError, EOFError, OSError, struct.error) as e:
             self._f.close()
             raise RecordingError(f"{path}: unreadable MCAP summary ({e})") from None
         if summary is None:
@@ -79,7 +80,7 @@ class Recording:
         try:
             for _schema, channel, message in self.reader.iter_messages(topics=topics, log_time_order=True):
                 yield channel, message
-        except (McapError, ValueError, EOFError) as e:
+        except (McapError, ValueError, EOFError, struct.error) as e:
             raise RecordingError(f"{self.path}: damaged chunk ({e})") from None
 
     def metadata(self) -> dict[str, dict[str, str]]:
@@ -110,6 +111,7 @@ class Salvage:
         with open(self.path, "rb") as f:
             try:
                 yield from StreamReader(f, validate_crcs=True).records
-            except (McapError, ValueError, EOFError, OSError, MemoryError) as e:
+            except (McapError, ValueError, EOFError, OSError, MemoryError, struct.error) as e:
                 # cut short: a truncated chunk raises before yielding any of its messages
-                self.stopped = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+                cut = isinstance(e, (struct.error, EOFError)) or type(e).__name__ == "EndOfFile"
+                self.stopped = "the file ends inside a record" if cut else f"{type(e).__name__}: {e}"
