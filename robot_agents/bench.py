@@ -30,7 +30,8 @@ from protocol.messages import RobotCommand, encode
 from protocol.session import ZenohSettings
 
 from .registry import KINDS, core_class
-from .shell import build_core, build_parser
+from .shell import build_parser
+from .world import World
 
 T0 = 1_000_000_000_000_000_000
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,16 +46,21 @@ def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
 def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
     """Simulated seconds per wall second, and per CPU second of this thread, the core
     alone as fast as it goes (on a shared host the first also counts others' load)."""
-    core = build_core(kind, build_parser(kind).parse_args(["--id", rid]))
+    args = build_parser(kind).parse_args(["--id", rid])
+    world = World.load(args.world)
+    core = core_class(kind).from_args(world, rid, args)
     core.now_ns = T0
     for cmd in _commands(type(core), T0):
         core.handle(cmd, T0)
     step_ns = int(round(core.dt * 1e9))
     n = int(round(seconds / core.dt))
     t, start, cpu = T0, time.perf_counter(), time.thread_time()
-    for _ in range(n):
-        t += step_ns
-        core.control_step(t)
+    try:
+        for _ in range(n):
+            t += step_ns
+            core.control_step(t)
+    finally:
+        world.close()
     sim = n * core.dt
     return sim / (time.perf_counter() - start), sim / (time.thread_time() - cpu)
 
