@@ -223,3 +223,36 @@ def test_realtime_factor_runs_the_world_faster():
     finally:
         s.close()
         stop(proc)
+
+
+def test_one_estop_stops_every_robot_kind():
+    from robot_agents.registry import KINDS
+    ports = {kind: free_port() for kind in KINDS}
+    procs = []
+    try:
+        first = None
+        for kind, port in ports.items():
+            extra = ["--connect", f"tcp/127.0.0.1:{first}"] if first else []
+            argv = [sys.executable, "-m", "protocol.cli", "robot", kind, "--id", f"{kind}-x",
+                    "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
+            procs.append(subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                          start_new_session=True))
+            first = first or port
+        s = open_session(*ports.values())
+        try:
+            listeners = {kind: Listener(s, f"{kind}-x") for kind in KINDS}
+            for kind in KINDS:
+                status(s, f"{kind}-x")
+            t_ns = time.time_ns()
+            s.put(KEYS.estop(), encode(Estop(t_ns=t_ns, engaged=True, source="test", reason="all")))
+            for kind, lis in listeners.items():
+                wait_for(lambda: "estop" in lis.event_names(), 3.0, f"{kind} estop event")
+                ev = next(m for _, m in lis.events if m.event == "estop")
+                assert ev.t_ns - t_ns < 50_000_000, kind           # handled on receipt
+                wait_for(lambda: lis.state() is not None and lis.state().estop, 3.0, f"{kind} estop state")
+                assert status(s, f"{kind}-x")["estop"] is True
+        finally:
+            s.close()
+    finally:
+        for p in procs:
+            stop(p)
