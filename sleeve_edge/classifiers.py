@@ -73,6 +73,10 @@ class RbfSvm(Classifier):
         self.n_sv = svc.n_support_
         self.dual = svc.dual_coef_
         self.intercept = svc.intercept_
+        if len(self.classes) == 2:
+            # scikit-learn flips the binary sign so that f > 0 means classes_[1]; keep libsvm's
+            # one-vs-one convention (f_01 > 0 is a vote for class 0) for every class count
+            self.dual, self.intercept = -self.dual, -self.intercept
         return self
 
     def _decision(self, Z: np.ndarray) -> np.ndarray:

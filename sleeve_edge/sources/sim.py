@@ -32,7 +32,7 @@ class Nuisances:
     motion_rate_hz: float = 0.1     # artefact events per second
     motion_amplitude: float = 0.6
     fatigue_per_min: float = 0.08   # amplitude gain drift per minute of use
-    electrode_shift: float = 0.35   # channels, slow back-and-forth rotation of the sleeve
+    electrode_shift: float = 0.3    # channels: the sleeve slowly slips around the forearm (10 min period)
     wander: float = 0.18            # slow per-channel log-amplitude wander (std)
     force_jitter: float = 0.12      # per-hold force tremor (fraction)
     yaw_drift_deg_s: float = 0.05
@@ -126,7 +126,7 @@ class SimSleeve:
         labels = np.array([self.timeline[i].gesture for i in seg_idx])
         force = self._force(k, seg_idx)
         nz = self.nz
-        shift = nz.electrode_shift * np.sin(2 * np.pi * t[-1] / 90.0)
+        shift = nz.electrode_shift * np.sin(2 * np.pi * t[-1] / 600.0)
         target = self.activations()[labels] * force[:, None]
         target *= 1.0 + nz.fatigue_per_min * t[-1] / 60.0
         a = 1.0 / (self.tau_onset * self.fs)
@@ -135,7 +135,7 @@ class SimSleeve:
         wander = self._wander(n)
         noise = self.rng.standard_normal((n, self.n_sources + self.n_channels))
         carrier, self.zi = signal.sosfilt(self.sos, noise, axis=0, zi=self.zi)
-        muscles = carrier[:, :self.n_sources] * 2.0 * amp * np.exp(wander)[None]
+        muscles = carrier[:, :self.n_sources] * 2.0 * amp * np.exp(wander)
         emg = muscles @ self.footprints(shift) + 0.04 * carrier[:, self.n_sources:]  # + resting tone
         emg += nz.sensor_noise * self.rng.standard_normal(emg.shape)
         emg += nz.mains_hum * self.hum_gain * np.sin(2 * np.pi * nz.mains_hz * t[:, None] + self.hum_phase)
@@ -155,11 +155,20 @@ class SimSleeve:
         return np.clip((f0 + (f1 - f0) * frac) * self.jitter, 0.05, 1.5)
 
     def _wander(self, n: int) -> np.ndarray:
-        # Ornstein-Uhlenbeck log-amplitude per channel, time constant 2 s
-        a = min(1.0, n / (2.0 * self.fs))
-        self.wander_state += a * (-self.wander_state) + np.sqrt(2 * a) * self.nz.wander * \
-            self.rng.standard_normal(self.n_sources)
-        return self.wander_state
+        """(n, n_sources) log-amplitude: Ornstein-Uhlenbeck per muscle, time constant 2 s, 10 ms steps.
+
+        Stepped on a fixed 10 ms grid of sample indices, so the signal does not depend on how
+        the caller cuts it into reads.
+        """
+        out = np.empty((n, self.n_sources))
+        tick = max(1, int(self.fs / 100))
+        a = 0.01 / 2.0
+        for i in range(n):
+            if (self.k + i) % tick == 0:
+                self.wander_state += -a * self.wander_state + np.sqrt(2 * a) * self.nz.wander * \
+                    self.rng.standard_normal(self.n_sources)
+            out[i] = self.wander_state
+        return out
 
     def _motion(self, n: int) -> np.ndarray:
         out = np.zeros((n, self.n_channels))

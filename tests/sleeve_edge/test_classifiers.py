@@ -22,6 +22,14 @@ def test_svm_decision_matches_libsvm():
     np.testing.assert_array_equal(m.predict(Xt)[0], ref.predict(m.std(Xt)))
 
 
+def test_svm_binary_predicts_like_libsvm():
+    X, y = blobs(k=2, sep=1.0)
+    m = RbfSvm().fit(X, y)
+    ref = SVC(gamma="scale").fit(m.std(X), y)
+    Xt, _ = blobs(k=2, seed=7, sep=1.0)
+    np.testing.assert_array_equal(m.predict(Xt)[0], ref.predict(m.std(Xt)))
+
+
 @pytest.mark.parametrize("name", ["svm", "lda", "l1"])
 def test_each_classifier_separates_blobs(name):
     X, y = blobs()
