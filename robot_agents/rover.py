@@ -139,6 +139,9 @@ class RoverCore(RobotCore):
 
     @classmethod
     def from_args(cls, world, rid: str, args) -> "RoverCore":
+        for flag, v in (("--max-linear", args.max_linear), ("--max-angular", args.max_angular)):
+            if not 0 < v <= 5:
+                raise ValueError(f"{flag}: {v} must be in (0, 5]")
         start = _parse_start(args.start) if args.start else None
         return cls(world, rid, start=start, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
                    max_angular=args.max_angular, drift_scale=args.odom_drift_scale,
