@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.messages import EmgBlock, ImuSample
+from protocol.messages import EmgBlock, Feedback, ImuSample
 from protocol.service import open_agent, service_parser
 
 from . import model_store
@@ -28,6 +28,9 @@ from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset
 from .sources.recording import LoadError
 from .sources.sim import Nuisances
+
+
+REACTION_S = 0.5  # a prompted recording starts this long after the prompt (human reaction time)
 
 
 def build_parser():
@@ -44,6 +47,7 @@ def build_parser():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
     p.add_argument("--block-ms", type=float, default=10.0, help="sim / dataset block length")
+    p.add_argument("--once", action="store_true", help="dataset / mcap: play once instead of looping")
     return p
 
 
@@ -54,9 +58,9 @@ def make_source(args):
         nz = Nuisances.off() if args.no_nuisances else Nuisances()
         return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
     if kind == "dataset" and arg:
-        return SessionSource(open_dataset(arg), args.block_ms, loop=True)
+        return SessionSource(open_dataset(arg), args.block_ms, loop=not args.once)
     if kind == "mcap" and arg:
-        return McapSource(arg, None)
+        return McapSource(arg, None, loop=not args.once)
     raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH or mcap:PATH")
 
 
@@ -82,6 +86,9 @@ class SleeveShell:
         self.recording: dict | None = None
         self.recorded: list[tuple[np.ndarray, int]] = []
         self.names = tuple(source.class_names)
+        self.feedback = Counter()
+        self.last_feedback = ""
+        self.warnings_seen = 0
 
     # -- model -------------------------------------------------------------
     def load_or_calibrate(self) -> None:
@@ -101,6 +108,7 @@ class SleeveShell:
 
     def use(self, model, how: str) -> None:
         self.core = EdgeCore(model, self.args.pitch_bins)
+        self.names = self.names or model.class_names
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
 
@@ -132,7 +140,21 @@ class SleeveShell:
                     t_start + int(k * 1e9 / fs)
             with self.agent.lock:
                 self._guard(self.on_block, block, t_first)
+                self._note_source_warnings()
             k += n
+
+    def _note_source_warnings(self) -> None:
+        ws = getattr(self.source, "warnings", None)
+        while ws and self.warnings_seen < len(ws):
+            self.agent.last_error = ws[self.warnings_seen]
+            self.agent.rlog.warning("source", f"source: {ws[self.warnings_seen]}")
+            self.drops["source"] += 1
+            self.warnings_seen += 1
+
+    def on_feedback(self, msg, _key) -> None:
+        """Cues from the interpreter: a hardware sleeve would vibrate; here they are counted."""
+        self.feedback[msg.cue] += 1
+        self.last_feedback = msg.text
 
     def _guard(self, fn, *a) -> None:
         try:
@@ -171,8 +193,13 @@ class SleeveShell:
     # -- calibration over Zenoh --------------------------------------------
     def _record(self, block) -> None:
         r = self.recording
-        r["chunks"].append(block.samples)
-        r["have"] += len(block.samples)
+        x = block.samples
+        if r["skip"] > 0:  # the operator's reaction to the prompt
+            cut = min(r["skip"], len(x))
+            r["skip"] -= cut
+            x = x[cut:]
+        r["chunks"].append(x)
+        r["have"] += len(x)
         if r["have"] >= r["need"]:
             self.recorded.append((np.concatenate(r["chunks"])[: r["need"]], r["label"]))
             self.recording = None
@@ -200,9 +227,10 @@ class SleeveShell:
                 raise ValueError(f"seconds {secs} must be in (0, 600]")
             label = self.names.index(name)
             if isinstance(self.source, SimSource):
-                self.source.perform(label, secs + 0.5)
-            self.recording = {"label": label, "need": int(secs * self.source.fs), "have": 0, "chunks": []}
-            return {"ok": True, "recording": name, "seconds": secs}
+                self.source.perform(label, REACTION_S + secs + 0.5)
+            self.recording = {"label": label, "need": int(secs * self.source.fs), "have": 0, "chunks": [],
+                              "skip": int(REACTION_S * self.source.fs)}
+            return {"ok": True, "recording": name, "seconds": secs, "reaction_s": REACTION_S}
         if action == "status":
             r = self.recording
             return {"ok": True, "recording": r is not None, "progress": (r["have"] / r["need"]) if r else 1.0,
@@ -230,6 +258,7 @@ class SleeveShell:
             "settings": m.settings.to_dict() if m else DEFAULTS.to_dict(),
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
+            "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
         }
 
 
@@ -245,5 +274,6 @@ def main(argv: list[str] | None = None) -> int:
     agent.status_extra = shell.status
     shell.load_or_calibrate()
     agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)
+    agent.subscribe(agent.keys.sleeve_feedback(agent.id), Feedback, shell.on_feedback)
     threading.Thread(target=shell.run, name="sleeve-source", daemon=True).start()
     return agent.run_forever()

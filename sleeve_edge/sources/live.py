@@ -106,8 +106,10 @@ class McapSource:
 
     kind = "mcap"
 
-    def __init__(self, path: str, sleeve: str | None = None, warnings: list[str] | None = None):
+    def __init__(self, path: str, sleeve: str | None = None, warnings: list[str] | None = None,
+                 loop: bool = False):
         self.path = Path(path)
+        self.loop = loop
         if not self.path.is_file():
             raise LoadError(f"{self.path}: no such file")
         self.sleeve = sleeve
@@ -137,11 +139,25 @@ class McapSource:
             self.warnings.append(f"{self.path}: stopped reading ({type(e).__name__}: {e})")
 
     def blocks(self) -> Iterator[Block]:
-        pending_imu: list[ImuSample] = []
-        for m in self._messages():
-            if isinstance(m, ImuSample):
-                pending_imu.append(m)
-            elif isinstance(m, EmgBlock):
-                imu = [(0, s.forearm, s.upper_arm) for s in pending_imu]
-                pending_imu = []
-                yield Block(m.samples, m.label, imu, t_ns=m.t_ns)
+        """EMG blocks with the IMU samples logged before each; a loop shifts times past the last block."""
+        offset = 0
+        while True:
+            pending_imu: list[ImuSample] = []
+            first = end = None
+            for m in self._messages():
+                if isinstance(m, ImuSample):
+                    pending_imu.append(m)
+                elif isinstance(m, EmgBlock):
+                    if m.samples.shape[1] != self.n_channels or m.fs != self.fs:
+                        self.warnings.append(f"{self.path}: emg block at t_ns {m.t_ns} has {m.samples.shape[1]} "
+                                             f"channels at {m.fs} Hz, the recording starts with "
+                                             f"{self.n_channels} at {self.fs} Hz; block skipped")
+                        continue
+                    imu = [(0, s.forearm, s.upper_arm) for s in pending_imu]
+                    pending_imu = []
+                    first = m.t_ns if first is None else first
+                    end = m.t_ns + int(len(m.samples) * 1e9 / m.fs)
+                    yield Block(m.samples, m.label, imu, t_ns=m.t_ns + offset)
+            if not self.loop or end is None:
+                return
+            offset += end - first

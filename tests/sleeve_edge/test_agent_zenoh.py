@@ -1,0 +1,152 @@
+"""The sleeve agent as its own process over real Zenoh on loopback."""
+
+import json
+import time
+
+import numpy as np
+import pytest
+import zenoh
+
+from protocol.keys import Keys
+from protocol.messages import EmgBlock, GestureDecision, ImuSample, decode, encode
+from protocol.vocabulary import load_vocabulary
+from tests.conftest import endpoint, free_port, open_client, wait_for
+
+SCRIPT = """
+vocabulary: biosleeve16
+calibration: {seconds_per_gesture: 2, gestures: [rest, fist, point], force: [0.4, 1.0]}
+timeline:
+  - {gesture: rest, duration_s: 1.0, force: 0.5, forearm: [0, 0, 0]}
+  - {gesture: fist, duration_s: 1.5, force: 0.8, forearm: [0, -30, 20]}
+  - {gesture: point, duration_s: 1.5, force: [0.5, 0.9]}
+"""
+K = Keys()
+
+
+def collect(session, key, seconds):
+    got = []
+    sub = session.declare_subscriber(key, lambda s: got.append(s.payload.to_bytes()))
+    time.sleep(seconds)
+    sub.undeclare()
+    return got
+
+
+def status(session, kind, aid):
+    replies = list(session.get(K.status(kind, aid), timeout=5.0))
+    return json.loads(replies[0].ok.payload.to_bytes())
+
+
+@pytest.fixture
+def sim_agent(procs, tmp_path):
+    script = tmp_path / "op.yaml"
+    script.write_text(SCRIPT)
+    port = free_port()
+    p = procs.sleevelink("sleeve", "--id", "s1", "--source", "sim", "--script", str(script),
+                         "--model-dir", str(tmp_path / "models"), "--listen", endpoint(port), "--emg-every", "5")
+    session = open_client(port)
+    wait_for(lambda: p.poll() is not None or
+             status(session, "sleeve", "s1").get("calibration") == "from script", timeout=30, what="calibrated")
+    assert p.poll() is None
+    yield p, session, tmp_path
+    session.close()
+
+
+def test_publishes_decisions_imu_and_decimated_emg(sim_agent):
+    p, session, tmp_path = sim_agent
+    got = collect(session, K.sleeve_gesture("s1"), 2.5)
+    decisions = [decode(b, GestureDecision) for b in got]
+    names = load_vocabulary("biosleeve16").names
+    assert len(decisions) > 50  # ~40 per second
+    ts = [d.t_ns for d in decisions]
+    assert all(b > a for a, b in zip(ts, ts[1:]))
+    assert np.median(np.diff(ts)) == pytest.approx(25e6, rel=0.05)  # one decision per 25 ms step
+    assert abs(time.time_ns() - ts[-1]) < 2e9  # wall-clock stamps, real-time pacing
+    labelled = [d for d in decisions if d.label >= 0]
+    assert all(d.class_name in names and d.model_id.startswith("s1-") for d in decisions)
+    assert np.mean([d.class_index == d.label for d in labelled]) > 0.8
+    imu = [decode(b, ImuSample) for b in collect(session, K.sleeve_imu("s1"), 0.5)]
+    assert 30 <= len(imu) <= 70  # 100 Hz
+    emg = [decode(b, EmgBlock) for b in collect(session, K.sleeve_emg("s1"), 0.5)]
+    assert 5 <= len(emg) <= 15 and emg[0].samples.shape == (10, 16)  # every 5th 10 ms block
+    st = status(session, "sleeve", "s1")
+    assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
+    assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()
+
+
+def test_bad_payload_and_calibration_over_zenoh(sim_agent):
+    p, session, _ = sim_agent
+    session.put(K.sleeve_feedback("s1"), b"\xff\x00 not msgpack")
+    session.put(K.sleeve_feedback("s1"), b"\x81\xa1v\x01")  # a map without type
+    # a bad calibration request gets a clear error, not a crash
+    bad = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps({"action": "record", "gesture": "wave"}),
+                           timeout=5.0))
+    assert "not one of" in json.loads(bad[0].ok.payload.to_bytes())["error"]
+    st = wait_for(lambda: (s := status(session, "sleeve", "s1"))["decode_errors"] >= 2 and s, what="decode errors")
+    assert p.poll() is None and st["state"] == "running"
+
+    def ask(**req):
+        r = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps(req), timeout=30.0))
+        return json.loads(r[0].ok.payload.to_bytes())
+
+    assert ask(action="start")["ok"]
+    for g in ("rest", "fist"):
+        assert ask(action="record", gesture=g, seconds=1.5)["ok"]
+        wait_for(lambda: not ask(action="status")["recording"], timeout=10, what=f"recording {g}")
+    rep = ask(action="train")
+    assert rep["ok"] and rep["report"]["classes"] == ["rest", "fist"]
+    assert rep["report"]["cv_accuracy"] > 0.9
+    assert status(session, "sleeve", "s1")["calibration"] == "operator"
+
+
+def test_mcap_replay_survives_bad_messages(procs, tmp_path):
+    from mcap.writer import Writer
+
+    from sleeve_edge import model_store
+    from sleeve_edge.calibration import calibrate
+    from sleeve_edge.settings import DEFAULTS
+    from sleeve_edge.sources.script import ScriptSegment
+    from sleeve_edge.sources.sim import SimSleeve
+
+    names = load_vocabulary("biosleeve16").names
+    sim = SimSleeve(16)
+    z = (0.0,) * 3
+    segs = [ScriptSegment(g, 2.0, (0.5, 1.0), z, z) for g in (0, 1, 0, 1)]
+    sim.play(segs)
+    raw = [sim.read(2000)[0] for _ in segs]
+    model = calibrate([(raw[0], 0), (raw[1], 1)], 1000.0, names, DEFAULTS, "m-test")
+    model_store.save(model, tmp_path / "models" / "r1")
+    rec = tmp_path / "rec.mcap"
+    with open(rec, "wb") as f:
+        w = Writer(f)
+        w.start()
+        ch = {k: w.register_channel(topic=K.sleeve_emg("s9") if k == "emg" else K.sleeve_imu("s9"),
+                                    message_encoding="msgpack", schema_id=0) for k in ("emg", "imu")}
+        t0 = 10**18
+        x = np.concatenate(raw[2:])
+        for i in range(0, len(x), 20):
+            t = t0 + i * 10**6
+            w.add_message(ch["emg"], log_time=t, publish_time=t, data=encode(
+                EmgBlock(seq=i // 20 + 1, t_ns=t, fs=1000.0, samples=x[i:i + 20], label=1 if i >= 2000 else 0)))
+            if i % 200 == 0:
+                bad_pitch = ImuSample(t_ns=t, forearm=(0.0, 120.0, 0.0))  # out of range: must be dropped
+                w.add_message(ch["imu"], log_time=t, publish_time=t, data=encode(bad_pitch))
+                w.add_message(ch["imu"], log_time=t, publish_time=t, data=b"garbage")
+                w.add_message(ch["imu"], log_time=t, publish_time=t, data=encode(ImuSample(t_ns=t)))
+        w.finish()
+    port = free_port()
+    p = procs.sleevelink("sleeve", "--id", "r1", "--source", f"mcap:{rec}", "--model-dir", str(tmp_path / "models"),
+                         "--listen", endpoint(port), "--emg-every", "0")
+    session = open_client(port)
+    got = collect(session, K.sleeve_gesture("r1"), 3.0)
+    decisions = [decode(b, GestureDecision) for b in got]
+    assert len(decisions) > 40 and p.poll() is None
+    # the recording's own clock: window ends are its sample times (t0 + k ms)
+    assert all((d.t_ns - t0) % 10**6 == 0 for d in decisions)
+    good = [d for d in decisions if (d.t_ns - t0) % (4 * 10**9) > 500 * 10**6]
+    assert np.mean([d.class_index == d.label for d in good]) > 0.9
+    st = status(session, "sleeve", "r1")
+    assert st["drops"]["source"] >= 2  # each bad imu message is counted and skipped
+    assert "out of range" in st["last_error"] or "not msgpack" in st["last_error"]
+    assert st["calibration"] == "loaded" and st["model_id"] == "m-test"
+    assert not collect(session, K.sleeve_emg("r1"), 0.3)  # emg switched off
+    session.close()
