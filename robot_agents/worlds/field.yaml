@@ -14,8 +14,9 @@
 #
 # The gap (x 3.00..3.42, y 1..3) is exactly one rover wide (deck 0.36 m across
 # + 3 cm each side) and one rover deep (deck top 0.16 m = deck height): rover B
-# drives north into it along x = 3.21 (SP straight {distance: 1.7}) and rover A
-# then drives east across B's deck from deck_west to deck_east.
+# drives north into it along x = 3.21 (SP straight {distance: 1.75}: its deck
+# then spans y 1.75..2.25) and rover A then drives east along y = 2.0 across
+# B's deck from deck_west to deck_east.
 kind: rover
 ground: {friction: 1.0}
 boxes:

@@ -64,9 +64,9 @@ def test_backing_off_the_deck_edge_is_stopped():
 
 def test_rover_b_in_the_gap_lets_rover_a_cross():
     b = rover("rover2")
-    send(b, "SP", "straight", distance=1.7)
+    send(b, "SP", "straight", distance=1.75)
     b.run(8.0)
-    assert abs(b.true_pos[1] - 2.0) < 0.05 and abs(b.true_pos[0] - 3.21) < 0.02
+    assert abs(b.true_pos[1] - 2.05) < 0.03 and abs(b.true_pos[0] - 3.21) < 0.02   # deck centre at y = 2.0
     a = rover("rover1")
     a.set_peer("rover2", "rover", b.state().pose)     # what rover A's shell does with B's state
     assert "rover2" in a.peers
@@ -77,7 +77,7 @@ def test_rover_b_in_the_gap_lets_rover_a_cross():
 
 def test_rover_a_crosses_the_bridge_with_sp_straight():
     b = rover("rover2")
-    send(b, "SP", "straight", distance=1.7)
+    send(b, "SP", "straight", distance=1.75)
     b.run(8.0)
     a = rover("rover1")
     a.set_peer("rover2", "rover", b.state().pose)

@@ -138,3 +138,14 @@ def test_odometry_drift_grows_with_distance():
     err = [c.state().extra["odom_error_m"] for c in (exact, drifting)]
     assert err[0] < 0.05                               # wheel slip only (the skid when it stops)
     assert err[1] > err[0] + 0.08
+
+
+def test_pg_off_the_deck_edge_fails_and_never_falls():
+    core = rover("rover1")                             # on deck_west; the goal is on deck_east, no bridge
+    lowest = []
+    send(core, "PG", "goal", position=[4.4, 2.0, 0.16])
+    events = run_until(core, ("goal_reached", "goal_failed"), 60.0,
+                       watch=lambda c: lowest.append(c.true_pos[2]))
+    assert events[-1].event == "goal_failed" and events[-1].data["reason"]
+    assert any(e.event == "guard_tripped" and e.data["reason"] == "ledge_front" for e in events)
+    assert min(lowest) > 0.2                           # still on the deck
