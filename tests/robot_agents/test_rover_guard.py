@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.robot_agents.rover_helpers import clearance, contacts, hold_vj, rover, send
+from tests.robot_agents.rover_helpers import clearance, contacts, hold_vj, rover, run_until, send
 
 # The interpreter's shipped VJ forward range (eq. 1 v_min .. v_max) is 0.1 .. 1.0 m/s.
 SPEEDS = (0.1, 0.4, 0.7, 1.0)
@@ -85,3 +85,16 @@ def test_rover_a_crosses_the_bridge_with_sp_straight():
     events = a.run(15.0)
     assert [e.event for e in events] == ["procedure_done"]   # no guard trip on the way
     assert a.true_pos[0] == pytest.approx(5.0, abs=0.05) and a.true_pos[2] > 0.2
+
+
+def test_rover_a_reaches_a_pg_goal_across_the_bridge():
+    b = rover("rover2")
+    send(b, "SP", "straight", distance=1.75)
+    b.run(8.0)
+    a = rover("rover1")
+    a.set_peer("rover2", "rover", b.state().pose)
+    send(a, "PG", "goal", position=[4.4, 2.0, 0.16])
+    lowest = []
+    events = run_until(a, ("goal_reached", "goal_failed"), 20.0, watch=lambda c: lowest.append(c.true_pos[2]))
+    assert events[-1].event == "goal_reached", events[-1].detail
+    assert a.true_pos[0] > 4.1 and min(lowest) > 0.2
