@@ -127,3 +127,11 @@ def test_latency_is_applied_time_minus_decision_time():
     st = core.state()
     assert st.applied_t_ns - st.applied_decision_t_ns == 2 * MS + 9 * MS // 10
     assert core.status()["counters"]["applied"] == 100
+
+
+def test_autonomy_after_a_vj_stream_is_not_killed_by_its_deadman():
+    core = Recorder()
+    core.handle(cmd(1, T0), T0)
+    core.handle(cmd(2, T0 + 100 * MS, ctype="SP", name="dance"), T0 + 100 * MS)
+    assert core.run(1.0, T0 + 100 * MS) == [] and core.halts == []
+    assert core.gate.status(core.now_ns)["armed"] is False
