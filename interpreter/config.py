@@ -162,6 +162,14 @@ class InterpreterConfig:
             if old not in self.robots:
                 raise ConfigError(f"{self.path}: --robot {old}=...: no robot {old!r} in robots "
                                   f"({', '.join(self.robots)})")
+        for old, new in renames.items():
+            try:
+                check_id(new, f"--robot {old}=")
+            except ValueError as e:
+                raise ConfigError(str(e)) from None
+        ids = [renames.get(k, k) for k in self.robots]
+        if len(set(ids)) != len(ids):
+            raise ConfigError(f"--robot {renames}: two configured robots would share one id ({', '.join(ids)})")
         robots = {renames.get(k, k): replace(r, id=renames.get(k, k)) for k, r in self.robots.items()}
         sets = {n: replace(s, robot=renames.get(s.robot, s.robot)) for n, s in self.sets.items()}
         return replace(self, robots=robots, sets=sets)

@@ -185,6 +185,10 @@ def test_robot_ids_are_configurable(cfg):
     core = Interpreter(renamed)
     outs = run(core, stream([seg("fist", 150, forearm=UP), seg("supination", 150)]))
     assert commands(outs)[-1] == ("arm7", "SP", "scan", {})
+    with pytest.raises(ValueError, match="share one id"):
+        cfg.with_robot_ids({"rover1": "rover2"})
+    with pytest.raises(ValueError, match="no robot 'rover3'"):
+        cfg.with_robot_ids({"rover3": "rover4"})
 
 
 def test_myo8_sets(cfg):
