@@ -24,6 +24,7 @@ operators on <ns>/estop. Configs are JSON, which Zenoh reads as JSON5.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import re
 import sys
@@ -46,6 +47,19 @@ ALL_MESSAGES = ["put", "delete", "declare_subscriber", "query", "reply", "declar
                 "liveliness_token", "liveliness_query", "declare_liveliness_subscriber"]
 DEFAULT_PORT = 7447
 LEASE_MS = 3000  # a dead link is noticed within 3 s (Zenoh's default is 10 s)
+# Deeper transmit queues for data (Zenoh's default is 2 batches per priority): a
+# subscriber that falls behind for a moment (the recorder, under load) is buffered for
+# rather than dropped from on express (drop-on-congestion) streams; measured by
+# `sleevelink bench fleet` and tests/multihost/test_load.py.
+TX = {"lease": LEASE_MS, "keep_alive": 4,
+      "queue": {"size": {"control": 2, "real_time": 4, "interactive_high": 4, "interactive_low": 4,
+                         "data_high": 8, "data": 16, "data_low": 8, "background": 4}}}
+# The router waits up to 20 ms (Zenoh's default: 1 ms) for room in a slow subscriber's
+# queue before it drops a drop-on-congestion message: express messages are not
+# batched, so 16 batches hold only 16 of them; a recorder starved of CPU for a
+# moment then still gets everything.
+ROUTER_DROP = {"drop": {"wait_before_drop": 20000, "max_wait_before_drop_fragments": 50000},
+               "block": {"wait_before_close": 5000000}}
 
 
 class ManifestError(ValueError):
@@ -147,8 +161,9 @@ def router_config(m: dict) -> dict:
         "mode": "router",
         "listen": {"endpoints": router_listen(m)},
         "scouting": {"multicast": {"enabled": False}},
-        "transport": {"link": {"tx": {"lease": LEASE_MS, "keep_alive": 4}}},
+        "transport": {"link": {"tx": copy.deepcopy(TX)}},
     }
+    conf["transport"]["link"]["tx"]["queue"]["congestion_control"] = copy.deepcopy(ROUTER_DROP)
     if m.get("tls"):
         conf["transport"]["link"]["tls"] = _tls_block(m, m["router"]["id"], listening=True)
         conf["access_control"] = access_control(m)
@@ -162,7 +177,7 @@ def client_config(m: dict, name: str) -> dict:
         "connect": {"endpoints": [router_endpoint(m)], "timeout_ms": -1, "exit_on_failure": False,
                     "retry": {"period_init_ms": 250, "period_max_ms": 1000, "period_increase_factor": 2}},
         "scouting": {"multicast": {"enabled": False}},
-        "transport": {"link": {"tx": {"lease": LEASE_MS, "keep_alive": 4}}},
+        "transport": {"link": {"tx": copy.deepcopy(TX)}},
     }
     if m.get("tls"):
         conf["transport"]["link"]["tls"] = _tls_block(m, name, listening=False)

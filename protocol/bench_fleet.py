@@ -12,8 +12,9 @@ Every agent is its own OS process speaking the real protocol through one router:
 
 A run is two phases through the same router: unloaded (1 sleeve, 1 robot) and
 loaded (default 8 sleeves, 12 robots, 60 s). Each agent measures its resident
-memory 5 s into the window and at its end. The figures: latency p50 / p99 /
-max, loaded p99 over unloaded p99, messages lost per stream, memory growth.
+memory 5 s into the window, at its middle and at its end. The figures: latency
+p50 / p99 / max, loaded p99 over unloaded p99, messages lost per stream, memory
+growth (flat: at most 2 MB per agent over the second half).
 
     sleevelink bench fleet [--sleeves 8] [--robots 12] [--seconds 60] [--json FILE]
 
@@ -47,7 +48,7 @@ IMU_PERIOD_S = 0.010
 DECISION_PERIOD_S = 0.025
 STATE_PERIOD_S = 1 / 30
 MEMORY_WARMUP_S = 5.0
-DRAIN_S = 1.5
+DRAIN_S = 3.0
 ROLES = ("sleeve", "interpreter", "robot", "recorder")
 STREAMS = ("/emg", "/imu", "/gesture", "/cmd", "/state")  # what the bench agents publish
 
@@ -72,17 +73,18 @@ class Window:
 
 
 class Meter:
-    """Memory at MEMORY_WARMUP_S into the window and at its end."""
+    """Memory at MEMORY_WARMUP_S into the window, at its middle and at its end:
+    buffers fill early and plateau, a leak keeps growing in the second half."""
 
     def __init__(self, window: Window):
         self.window = window
-        self.rss = [0.0, 0.0]
+        self.rss = [0.0, 0.0, 0.0]
 
-    def run_until_end(self, agent) -> None:
-        time.sleep(max(0.0, self.window.start + MEMORY_WARMUP_S - time.time()))
-        self.rss[0] = rss_mb()
-        time.sleep(max(0.0, self.window.end - time.time()))
-        self.rss[1] = rss_mb()
+    def run_until_end(self) -> None:
+        w = self.window
+        for i, at in enumerate((w.start + MEMORY_WARMUP_S, (w.start + w.end) / 2, w.end)):
+            time.sleep(max(0.0, at - time.time()))
+            self.rss[i] = rss_mb()
 
 
 def role_sleeve(agent, args, window: Window, out: dict) -> None:
@@ -153,6 +155,7 @@ def role_robot(agent, args, window: Window, out: dict) -> None:
 
 def role_recorder(agent, args, window: Window, out: dict) -> None:
     received: dict[str, int] = {}
+    late = [0]  # window messages that arrived more than 250 ms after it closed
 
     def on_sample(sample) -> None:
         key = str(sample.key_expr)
@@ -164,9 +167,12 @@ def role_recorder(agent, args, window: Window, out: dict) -> None:
         t = m.get("t_ns", 0)
         if isinstance(t, int) and window.contains(t) and key.endswith(STREAMS):
             received[key] = received.get(key, 0) + 1
+            if time.time() > window.end + 0.25:
+                late[0] += 1
 
     agent.subscribe_raw(agent.keys.all(), on_sample)
     out["received"] = received
+    out["late"] = late
 
 
 ROLE_FUNCS: dict[str, Callable] = {"sleeve": role_sleeve, "interpreter": role_interpreter,
@@ -190,7 +196,7 @@ def run_role(argv: list[str]) -> int:
     with agent.lock:
         ROLE_FUNCS[args.role](agent, args, window, out)
     meter = Meter(window)
-    meter.run_until_end(agent)
+    meter.run_until_end()
     time.sleep(DRAIN_S)  # let the last messages of the window arrive
     with agent.lock:
         live = out.pop("counts", None)
@@ -201,6 +207,7 @@ def run_role(argv: list[str]) -> int:
                 out["sent"] = dict(live)
         out["received"] = dict(out.get("received", {}))
         out["latency_ms"] = list(out.get("latency_ms", []))
+        out["late"] = out.get("late", [0])[0]
         out["rss_mb"] = [round(x, 2) for x in meter.rss]
         out["handler_errors"] = agent.handler_errors
         out["decode_errors"] = sum(agent.decode_errors.values())
@@ -267,18 +274,21 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
         s = per_stream.setdefault(k.rsplit("/", 1)[1], [0, 0])
         s[0] += n
         s[1] += received.get(k, 0)
-    growth = [r["rss_mb"][1] - r["rss_mb"][0] for r in results]
+    growth = [r["rss_mb"][2] - r["rss_mb"][0] for r in results]
+    second_half = [r["rss_mb"][2] - r["rss_mb"][1] for r in results]
     cmds_expected = sum(n for k, n in sent.items() if k.endswith("/cmd"))
     return {
         "sleeves": sleeves, "robots": robots, "seconds": seconds,
         "latency_ms": _percentiles(lat),
         "commands_sent": cmds_expected, "commands_applied": int(lat.size),
         "recorder": {"sent": sum(sent.values()), "received": sum(received.get(k, 0) for k in sent),
+                     "late": next(r["late"] for r in results if r["role"] == "recorder"),
                      "lost": int(sum(max(0, v) for v in lost.values())),
                      "per_stream": {s: {"sent": v[0], "recorded": v[1]} for s, v in sorted(per_stream.items())},
                      "lost_by_key": lost},
         "memory_mb": {"max_growth": round(max(growth), 2), "mean_growth": round(float(np.mean(growth)), 2),
-                      "max_rss": round(max(r["rss_mb"][1] for r in results), 1)},
+                      "max_growth_second_half": round(max(second_half), 2),
+                      "max_rss": round(max(r["rss_mb"][2] for r in results), 1)},
         "errors": sum(r["handler_errors"] + r["decode_errors"] for r in results),
         "late_s": late_s,
     }
@@ -298,10 +308,10 @@ def compare(unloaded: dict, loaded: dict) -> dict:
     return {"p99_ratio": round(ratio, 2), "p99_within_2x": ratio <= 2.0,
             "recorder_lost": loaded["recorder"]["lost"], "nothing_lost": loaded["recorder"]["lost"] == 0,
             "memory_growth_mb": loaded["memory_mb"]["max_growth"],
-            "memory_flat": loaded["memory_mb"]["max_growth"] <= MEMORY_FLAT_MB}
+            "memory_flat": loaded["memory_mb"]["max_growth_second_half"] <= MEMORY_FLAT_MB}
 
 
-MEMORY_FLAT_MB = 5.0  # per agent, from 5 s into the window to its end
+MEMORY_FLAT_MB = 2.0  # per agent, over the second half of the window
 
 
 # -- local run ------------------------------------------------------------------------
@@ -338,9 +348,11 @@ def report(result: dict) -> str:
         lat = ph["latency_ms"]
         lines.append(f"  {name:9s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
                      f"  max {lat.get('max', 0):.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
-                     f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB")
+                     f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB"
+                     f" ({ph['memory_mb']['max_growth_second_half']:.2f} MB in the second half)")
     lines.append(f"  p99 loaded/unloaded {c['p99_ratio']:.2f} (<= 2: {c['p99_within_2x']});"
-                 f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB): {c['memory_flat']}")
+                 f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB per agent in the"
+                 f" second half): {c['memory_flat']}")
     return "\n".join(lines)
 
 

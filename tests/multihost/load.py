@@ -18,6 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from deployment import render  # noqa: E402
 from netns import Network, Proc, have_netns, sweep_stale  # noqa: E402
 from protocol import bench_fleet  # noqa: E402
 
@@ -47,10 +48,16 @@ def run(sleeves: int, robots: int, seconds: float, baseline_s: float, startup_s:
     with Network(tag=f"ld{os.getpid() % 10000}", logdir=logdir) as net:
         for h in ["router", "station", *[f"s{i}" for i in range(sleeves)], *[f"r{j}" for j in range(robots)]]:
             net.add_host(h)
-        ep = f"tcp/{net.addr('router')}:{ROUTER_PORT}"
+        # the deployment's own configs (deploy/render.py), plain TCP
+        m = {"namespace": "sleevelink", "hosts": {"router": net.addr("router")},
+             "router": {"host": "router", "port": ROUTER_PORT, "id": "router", "kind": "embedded"}}
+        router_conf, client_conf = logdir / "router.json5", logdir / "client.json5"
+        router_conf.write_text(json.dumps(render.router_config(m)))
+        client_conf.write_text(json.dumps(render.client_config(m, "bench")))
         router = net.start("router", "router", [sys.executable, "-m", "protocol.cli", "router",
-                                                "--listen", f"tcp/0.0.0.0:{ROUTER_PORT}"])
-        zargs = ["--mode", "client", "--connect", ep]
+                                                "--zenoh-config", str(router_conf),
+                                                *sum((["--listen", e] for e in render.router_listen(m)), [])])
+        zargs = ["--zenoh-config", str(client_conf)]
         phases = {}
         for name, s, r, secs in (("unloaded", 1, 1, baseline_s), ("loaded", sleeves, robots, seconds)):
             print(f"load: {name}: {s} sleeve(s), {r} robot(s), {secs:.0f} s across namespaces", file=sys.stderr)

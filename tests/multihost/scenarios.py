@@ -17,7 +17,7 @@ ROUTERS = [
 
 
 def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_kind: str = "embedded",
-                   namespace: str = "sleevelink") -> dict:
+                   namespace: str = "sleevelink", recorder: bool = False) -> dict:
     """router + station (operator, zenoh-cli) + interpreter + one host per rover.
 
     The rovers are the real robot agents; the interpreter holds a turn-on-the-spot
@@ -27,6 +27,10 @@ def fleet_manifest(workdir: Path, robots: list[str], tls: bool = False, router_k
     agents = [{"service": "interpreter", "id": "interp-1", "host": "interp",
                "command": agent_command("driver"), "args": ["--robots", ",".join(robots)]}]
     agents += [{"service": "robot", "id": r, "host": f"h-{r}", "args": ["rover"]} for r in robots]
+    if recorder:  # the real MCAP recorder on a host of its own, 1 s chunks
+        hosts["rec"] = "10.77.0.4"
+        agents.append({"service": "record", "id": "recorder", "host": "rec",
+                       "args": ["--out", str(workdir / "recording"), "--chunk-s", "1"]})
     m = {"namespace": namespace, "hosts": hosts, "router": {"host": "router", "kind": router_kind},
          "operators": ["station"], "agents": agents}
     if tls:

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import re
 import time
 
 import pytest
 
-from deployment import Deployment, applied, is_moving, wait_for, watched
+from deployment import Deployment, applied, is_moving, sleevelink, wait_for, watched
 from scenarios import ROUTERS, fleet_manifest
 
 pytestmark = pytest.mark.multihost
@@ -93,3 +94,25 @@ def test_router_restart_agents_reconnect_without_restarting(net, tmp_path, route
         wait_for(f"{r} obeying again", lambda r=r, b=before: applied(d.status_of(r)) > b + 20, 10)
     assert all(d.procs[a].alive() for a in want)
     figures[f"router_reconnect_s[{router_kind}]"] = round(reconnect_s, 2)
+
+
+def test_killed_recorder_leaves_a_repairable_file_and_the_rest_runs_on(net, tmp_path, figures):
+    d = Deployment(net, fleet_manifest(tmp_path, ["rover-1"], recorder=True), tmp_path)
+    d.start_all()
+    wait_for("rover-1 driven", lambda: applied(d.status_of("rover-1")) > 20, 30)
+    st = wait_for("the recorder flushing chunks", lambda: (s := d.status_of("recorder")) and s["flushed"] > 100 and s, 20)
+    d.procs["recorder"].kill9()
+    flushed = st["flushed"]
+    before = applied(d.status_of("rover-1"))
+    wait_for("rover-1 obeying on", lambda: applied(d.status_of("rover-1")) > before + 40, 10)
+    st = d.statuses()
+    assert "recorder" not in st and {"interp-1", "rover-1"} <= set(st)
+    assert st["rover-1"]["latency"]["p99_ms"] < 50, st["rover-1"]["latency"]
+    [damaged] = sorted((tmp_path / "recording").glob("*.mcap"))
+    fixed = tmp_path / "fixed.mcap"
+    r = d.net.run("rec", [*sleevelink(), "record", "repair", str(damaged), "-o", str(fixed)], timeout=60)
+    assert r.returncode == 0, r.stderr
+    kept = int(re.search(r"(\d+) messages", r.stdout).group(1))
+    # everything flushed before the kill survives (the status we read is at most a moment old)
+    assert kept >= flushed, (kept, flushed, r.stdout)
+    figures["recorder_kill_repaired_messages"] = kept
