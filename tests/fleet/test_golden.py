@@ -1,0 +1,93 @@
+"""Replay-based tests: the real sleeve and interpreter cores over the golden recording, offline.
+
+tests/data/golden_s1.mcap was made by `python -m fleet.golden` (the project's
+own recorder over a scripted run of the real agents); re-record it when the
+protocol or a core's intended behaviour changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from fleet.replay_check import replay_check
+from interpreter.config import DEFAULT_FILE, load_config
+from interpreter.core import Interpreter
+from protocol.keys import Keys
+from protocol.messages import GestureDecision, RobotCommand
+from sleeve_edge import model_store
+from sleeve_edge.core import EdgeCore
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+GOLDEN = str(DATA / "golden_s1.mcap")
+K = Keys("golden")
+
+
+def sleeve_step(core: EdgeCore):
+    def step(_key, msg):
+        return [(K.sleeve_gesture("s1"), d) for d in core.step(msg)]
+    return step
+
+
+def interpreter_step(core: Interpreter):
+    def step(_key, msg):
+        out = []
+        for (kind, target), m in core.step(msg):
+            key = {"cmd": K.robot_cmd, "feedback": K.sleeve_feedback}.get(kind)
+            if key is not None:  # its state is also published by a wall-clock timer: not compared
+                out.append((key(target), m))
+        return out
+    return step
+
+
+def edge_core() -> EdgeCore:
+    return EdgeCore(model_store.load(DATA / "golden_model" / "s1"))
+
+
+def test_sleeve_core_reproduces_every_recorded_decision():
+    rep = replay_check(GOLDEN, sleeve_step(edge_core()), inputs=[K.sleeve_emg("s1"), K.sleeve_imu("s1")],
+                       outputs=[K.sleeve_gesture("s1")])
+    assert rep.ok, rep.describe()
+    assert rep.recorded[K.sleeve_gesture("s1")] >= 100
+
+
+def test_interpreter_core_reproduces_every_recorded_command():
+    core = Interpreter(load_config(DEFAULT_FILE), iid="i1", sleeve="s1")
+    rep = replay_check(GOLDEN, interpreter_step(core), inputs=[K.sleeve_gesture("s1"), K.sleeve_imu("s1")],
+                       outputs=[f"{K.namespace}/robot/*/cmd", K.sleeve_feedback("s1")])
+    assert rep.ok, rep.describe()
+    assert rep.recorded[K.robot_cmd("rover1")] >= 20
+
+
+def test_a_changed_parameter_is_caught():
+    """Perturb one parameter of each core; the check must report mismatches and name the field."""
+    core = edge_core()
+    core.model.force.rho_max = core.model.force.rho_max * 1.1  # seed 000 eq. 1's upper force bound, 10 % up
+    rep = replay_check(GOLDEN, sleeve_step(core), inputs=[K.sleeve_emg("s1")], outputs=[K.sleeve_gesture("s1")])
+    assert not rep.ok
+    assert {m.field for m in rep.mismatches} == {"rho_norm"}, rep.describe()
+
+    cfg = load_config(DEFAULT_FILE)
+    rep = replay_check(GOLDEN, interpreter_step(Interpreter(cfg, iid="i1", sleeve="s1")),
+                       inputs=[K.sleeve_gesture("s1"), K.sleeve_imu("s1")], outputs=[f"{K.namespace}/robot/*/cmd"],
+                       ignore=["args"])
+    assert rep.ok, rep.describe()  # the same run, commands compared without their arguments
+    vj = [r for r in cfg.sets["rover1"].rules if r.ctype == "VJ" and r.gesture == "fist"][0]
+    object.__setattr__(vj, "speed", (0.2, 1.0))  # a faster minimum speed for fist -> forward
+    rep = replay_check(GOLDEN, interpreter_step(Interpreter(cfg, iid="i1", sleeve="s1")),
+                       inputs=[K.sleeve_gesture("s1"), K.sleeve_imu("s1")], outputs=[f"{K.namespace}/robot/*/cmd"])
+    assert not rep.ok and {m.field for m in rep.mismatches} == {"args"}, rep.describe()
+
+
+def test_golden_recordings_stay_small():
+    assert sum(p.stat().st_size for p in DATA.glob("*.mcap")) < 600_000
+
+
+@pytest.mark.parametrize("msg", [GestureDecision(t_ns=1, class_name="fist"), RobotCommand(t_ns=1)])
+def test_compare_names_the_field(msg):
+    from fleet.replay_check import compare
+    other = replace(msg, t_ns=2)
+    [m] = compare("k", 0, msg, other, set(), 0.0)
+    assert (m.field, m.recorded, m.produced) == ("t_ns", 1, 2)
