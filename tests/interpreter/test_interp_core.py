@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from protocol.messages import GestureDecision, ImuSample, Perception, RobotEvent, RobotState, encode
+from protocol.messages import GestureDecision, ImuSample, Perception, RobotEvent, RobotState, decode, encode
 from interpreter.config import load_config
 from interpreter.core import Interpreter
 from tests.interpreter.interp_stream import T0, commands, feedback, run, seg, stream
@@ -72,8 +72,18 @@ def test_scripted_sequence_gives_exactly_the_expected_commands(cfg):
 
 
 def test_replay_gives_identical_command_streams(cfg):
-    a = [(k, encode(m)) for k, m in scripted(cfg)[1]]
-    b = [(k, encode(m)) for k, m in scripted(cfg)[1]]
+    # a recording: the wire bytes of a live-like stream (mixed gestures, pitch changes, rejections)
+    segs = [seg("fist", 400, rho=(0.2, 4.0), rho_range=(1.0, 3.0)), seg("wrist_flexion", 300, forearm=(0, -40, 5)),
+            seg("wrist_flexion", 300, forearm=(0, -70, 5)), seg("fist", 100, rejected=True),
+            seg("point", 200, forearm=(0, -25, -15)), seg("pinch", 200, forearm=UP), seg("fist", 300, rho=(1, 2))]
+    recording = [encode(m) for m in stream(segs)]
+
+    def replay():
+        core = Interpreter(cfg)
+        return [(k, encode(m)) for b in recording for k, m in core.step(decode(b))]
+    a, b = replay(), replay()
+    assert len([k for k, _m in a if k[0] == "cmd"]) > 20 and a == b
+    a, b = [(k, encode(m)) for k, m in scripted(cfg)[1]], [(k, encode(m)) for k, m in scripted(cfg)[1]]
     assert len(a) > 40 and a == b
 
 
