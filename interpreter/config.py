@@ -327,8 +327,8 @@ def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
     if gesture == vocab.rest:
         raise n.child("gesture").error(f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
     ctype = n.req("type").string(RULE_TYPES)
-    above = _num(n, "pitch_above", None, -90.0, 90.0) if n.has("pitch_above") else None
-    below = _num(n, "pitch_at_or_below", None, -90.0, 90.0) if n.has("pitch_at_or_below") else None
+    above = _num(n, "pitch_above", None, -90.0, 90.0)
+    below = _num(n, "pitch_at_or_below", None, -90.0, 90.0)
     kind = robot.kind
     if ctype == "VJ":
         if kind != "rover":

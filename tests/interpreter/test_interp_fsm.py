@@ -1,7 +1,6 @@
 """Seed 002's FSM: the full transition table, progressive steps, fine motion, frames, cues."""
 
 import numpy as np
-import pytest
 from scipy.spatial.transform import Rotation
 
 from interpreter.config import FsmConfig, load_config

@@ -9,7 +9,6 @@ import threading
 import time
 
 import pytest
-import zenoh
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, InterpreterState, decode, encode
