@@ -183,7 +183,7 @@ def live(args, stream: rr.RecordingStream) -> Visualizer:
     """Subscribe to the namespace and log what arrives until Ctrl-C / SIGTERM."""
     import zenoh
     from protocol.service import open_agent
-    agent = open_agent("test", args)
+    agent = open_agent("viz", args)
     viz = Visualizer(stream, agent.keys)
     sub = agent.session.declare_subscriber(agent.keys.all(), zenoh.handlers.FifoChannel(1 << 16))
     agent.install_signal_handlers()

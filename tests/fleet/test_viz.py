@@ -67,3 +67,22 @@ def test_pointing_ray_and_pose_rotation():
     assert np.allclose(pointing_ray(0.0, 90.0), (0.0, 1.0, 0.0), atol=1e-12)
     x, y, z, w = rpy_quaternion(0.0, 0.0, math.pi / 2)  # a quarter turn about z
     assert np.allclose((x, y, z, w), (0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)))
+
+
+def test_live_viz_logs_what_crosses_zenoh(procs, net, test_agent, tmp_path):
+    import signal
+
+    from tests.fleet.conftest import blocking_publisher, wait_status
+    probe = test_agent(listen=True)
+    rrd = tmp_path / "live.rrd"
+    viz = procs("viz", "--live", "-o", str(rrd), "--id", "v1", "--namespace", net["ns"], "--connect", net["ep"])
+    wait_status(probe, "viz", "v1", lambda s: s["logged"] == 0)
+    pub = blocking_publisher(probe, f"{net['ns']}/sleeve/s1/gesture")
+    for i in range(10):
+        pub.put(encode(GestureDecision(seq=i + 1, t_ns=T + i, class_name="fist", confidence=0.5 + i / 20)))
+    wait_status(probe, "viz", "v1", lambda s: s["logged"] == 10)
+    viz.signal(signal.SIGTERM)
+    rc, _out, err = viz.wait()
+    assert rc == 0 and "10 messages logged" in err, err
+    v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
+    assert v.returncode == 0, v.stdout + v.stderr
