@@ -15,26 +15,26 @@ feedback:
   force_full_scale_n: 20.0
 
 # The operator's shoulder in each robot's world frame; yaw_offset_deg is the forearm yaw
-# that points along that world's +x. The rovers' world is the field frame (x forward from
-# the operator at the origin, z up, ground z = 0; robot_agents/worlds/field.yaml). The arm's
-# world has its base at the origin and the table top at z = 0 (worlds/table.yaml): the
-# operator stands 0.5 m behind the base, shoulder 0.65 m above the table top.
+# that points along that world's +x. Rovers: the field frame (x forward, z up, ground z = 0;
+# robot_agents/worlds/field*.yaml), the operator 2 m behind its origin. Arm: base at the
+# origin, table top at z = 0 (worlds/table.yaml), the operator 0.8 m behind the base with
+# the shoulder 1.4 m above the table top. deploy/scenarios/field-day.yaml aims with these.
 robots:
   rover1:
     kind: rover
-    shoulder: [0.0, 0.0, 1.4]
+    shoulder: [-2.0, 0.0, 1.4]
     yaw_offset_deg: 0.0
     ground_z: 0.0
     max_range_m: 15.0
   rover2:
     kind: rover
-    shoulder: [0.0, 0.0, 1.4]
+    shoulder: [-2.0, 0.0, 1.4]
     yaw_offset_deg: 0.0
     ground_z: 0.0
     max_range_m: 15.0
   arm1:
     kind: arm
-    shoulder: [-0.5, 0.0, 0.65]
+    shoulder: [-0.8, 0.0, 1.4]
     yaw_offset_deg: 0.0
     gamma_deg: 15.0
     mimic:

@@ -12,11 +12,11 @@ safety:
 robots:
   rover1:
     kind: rover
-    shoulder: [0.0, 0.0, 1.4]
+    shoulder: [-2.0, 0.0, 1.4]
     max_range_m: 15.0
   arm1:
     kind: arm
-    shoulder: [-0.5, 0.0, 0.65]
+    shoulder: [-0.8, 0.0, 1.4]
     gamma_deg: 15.0
   hand1:
     kind: hand

@@ -29,7 +29,7 @@ def test_shipped_sets_load():
     fsm = cfg.sets["arm1_fsm"].fsm
     assert (fsm.dp0_m, fsm.theta0_rad, fsm.rate_hz, fsm.cue_s) == (0.0004, 0.0016, 50.0, 0.5)
     assert np.allclose(fsm.R_BC @ fsm.R_BC.T, np.eye(3))
-    assert cfg.robots["arm1"].shoulder == (-0.5, 0.0, 0.65)
+    assert cfg.robots["arm1"].shoulder == (-0.8, 0.0, 1.4)
 
 
 def test_unknown_gesture_names_file_line_and_field(tmp_path):

@@ -49,7 +49,7 @@ def test_scripted_sequence_gives_exactly_the_expected_commands(cfg):
     # fist for 1 s: 20 windows, rho = 0.5 + 3 k / 20 for k = 1..20; eq. 1 over [1, 3] -> [0.1, 1.0] m/s
     rho = [0.5 + 3.0 * k / 20 for k in range(1, 21)]
     speeds = [0.1 if r < 1 else 1.0 if r > 3 else 0.1 + 0.45 * (r - 1.0) for r in rho]
-    goal_x = 0.0 + (1.4 / math.sin(math.radians(30))) * math.cos(math.radians(30))
+    goal_x = -2.0 + (1.4 / math.sin(math.radians(30))) * math.cos(math.radians(30))
     expected = (
         [("rover1", "VJ", "drive", {"linear": pytest.approx(v), "angular": 0.0}) for v in speeds]
         + [("rover1", "VJ", "stop", {}),
@@ -63,7 +63,7 @@ def test_scripted_sequence_gives_exactly_the_expected_commands(cfg):
         + [("hand1", "MM", "fingers", {"closure": (0.0, 0.0, 0.0, 0.0)})] * 4
     )
     assert commands(outs) == expected
-    assert speeds[3] == pytest.approx(0.145) and goal_x == pytest.approx(2.42487, abs=1e-5)
+    assert speeds[3] == pytest.approx(0.145) and goal_x == pytest.approx(0.42487, abs=1e-5)
     cues = [(f.cue, f.text) for f in feedback(outs)]
     assert cues == [("vibration", "command set rover1: robot rover1"),
                     ("vibration", "command set arm1: robot arm1"),
@@ -227,8 +227,8 @@ def test_nan_angle_is_ignored_and_the_last_valid_angles_hold(cfg):
     assert core.counts["invalid_imu"] == 1 and "not finite" in core.last_error
     for k in range(1, 4):
         outs = core.step(GestureDecision(t_ns=T0 + k * 5 * 10**7, class_name="point"))
-    # the goal uses pitch -45 from the shoulder at 1.4 m: 1.4 m ahead
-    assert commands(outs) == [("rover1", "PG", "goal", {"position": pytest.approx((1.4, 0.0, 0.0))})]
+    # the goal uses pitch -45 from the shoulder at (-2, 0, 1.4): 1.4 m ahead
+    assert commands(outs) == [("rover1", "PG", "goal", {"position": pytest.approx((-0.6, 0.0, 0.0))})]
 
 
 def test_stale_and_out_of_order_decisions_are_ignored(cfg):
