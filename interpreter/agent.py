@@ -97,6 +97,16 @@ def load(args) -> InterpreterConfig:
     return cfg.with_robot_ids(parse_renames(args.robot))
 
 
+def describe(cfg: InterpreterConfig) -> str:
+    lines = [f"{cfg.path}: vocabulary {cfg.vocabulary.name}, initial set {cfg.initial_set}"]
+    by_set = {name: g for g, name in cfg.select.items()}
+    for name, cs in cfg.sets.items():
+        kind = "fsm" if cs.fsm else "grasp" if cs.grasp else f"{len(cs.rules)} rules"
+        pose = f"pitch > {cfg.select_min_pitch_deg:g} + {by_set[name]}" if name in by_set else "not selectable"
+        lines.append(f"  {name}: robot {cs.robot} ({cfg.robots[cs.robot].kind}), {kind}, selected by {pose}")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = service_parser("sleevelink interpreter",
                        "Gestures + arm angles from one sleeve -> robot commands (seed 000 §IV).", default_id="i1")
@@ -107,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="send a configured robot's commands to another robot id (repeatable)")
     p.add_argument("--initial-set", help="command set selected at start (default: the file's initial_set)")
     p.add_argument("--state-hz", type=float, default=5.0, help="state publication rate (>= 5 Hz by default)")
+    p.add_argument("--check", action="store_true", help="validate the command-set file, print its sets and exit")
     args = p.parse_args(argv)
     try:
         check_id(args.sleeve, "--sleeve")
@@ -121,6 +132,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.initial_set:
         cfg = replace(cfg, initial_set=args.initial_set)
+    if args.check:
+        print(describe(cfg))
+        return 0
     core = Interpreter(cfg, iid=args.id, sleeve=args.sleeve)
     agent = open_agent("interpreter", args)
     shell = InterpreterShell(agent, core)

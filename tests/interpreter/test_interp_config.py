@@ -84,3 +84,11 @@ def test_a_nan_angle_on_the_wire_is_refused_by_name():
     wire = ImuSample(t_ns=1, forearm=(0.0, float("nan"), 0.0))
     with pytest.raises(ProtocolError, match=r"imu.forearm\[1\]: nan is not finite"):
         decode(encode(wire))
+
+
+def test_cli_check_prints_the_sets():
+    r = subprocess.run([sys.executable, "-m", "protocol.cli", "interpreter", "--check", "--robot", "arm1=arm7"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "  arm1_fsm: robot arm7 (arm), fsm, selected by pitch > 60 + tripod" in r.stdout
+    assert "  rover2: robot rover2 (rover), 11 rules, selected by pitch > 60 + pinch" in r.stdout
