@@ -1,0 +1,352 @@
+"""`sleevelink demo`: the three-robot field day, end to end, as separate processes.
+
+A simulated sleeve driven by the scenario's operator script calibrates itself,
+then performs the demonstrations of seed 000 §V; an interpreter, two rovers, an
+arm, a hand and the recorder run as their own processes over Zenoh on
+loopback. Nothing injects commands: every robot command comes from a gesture
+decision on simulated EMG. The demo only watches, then judges each step on what
+the fleet published, and reports latency against a bare three-hop Zenoh relay
+measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any
+
+import yaml
+import zenoh
+
+from protocol.keys import Keys
+from protocol.launcher import Launcher
+from protocol.logs import setup_logging
+from protocol.manifest import load_manifest
+from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
+from protocol.schema import ProtocolError
+from protocol.session import SessionError, ZenohSettings
+
+from .demo_checks import CHECKS, Evidence, Record
+from .scenario import Scenario, ScenarioError, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
+PING_HZ = 100.0
+STARTUP_TIMEOUT_S = 90.0
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def percentiles(values_ms: list[float]) -> dict[str, float | int]:
+    if not values_ms:
+        return {"n": 0, "p50": None, "p95": None, "p99": None}
+    v = sorted(values_ms)
+
+    def q(p: float) -> float:  # nearest-rank percentile
+        return round(v[min(len(v) - 1, max(0, math.ceil(p / 100 * len(v)) - 1))], 3)
+    return {"n": len(v), "p50": q(50), "p95": q(95), "p99": q(99), "max": round(v[-1], 3)}
+
+
+def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> Path:
+    """The deployment: one process per agent, all peers of the recorder's listening port."""
+    hub = f"tcp/127.0.0.1:{port}"
+    operator = out / "operator.yaml"
+    operator.write_text(yaml.safe_dump(scenario.operator_script(), sort_keys=False))
+    extra = scenario.agent_args
+
+    def agent(service: str, aid: str, *args: str) -> dict[str, Any]:
+        return {"service": service, "id": aid, "args": [*args, *extra.get(aid, [])]}
+
+    path = out / "manifest.yaml"
+    agents = [
+        {**agent("record", "rec1", "--out", str(out), "--manifest", str(path)), "listen": [hub]},
+        agent("robot", "rover1", "rover"),
+        agent("robot", "rover2", "rover"),
+        agent("robot", "arm1", "arm"),
+        agent("robot", "hand1", "hand"),
+        agent("interpreter", "i1", "--sleeve", "s1"),
+        agent("sleeve", "s1", "--source", "sim", "--script", str(operator),
+              "--model-dir", str(out / "models")),
+    ]
+    relay = [sys.executable, "-m", "fleet.relay"]
+    for i in (1, 2):  # the bare three-hop path: demo -> relay1 -> relay2 -> demo
+        agents.append({"command": relay, "id": f"relay{i}",
+                       "args": ["--from-key", f"{namespace}/bench/hop{i - 1}", "--to-key",
+                                f"{namespace}/bench/hop{i}"]})
+    doc = {"name": f"demo-{scenario.name}", "namespace": namespace,
+           "zenoh": {"mode": "peer", "connect": [hub]}, "agents": agents}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+class Observer:
+    """Everything the fleet publishes, decoded, with its receive time."""
+
+    def __init__(self, session: zenoh.Session, keys: Keys):
+        self.keys = keys
+        self.records: list[Record] = []
+        self.first_emg_t_ns: int | None = None
+        self.emg_blocks = 0
+        self.bad = Counter()
+        self.hop_ms: list[float] = []
+        self._lock = threading.Lock()
+        self._subs = [session.declare_subscriber(keys.all(), self._on_sample),
+                      session.declare_subscriber(f"{keys.namespace}/bench/hop2", self._on_hop)]
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        if "/bench/" in key or key.endswith("/status"):
+            return
+        recv = time.time_ns()
+        try:
+            msg = decode(sample.payload.to_bytes())
+        except ProtocolError:
+            self.bad[key] += 1
+            return
+        with self._lock:
+            if isinstance(msg, EmgBlock):
+                self.emg_blocks += 1
+                if self.first_emg_t_ns is None:
+                    self.first_emg_t_ns = msg.t_ns
+                return
+            self.records.append(Record(recv, key, msg))
+
+    def _on_hop(self, sample: zenoh.Sample) -> None:
+        (sent,) = struct.unpack("<q", sample.payload.to_bytes()[:8])
+        self.hop_ms.append((time.time_ns() - sent) / 1e6)
+
+    def snapshot(self) -> list[Record]:
+        with self._lock:
+            return list(self.records)
+
+
+def ping_loop(session: zenoh.Session, keys: Keys, stop: threading.Event) -> None:
+    pub = session.declare_publisher(f"{keys.namespace}/bench/hop0", express=True)
+    period = 1.0 / PING_HZ
+    while not stop.wait(period):
+        pub.put(struct.pack("<q", time.time_ns()) + bytes(56))
+
+
+def decision_latency_ms(records: list[Record]) -> list[float]:
+    """Window end on the sleeve -> the robot applying the command it caused (one per decision)."""
+    seen: dict[tuple[str, int], float] = {}
+    for r in records:
+        m = r.msg
+        if isinstance(m, RobotState) and m.applied_decision_t_ns > 0 and m.applied_t_ns > 0:
+            seen.setdefault((r.key, m.applied_decision_t_ns), (m.applied_t_ns - m.applied_decision_t_ns) / 1e6)
+    return list(seen.values())
+
+
+def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> dict[str, Any]:
+    """Decisions on the run against the script's ground truth (the label each carries)."""
+    counts: dict[str, Counter] = defaultdict(Counter)
+    n = correct = 0
+    for r in records:
+        m = r.msg
+        if isinstance(m, GestureDecision) and m.t_ns >= t_from_ns and m.label >= 0:
+            truth = names.get(m.label, str(m.label))
+            pred = "rejected" if m.rejected else m.class_name
+            counts[truth][pred] += 1
+            n += 1
+            correct += pred == truth
+    return {"decisions": n, "accuracy": round(correct / n, 4) if n else None,
+            "counts": {t: dict(c) for t, c in sorted(counts.items())}}
+
+
+def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    missing = expected
+    while time.monotonic() < deadline:
+        alive = set()
+        for reply in session.liveliness().get(keys.all_alive(), timeout=1.0):
+            if reply.ok is not None:
+                parsed = keys.parse_alive(str(reply.ok.key_expr))
+                if parsed:
+                    alive.add(parsed)
+        missing = expected - alive
+        if not missing:
+            return
+        time.sleep(0.5)
+    raise RuntimeError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
+
+
+def judge(scenario: Scenario, records: list[Record], keys: Keys, t0_ns: int) -> list[dict[str, Any]]:
+    steps = []
+    for step in scenario.steps:
+        lo = t0_ns + int(step.start_s * 1e9)
+        hi = t0_ns + int((step.end_s + scenario.settle_s) * 1e9)
+        ev = Evidence(records, keys, lo, hi)
+        try:
+            ok, measures, detail = CHECKS[step.check](ev, **step.params)
+        except TypeError as e:
+            ok, measures, detail = False, {}, f"bad parameters for check {step.check}: {e}"
+        steps.append({"name": step.name, "ok": bool(ok), "check": step.check,
+                      "t_s": [round(step.start_s, 2), round(step.end_s, 2)], **measures,
+                      **({"detail": detail} if detail else {})})
+    return steps
+
+
+def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> dict[str, Any]:
+    out.mkdir(parents=True, exist_ok=True)
+    namespace = "sleevelink"
+    keys = Keys(namespace)
+    port = free_port()
+    manifest = load_manifest(build_manifest(scenario, out, port, namespace))
+    logfile = open(out / "agents.log", "w")
+    launcher = Launcher(manifest, out=logfile)
+    t_start = time.monotonic()
+    launcher.start()
+    stop = threading.Event()
+    report: dict[str, Any] = {"scenario": scenario.name, "ok": False}
+    try:
+        settings = ZenohSettings(mode="peer", connect=[f"tcp/127.0.0.1:{port}"])
+        session = _open_retrying(settings)
+        with session:
+            observer = Observer(session, keys)
+            expected = {("robot", a.id) for a in manifest.agents if a.service == "robot"}
+            expected |= {("sleeve", "s1"), ("interpreter", "i1"), ("recorder", "rec1")}
+            _say(log, f"waiting for {len(expected)} agents")
+            wait_alive(session, keys, expected, STARTUP_TIMEOUT_S)
+            threading.Thread(target=ping_loop, args=(session, keys, stop), daemon=True).start()
+            _say(log, "agents up; the sleeve calibrates from its operator script")
+            t0_ns = _wait_timeline_start(observer, launcher)
+            _say(log, f"timeline started ({scenario.duration_s:.0f} s of operator script)")
+            _follow(scenario, t0_ns, log)
+            stop.set()
+            records = observer.snapshot()
+            vocab = _vocab_names(scenario)
+            report["steps"] = judge(scenario, records, keys, t0_ns)
+            report["classification"] = confusion(records, t0_ns, vocab)
+            lat, hop = percentiles(decision_latency_ms(records)), percentiles(observer.hop_ms)
+            report["latency_ms"] = lat
+            report["zenoh_3hop_ms"] = hop
+            report["latency_ratio_p99"] = round(lat["p99"] / hop["p99"], 2) if lat["p99"] and hop["p99"] else None
+            report["bad_payloads"] = dict(observer.bad)
+    finally:
+        stop.set()
+        launcher.stop()
+        logfile.close()
+    crashed = {c.spec.id: c.exit_codes for c in launcher.children
+               if any(code not in (0, -15) for code in c.exit_codes)}
+    report["crashed_agents"] = crashed
+    report["mcap"] = sorted(str(p) for p in out.glob("*.mcap"))
+    report["rrd"] = _to_rrd(report["mcap"], out, spawn_viewer)
+    report["agents_log"] = str(out / "agents.log")
+    report["duration_s"] = round(time.monotonic() - t_start, 1)
+    report["ok"] = bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
+    return report
+
+
+def _open_retrying(settings: ZenohSettings, timeout: float = 20.0) -> zenoh.Session:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return settings.open()
+        except SessionError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.3)
+
+
+def _wait_timeline_start(observer: Observer, launcher: Launcher, timeout: float = STARTUP_TIMEOUT_S) -> int:
+    """The sleeve publishes EMG only once calibrated; its first block starts the timeline."""
+    deadline = time.monotonic() + timeout
+    while observer.first_emg_t_ns is None:
+        launcher.poll()
+        if time.monotonic() > deadline:
+            raise RuntimeError("the sleeve published no EMG: calibration did not finish")
+        time.sleep(0.05)
+    return observer.first_emg_t_ns
+
+
+def _follow(scenario: Scenario, t0_ns: int, log) -> None:
+    """Wait out the timeline, announcing each step as it starts."""
+    for step in sorted(scenario.steps, key=lambda s: s.start_s):
+        _sleep_until(t0_ns + int(step.start_s * 1e9))
+        _say(log, f"  {step.start_s:6.1f} s  {step.name}")
+    _sleep_until(t0_ns + int((scenario.duration_s + scenario.settle_s) * 1e9))
+
+
+def _sleep_until(t_ns: int) -> None:
+    delay = (t_ns - time.time_ns()) / 1e9
+    if delay > 0:
+        time.sleep(delay)
+
+
+def _vocab_names(scenario: Scenario) -> dict[int, str]:
+    from protocol.vocabulary import load_vocabulary
+    vocab = load_vocabulary(str(scenario.operator.get("vocabulary", "biosleeve16")))
+    return dict(enumerate(vocab.names))
+
+
+def _to_rrd(mcaps: list[str], out: Path, spawn: bool) -> str | None:
+    """The recording as a rerun file (and a viewer, if asked), by `sleevelink viz`."""
+    if not mcaps:
+        return None
+    rrd = out / "field-day.rrd"
+    cmd = [sys.executable, "-m", "protocol.cli", "viz", mcaps[0], "-o", str(rrd)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if done.returncode != 0:
+        print(f"viz failed: {done.stderr.strip()[-500:]}", file=sys.stderr)
+        return None
+    if spawn:
+        subprocess.Popen([sys.executable, "-m", "protocol.cli", "viz", mcaps[0], "--spawn"])
+    return str(rrd)
+
+
+def _say(log, text: str) -> None:
+    print(text, file=log or sys.stdout, flush=True)
+
+
+def print_report(report: dict[str, Any], out=sys.stdout) -> None:
+    print(f"\nfield day: {'OK' if report['ok'] else 'FAILED'} ({report.get('duration_s')} s)", file=out)
+    for s in report.get("steps", []):
+        measures = {k: v for k, v in s.items() if k not in ("name", "ok", "check", "t_s", "detail")}
+        line = ", ".join(f"{k}={v}" for k, v in measures.items())
+        print(f"  [{'ok' if s['ok'] else 'FAIL'}] {s['name']}: {line}"
+              + (f"  -- {s['detail']}" if s.get("detail") else ""), file=out)
+    c = report.get("classification") or {}
+    print(f"classification on the run: {c.get('decisions')} decisions, accuracy {c.get('accuracy')}", file=out)
+    lat, hop = report.get("latency_ms") or {}, report.get("zenoh_3hop_ms") or {}
+    print(f"decision-to-actuation latency ms: p50 {lat.get('p50')} p95 {lat.get('p95')} p99 {lat.get('p99')} "
+          f"(n={lat.get('n')})", file=out)
+    print(f"bare zenoh 3-hop ms:              p50 {hop.get('p50')} p95 {hop.get('p95')} p99 {hop.get('p99')} "
+          f"(n={hop.get('n')}); ratio p99 {report.get('latency_ratio_p99')}", file=out)
+    if report.get("crashed_agents"):
+        print(f"crashed agents: {report['crashed_agents']}", file=out)
+    print(f"recording: {', '.join(report.get('mcap') or [])}  rerun: {report.get('rrd')}", file=out)
+
+
+def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="sleevelink demo", description=__doc__.splitlines()[0])
+    p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario file (default field-day)")
+    p.add_argument("--out", default="out/demo", help="folder for the recording, the .rrd and logs")
+    p.add_argument("--json", metavar="FILE", help="write the report as JSON")
+    p.add_argument("--spawn-viewer", action="store_true", help="open rerun on the recording (needs a display)")
+    args = p.parse_args(argv)
+    setup_logging()
+    try:
+        scenario = load_scenario(args.scenario, set(CHECKS))
+    except ScenarioError as e:
+        print(f"sleevelink demo: {e}", file=sys.stderr)
+        return 2
+    report = run(scenario, Path(args.out), args.spawn_viewer)
+    print_report(report)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(report, indent=2, default=str))
+    return 0 if report["ok"] else 1

@@ -1,0 +1,37 @@
+"""A bare Zenoh relay: republish every sample of one key on another, untouched.
+
+The demo chains relays to measure a bare multi-hop Zenoh delivery time in the
+same run as the system's own decision-to-actuation latency, so the two figures
+share the machine's load and can be compared as a ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import threading
+
+import zenoh
+
+from protocol.session import ZenohSettings, add_zenoh_args
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m fleet.relay", description=__doc__.splitlines()[0])
+    p.add_argument("--id", required=True)
+    p.add_argument("--from-key", required=True)
+    p.add_argument("--to-key", required=True)
+    add_zenoh_args(p)
+    args = p.parse_args(argv)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    with ZenohSettings.from_args(args).open() as session:
+        pub = session.declare_publisher(args.to_key, express=True)
+        session.declare_subscriber(args.from_key, lambda s: pub.put(s.payload))
+        stop.wait()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
