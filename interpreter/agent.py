@@ -30,7 +30,7 @@ class InterpreterShell:
     def __init__(self, agent: Agent, core: Interpreter):
         self.agent = agent
         self.core = core
-        self.handle_us: deque[float] = deque(maxlen=2000)  # decode-to-published time of each decision
+        self.handle_us: deque[float] = deque(maxlen=2000)  # step + publish time of each decision
         keys = agent.keys
         cfg = core.cfg
         self.cmd_pub = {rid: agent.publisher(keys.robot_cmd(rid)) for rid in cfg.robots}
