@@ -28,6 +28,7 @@ import argparse
 import json
 import os
 import socket
+import string
 import subprocess
 import sys
 import time
@@ -302,10 +303,19 @@ def _percentiles(a: np.ndarray) -> dict:
             "max": round(float(a.max()), 3)}
 
 
-def compare(unloaded: dict, loaded: dict) -> dict:
+def phases(sleeves: int, robots: int, seconds: float, baseline_s: float) -> list[tuple[str, int, int, float]]:
+    """Unloaded before and after the loaded phase: a shared machine's hiccup in one
+    unloaded run then does not pass for the system's own figure."""
+    return [("unloaded", 1, 1, baseline_s), ("loaded", sleeves, robots, seconds),
+            ("unloaded_after", 1, 1, baseline_s)]
+
+
+def compare(results: dict) -> dict:
     """The issue's three bars: p99 within 2x unloaded, nothing lost, memory flat."""
-    ratio = loaded["latency_ms"]["p99"] / max(unloaded["latency_ms"]["p99"], 1e-6)
-    return {"p99_ratio": round(ratio, 2), "p99_within_2x": ratio <= 2.0,
+    loaded = results["loaded"]
+    unloaded_p99 = min(results[k]["latency_ms"]["p99"] for k in ("unloaded", "unloaded_after"))
+    ratio = loaded["latency_ms"]["p99"] / max(unloaded_p99, 1e-6)
+    return {"unloaded_p99": unloaded_p99, "p99_ratio": round(ratio, 2), "p99_within_2x": ratio <= 2.0,
             "recorder_lost": loaded["recorder"]["lost"], "nothing_lost": loaded["recorder"]["lost"] == 0,
             "memory_growth_mb": loaded["memory_mb"]["max_growth"],
             "memory_flat": loaded["memory_mb"]["max_growth_second_half"] <= MEMORY_FLAT_MB}
@@ -341,16 +351,35 @@ def _free_port() -> int:
     return port
 
 
+DEPLOY_ZENOH = Path(__file__).resolve().parents[1] / "deploy" / "zenoh"
+
+
+def deployment_configs(port: int, out: Path) -> tuple[list[str], list[str]]:
+    """Router and client flags from the deployment's own templates (deploy/zenoh/), when
+    this is a checkout; Zenoh's defaults otherwise."""
+    ep = f"tcp/127.0.0.1:{port}"
+    if not (DEPLOY_ZENOH / "router.json5").exists():
+        return ["--listen", ep], ["--mode", "client", "--connect", ep]
+    values = {"ROUTER_ADDR": "127.0.0.1", "ROUTER_PORT": str(port)}
+    for name in ("router", "client"):
+        text = string.Template((DEPLOY_ZENOH / f"{name}.json5").read_text()).substitute(values)
+        (out / f"{name}.json5").write_text(text)
+    return (["--zenoh-config", str(out / "router.json5"), "--listen", ep],
+            ["--zenoh-config", str(out / "client.json5")])
+
+
 def report(result: dict) -> str:
-    u, lo, c = result["unloaded"], result["loaded"], result["verdict"]
+    lo, c = result["loaded"], result["verdict"]
     lines = [f"fleet bench: {lo['sleeves']} sleeves, {lo['robots']} robots, {lo['seconds']:.0f} s"]
-    for name, ph in (("unloaded", u), ("loaded", lo)):
+    for name in ("unloaded", "loaded", "unloaded_after"):
+        ph = result[name]
         lat = ph["latency_ms"]
-        lines.append(f"  {name:9s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
+        lines.append(f"  {name:14s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
                      f"  max {lat.get('max', 0):.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
                      f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB"
                      f" ({ph['memory_mb']['max_growth_second_half']:.2f} MB in the second half)")
-    lines.append(f"  p99 loaded/unloaded {c['p99_ratio']:.2f} (<= 2: {c['p99_within_2x']});"
+    lines.append(f"  p99 loaded / best unloaded ({c['unloaded_p99']:.3f} ms) {c['p99_ratio']:.2f}"
+                 f" (<= 2: {c['p99_within_2x']});"
                  f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB per agent in the"
                  f" second half): {c['memory_flat']}")
     return "\n".join(lines)
@@ -372,17 +401,15 @@ def main(argv: list[str]) -> int:
         p.error(f"need at least 1 sleeve, 1 robot and more than {MEMORY_WARMUP_S:.0f} s")
     logs = Path(args.logs)
     logs.mkdir(parents=True, exist_ok=True)
-    ep = f"tcp/127.0.0.1:{_free_port()}"
-    router = subprocess.Popen([sys.executable, "-m", "protocol.cli", "router", "--listen", ep],
+    router_args, zargs = deployment_configs(_free_port(), logs)
+    router = subprocess.Popen([sys.executable, "-m", "protocol.cli", "router", *router_args],
                               stdout=open(logs / "router.log", "wb"), stderr=subprocess.STDOUT)
-    zargs = ["--mode", "client", "--connect", ep]
     try:
         time.sleep(1.5)
-        phases = {}
-        for name, s, r, secs in (("unloaded", 1, 1, args.baseline_seconds),
-                                 ("loaded", args.sleeves, args.robots, args.seconds)):
+        figures = {}
+        for name, s, r, secs in phases(args.sleeves, args.robots, args.seconds, args.baseline_seconds):
             print(f"bench fleet: {name}: {s} sleeve(s), {r} robot(s), {secs:.0f} s ...", file=sys.stderr)
-            phases[name] = run_phase(lambda a, argv, n=name: LocalHandle(argv, logs / f"{n}-{a.id}.log"),
+            figures[name] = run_phase(lambda a, argv, n=name: LocalHandle(argv, logs / f"{n}-{a.id}.log"),
                                      lambda a: zargs, s, r, secs, args.startup)
     finally:
         router.terminate()
@@ -390,7 +417,7 @@ def main(argv: list[str]) -> int:
             router.wait(timeout=5)
         except subprocess.TimeoutExpired:
             router.kill()
-    result = {**phases, "verdict": compare(phases["unloaded"], phases["loaded"]), "router": "embedded, loopback"}
+    result = {**figures, "verdict": compare(figures), "router": "embedded, loopback"}
     print(report(result))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

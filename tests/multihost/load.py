@@ -58,14 +58,14 @@ def run(sleeves: int, robots: int, seconds: float, baseline_s: float, startup_s:
                                                 "--zenoh-config", str(router_conf),
                                                 *sum((["--listen", e] for e in render.router_listen(m)), [])])
         zargs = ["--zenoh-config", str(client_conf)]
-        phases = {}
-        for name, s, r, secs in (("unloaded", 1, 1, baseline_s), ("loaded", sleeves, robots, seconds)):
+        figures = {}
+        for name, s, r, secs in bench_fleet.phases(sleeves, robots, seconds, baseline_s):
             print(f"load: {name}: {s} sleeve(s), {r} robot(s), {secs:.0f} s across namespaces", file=sys.stderr)
-            phases[name] = bench_fleet.run_phase(
+            figures[name] = bench_fleet.run_phase(
                 lambda a, argv, n=name: NetHandle(net.start(host_of(a), f"{n}-{a.id}", argv)),
                 lambda a: zargs, s, r, secs, startup_s)
         assert router.alive(), router.output()[-2000:]
-    return {**phases, "verdict": bench_fleet.compare(phases["unloaded"], phases["loaded"]),
+    return {**figures, "verdict": bench_fleet.compare(figures),
             "router": "embedded, separate namespace"}
 
 

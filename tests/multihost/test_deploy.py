@@ -7,7 +7,7 @@ import json
 import pytest
 
 from deployment import Deployment, applied, sleevelink, wait_for
-from scenarios import ROUTERS, fleet_manifest
+from scenarios import ROUTERS, chain_manifest, fleet_manifest
 
 pytestmark = pytest.mark.multihost
 ROBOTS = ["rover-1", "rover-2"]
@@ -43,3 +43,20 @@ def test_sleevelink_status_from_the_station_lists_the_same_agents(net, tmp_path)
     ids = {a["id"] for a in (listed if isinstance(listed, list) else listed.get("agents", []))}
     assert {"router", "interp-1", "rover-1"} <= ids, listed
 
+
+
+def test_short_scenario_sleeve_to_rover_across_hosts_over_tls(net, tmp_path, figures):
+    """The real chain, each agent on its own host, over mutual TLS with access control:
+    simulated EMG -> on-sleeve decision -> interpreter -> rover, all of it recorded."""
+    d = Deployment(net, chain_manifest(tmp_path, tls=True), tmp_path)
+    d.start_all()
+    st = wait_for("rover1 turning on the operator's wrist flexion",
+                  lambda: (s := d.statuses()) and applied(s.get("rover1")) > 20 and s, 90, period=0.5)
+    rover, interp, sleeve = st["rover1"], st["interp-1"], st["s1"]
+    assert rover["vj"][1] > 0.1 and abs(rover["vj"][0]) < 1e-6, rover["vj"]  # VJ left: turning on the spot
+    assert rover["counters"]["stale"] == 0 and rover["counters"]["rejected"] == 0, rover["counters"]
+    assert sleeve["host"] == "sleeve-host" and interp["host"] == "interp" and rover["host"] == "h-rover1"
+    assert st["recorder"]["received"] > 0
+    lat = rover["latency"]
+    figures["chain_decision_to_actuation_p99_ms"] = lat["p99_ms"]
+    assert lat["p99_ms"] < 50, lat

@@ -16,12 +16,13 @@ def test_eight_sleeves_twelve_robots_keep_latency_lose_nothing_stay_flat(tmp_pat
     (tmp_path / "load.json").write_text(json.dumps(result, indent=2))
     lo, v = result["loaded"], result["verdict"]
     figures.update({"load_p99_ms": lo["latency_ms"]["p99"], "load_p99_ratio": v["p99_ratio"],
-                    "unloaded_p99_ms": result["unloaded"]["latency_ms"]["p99"],
+                    "unloaded_p99_ms": v["unloaded_p99"],
                     "load_recorder_lost": v["recorder_lost"], "load_memory_growth_mb": v["memory_growth_mb"]})
     # every robot was commanded through the whole minute: 40 decisions/s per robot
     assert lo["commands_applied"] >= 0.95 * 12 * 40 * 60, lo["commands_applied"]
     assert lo["commands_applied"] == lo["commands_sent"], (lo["commands_applied"], lo["commands_sent"])
     assert v["nothing_lost"], lo["recorder"]["lost_by_key"]
-    assert v["p99_within_2x"], (result["unloaded"]["latency_ms"], lo["latency_ms"])
+    assert v["p99_within_2x"], (result["unloaded"]["latency_ms"], result["unloaded_after"]["latency_ms"],
+                                lo["latency_ms"])
     assert v["memory_flat"], lo["memory_mb"]
     assert lo["errors"] == 0
