@@ -73,40 +73,41 @@ class RbfSvm(Classifier):
         self.n_sv = svc.n_support_
         self.dual = svc.dual_coef_
         self.intercept = svc.intercept_
+        self._W = None
         if len(self.classes) == 2:
             # scikit-learn flips the binary sign so that f > 0 means classes_[1]; keep libsvm's
             # one-vs-one convention (f_01 > 0 is a vote for class 0) for every class count
             self.dual, self.intercept = -self.dual, -self.intercept
         return self
 
+    def _pairs(self) -> None:
+        """One matrix for all one-vs-one decisions: f = K @ W + b, and one-hot vote matrices."""
+        n = len(self.classes)
+        starts = np.concatenate(([0], np.cumsum(self.n_sv)))
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        W = np.zeros((len(self.sv), len(pairs)))
+        for p, (i, j) in enumerate(pairs):
+            si, sj = slice(starts[i], starts[i + 1]), slice(starts[j], starts[j + 1])
+            W[si, p] = self.dual[j - 1, si]
+            W[sj, p] = self.dual[i, sj]
+        self._W = W
+        self._win_i = np.eye(n)[[i for i, _ in pairs]]
+        self._win_j = np.eye(n)[[j for _, j in pairs]]
+        self._sv_sq = (self.sv * self.sv).sum(axis=1)
+
     def _decision(self, Z: np.ndarray) -> np.ndarray:
         """(n, n_pairs) one-vs-one decision values in libsvm's pair order."""
-        d2 = (Z * Z).sum(1)[:, None] + (self.sv * self.sv).sum(1)[None, :] - 2.0 * Z @ self.sv.T
+        if getattr(self, "_W", None) is None:
+            self._pairs()
+        d2 = (Z * Z).sum(1)[:, None] + self._sv_sq[None, :] - 2.0 * Z @ self.sv.T
         K = np.exp(-self.gamma_ * np.maximum(d2, 0.0))
-        starts = np.concatenate(([0], np.cumsum(self.n_sv)))
-        n = len(self.classes)
-        out = np.empty((len(Z), n * (n - 1) // 2))
-        p = 0
-        for i in range(n):
-            for j in range(i + 1, n):
-                si, sj = slice(starts[i], starts[i + 1]), slice(starts[j], starts[j + 1])
-                out[:, p] = K[:, si] @ self.dual[j - 1, si] + K[:, sj] @ self.dual[i, sj] + self.intercept[p]
-                p += 1
-        return out
+        return K @ self._W + self.intercept
 
     def _scores_conf(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        dec = self._decision(self.std(X))
-        n = len(self.classes)
-        votes = np.zeros((len(X), n))
-        p = 0
-        for i in range(n):
-            for j in range(i + 1, n):
-                win_i = dec[:, p] > 0
-                votes[:, i] += win_i
-                votes[:, j] += ~win_i
-                p += 1
+        dec = self._decision(self.std(X)) > 0  # f_ij > 0 is a vote for i, else for j
+        votes = dec @ self._win_i + (~dec) @ self._win_j
         # as libsvm: most votes wins, a tie goes to the lower class index (argmax takes the first)
-        return votes, votes.max(axis=1) / max(n - 1, 1)
+        return votes, votes.max(axis=1) / max(len(self.classes) - 1, 1)
 
     def to_arrays(self):
         arrays = {"mean": self.std.mean, "scale": self.std.scale, "classes": self.classes,
@@ -119,6 +120,7 @@ class RbfSvm(Classifier):
         m.std = Standardiser(a["mean"], a["scale"])
         m.classes, m.gamma_ = a["classes"], float(meta["gamma"])
         m.sv, m.n_sv, m.dual, m.intercept = a["sv"], a["n_sv"], a["dual"], a["intercept"]
+        m._W = None
         return m
 
 

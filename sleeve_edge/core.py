@@ -34,6 +34,11 @@ class EdgeCore:
         self.rest_index = model.class_names.index(rest) if rest in model.class_names else 0
         self.forearm_pitch: float | None = None
         self.first_t_ns: int | None = None
+        # raw blocks not yet filtered: (index of first sample, t_ns, label, samples). Filtering
+        # waits until a window completes: the filter is causal and keeps its state, so the
+        # result is the same and the per-call overhead is paid once per step, not per block.
+        self.pending: list[tuple[int, int, int, np.ndarray]] = []
+        self.received = 0
         self.per_class: Counter[str] = Counter()
         self.decisions = 0
 
@@ -53,11 +58,17 @@ class EdgeCore:
             raise ValueError(f"emg.fs: {block.fs} Hz, the model was calibrated at {m.fs} Hz")
         if self.first_t_ns is None:
             self.first_t_ns = block.t_ns
-        start_index = self.windower.seen
+        self.pending.append((self.received, block.t_ns, block.label, block.samples))
+        self.received += len(block.samples)
+        if self.received < self.windower.next_end:
+            return []
+        raw = self.pending[0][3] if len(self.pending) == 1 else np.concatenate([p[3] for p in self.pending])
+        blocks, self.pending = self.pending, []
         out = []
-        for last, window in self.windower.push(self.filter(block.samples)):
-            t_ns = block.t_ns + int(round((last - start_index) * 1e9 / m.fs))
-            out.append(self.decide(window, t_ns, block.label))
+        for last, window in self.windower.push(self.filter(raw)):
+            start, t0, label, _ = next(b for b in reversed(blocks) if b[0] <= last)
+            t_ns = t0 + int(round((last - start) * 1e9 / m.fs))
+            out.append(self.decide(window, t_ns, label))
         return out
 
     def decide(self, window: np.ndarray, t_ns: int, label: int = -1) -> GestureDecision:

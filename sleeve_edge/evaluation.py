@@ -53,8 +53,10 @@ def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool) -> t
             train_parts.append((head, seg.label))
             test_parts.append((x[cut:], seg.label))
         elif seg.label != 0:
-            last_train = 1 if one_shot else 4
-            (train_parts if seg.rep <= last_train else test_parts).append((x, seg.label))
+            if seg.rep <= (1 if one_shot else 4):
+                train_parts.append((x, seg.label))
+            elif seg.rep >= 5:  # one-shot leaves repetitions 2-4 unused: the test part is the same
+                test_parts.append((x, seg.label))
     return train_parts, test_parts
 
 
@@ -165,7 +167,10 @@ def training_folds(train_parts: list[Part], n_folds: int = 4) -> list[tuple[list
 
 
 def compute_ms_per_window(model: EdgeModel, x: np.ndarray, n_windows: int = 300) -> float:
-    """Mean time of one window on the streaming path: filter one step of new samples, features, classify."""
+    """Median time of one window on the streaming path: filter one step of new samples, features, classify.
+
+    The median, so that the figure is the pipeline's cost rather than the shared machine's preemptions.
+    """
     s = model.settings
     length, step = to_samples(s.window_ms, model.fs), to_samples(s.step_ms, model.fs)
     flt = StreamingFilter(model.fs, x.shape[1], s.filter)
@@ -178,4 +183,4 @@ def compute_ms_per_window(model: EdgeModel, x: np.ndarray, n_windows: int = 300)
         buf = np.concatenate((buf[len(block):], flt(block)))
         model.classifier.predict(extract(buf[None], s.features))
         times.append(time.perf_counter() - t0)
-    return float(np.mean(times) * 1000.0)
+    return float(np.median(times) * 1000.0)

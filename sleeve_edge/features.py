@@ -8,6 +8,7 @@ are chosen by name (FEATURE_SETS or a comma-separated list).
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -86,7 +87,8 @@ def log_std(x: np.ndarray) -> np.ndarray:
 
 def log_wl(x: np.ndarray) -> np.ndarray:
     """log of the mean absolute change: a frequency-weighted amplitude on a log scale."""
-    return np.log(wl(x) / max(x.shape[-2] - 1, 1) + _EPS)
+    change = np.abs(x[..., 1:, :] - x[..., :-1, :]).sum(axis=-2)
+    return np.log(change / max(x.shape[-2] - 1, 1) + _EPS)
 
 
 def ar4(x: np.ndarray) -> np.ndarray:
@@ -105,6 +107,12 @@ def ar4(x: np.ndarray) -> np.ndarray:
     return np.moveaxis(a, -1, -2).reshape(*a.shape[:-2], -1)
 
 
+@lru_cache(maxsize=16)
+def _triu(n_ch: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    iu = np.triu_indices(n_ch)
+    return iu[0], iu[1], np.where(iu[0] == iu[1], 1.0, np.sqrt(2.0))
+
+
 def logcov(x: np.ndarray) -> np.ndarray:
     """Upper triangle of the matrix logarithm of the channel covariance (log-Euclidean map).
 
@@ -112,19 +120,40 @@ def logcov(x: np.ndarray) -> np.ndarray:
     diagonal, weighted sqrt(2) so the Euclidean norm matches the matrix one).
     Returns (..., n_channels * (n_channels + 1) / 2).
     """
+    n_ch = x.shape[-1]
     c = x - x.mean(axis=-2, keepdims=True)
-    n_ch = c.shape[-1]
-    cov = np.einsum("...ni,...nj->...ij", c, c) / max(c.shape[-2] - 1, 1)
-    cov += (1e-3 * np.trace(cov, axis1=-2, axis2=-1)[..., None, None] / n_ch + _EPS) * np.eye(n_ch)
+    cov = np.swapaxes(c, -1, -2) @ c / max(c.shape[-2] - 1, 1)
+    ridge = 1e-3 * np.trace(cov, axis1=-2, axis2=-1) / n_ch + _EPS  # keeps a silent channel finite
+    cov = cov + ridge[..., None, None] * np.eye(n_ch)
     w, v = np.linalg.eigh(cov)
-    logm = np.einsum("...ik,...k,...jk->...ij", v, np.log(w), v)
-    iu = np.triu_indices(n_ch)
-    weight = np.where(iu[0] == iu[1], 1.0, np.sqrt(2.0))
-    return logm[..., iu[0], iu[1]] * weight
+    logm = (v * np.log(w)[..., None, :]) @ np.swapaxes(v, -1, -2)
+    i, j, weight = _triu(n_ch)
+    return logm[..., i, j] * weight
+
+
+@lru_cache(maxsize=16)
+def _offdiag(n_ch: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(n_ch, k=1)
+
+
+def logcorr(x: np.ndarray) -> np.ndarray:
+    """Each channel's log-variance and the Fisher z of every channel pair's correlation.
+
+    The same information as the covariance (how strongly each channel is active and
+    how channels co-vary) without an eigen-decomposition, so it is cheap per window.
+    Returns (..., n_channels * (n_channels + 1) / 2).
+    """
+    c = x - x.mean(axis=-2, keepdims=True)
+    cov = np.swapaxes(c, -1, -2) @ c / max(c.shape[-2] - 1, 1)
+    var = np.diagonal(cov, axis1=-2, axis2=-1) + _EPS
+    sd = np.sqrt(var)
+    i, j = _offdiag(x.shape[-1])
+    r = cov[..., i, j] / (sd[..., i] * sd[..., j])
+    return np.concatenate((np.log(var), np.arctanh(np.clip(r, -0.999, 0.999))), axis=-1)
 
 
 FEATURES: dict[str, Feature] = {
-    f.__name__: f for f in (std, mav, mav1, mav2, rms, wl, zc, ssc, log_rms, log_std, log_wl, ar4, logcov)
+    f.__name__: f for f in (std, mav, mav1, mav2, rms, wl, zc, ssc, log_rms, log_std, log_wl, ar4, logcov, logcorr)
 }
 
 # Named sets: seed 000's std; LibEMG's Hudgins time-domain set; the default (see docs/sleeve_edge.md).

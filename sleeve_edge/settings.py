@@ -6,9 +6,13 @@ Why these defaults (docs/sleeve_edge.md has the measurements):
   gesture onsets, so vote = 1 and the delay budget goes to the window: 240 ms is
   the longest window that leaves room for the compute (window/2 = 120 ms).
 - step 25 ms: a decision every 25 ms (40 Hz, as fast as seed 003's 50 Hz class).
-- features: log-covariance (each channel's log-power plus how channels co-vary)
-  and log waveform length; logs make force a shift rather than a stretch, which
-  suits an RBF kernel; chosen by cross-validation within the training split.
+- features: each channel's log-variance, the Fisher z of every channel pair's
+  correlation (how channels co-vary) and log waveform length. Logs make force
+  a shift rather than a stretch, which suits an RBF kernel. Chosen by
+  cross-validation inside the training split (`sleevelink dataset cv`): it is
+  within 0.3 points of the log-covariance map (which needs an eigen-
+  decomposition per window) at a fraction of the compute, and well ahead of
+  std, Hudgins TD and AR sets.
 - classifier: RBF SVM on standardised features, as seed 000.
 """
 
@@ -25,7 +29,7 @@ from .filters import FilterSettings
 class Settings:
     window_ms: float = 240.0
     step_ms: float = 25.0
-    features: tuple[str, ...] = ("logcov", "log_wl")
+    features: tuple[str, ...] = ("logcorr", "log_wl")
     classifier: str = "svm"
     vote: int = 1
     reject_threshold: float = 0.0

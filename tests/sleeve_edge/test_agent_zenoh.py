@@ -150,3 +150,20 @@ def test_mcap_replay_survives_bad_messages(procs, tmp_path):
     assert st["calibration"] == "loaded" and st["model_id"] == "m-test"
     assert not collect(session, K.sleeve_emg("r1"), 0.3)  # emg switched off
     session.close()
+
+
+def test_calibrate_cli_against_the_running_sleeve(sim_agent, procs, tmp_path):
+    p, session, _ = sim_agent
+    port = int(p.args[p.args.index("--listen") + 1].rsplit(":", 1)[1])
+    png = tmp_path / "conf.png"
+    cli = procs.sleevelink("calibrate", "--sleeve", "s1", "--connect", endpoint(port), "--seconds", "1.5",
+                           "--gestures", "rest,fist,point", "--png", str(png), "--json", str(tmp_path / "rep.json"))
+    out, _ = cli.communicate(timeout=60)
+    assert cli.returncode == 0, out
+    assert "cross-validated accuracy" in out and "confusion matrix" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rep = json.loads((tmp_path / "rep.json").read_text())["report"]
+    assert rep["classes"] == ["rest", "fist", "point"] and len(rep["confusion"]) == 3
+    bad = procs.sleevelink("calibrate", "--sleeve", "s1", "--connect", endpoint(port), "--gestures", "wave")
+    out, _ = bad.communicate(timeout=30)
+    assert bad.returncode == 2 and "not one of" in out

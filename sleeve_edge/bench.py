@@ -1,0 +1,99 @@
+"""`sleevelink bench edge [--json OUT]`: per-window compute and streaming speed at the default settings.
+
+A model is calibrated on the simulated sleeve (6 s per gesture, as seed 000),
+then a simulated stream is pushed through the pure core (EdgeCore) in 10 ms
+blocks: filter + windows + features + classifier + force. Reported for 16
+channels at 1 kHz (16 gestures) and 8 channels at 200 Hz (8 gestures, the Myo
+shape): per-window latency p50 / p99 and how many times faster than real time
+one core runs the streaming path. BLAS is held to one thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+from tqdm import tqdm
+
+from protocol.messages import EmgBlock
+
+from .calibration import calibrate
+from .core import EdgeCore
+from .features import extract
+from .settings import DEFAULTS
+from .sources.script import ScriptSegment
+from .sources.sim import SimSleeve
+
+CONFIGS = {"16ch_1khz": (16, 1000.0, 16), "8ch_200hz": (8, 200.0, 8)}
+Z = (0.0, 0.0, 0.0)
+
+
+def bench_config(n_ch: int, fs: float, n_gestures: int, stream_s: float) -> dict:
+    sim = SimSleeve(n_gestures, fs, n_ch, seed=1)
+    cal = [ScriptSegment(g, 6.0, (0.3, 1.0), Z, Z) for g in range(n_gestures)]
+    rng = np.random.default_rng(2)
+    n_hold = int(np.ceil(stream_s / 2.0))
+    sim.play(cal + [ScriptSegment(int(g), 2.0, (0.6, 0.6), Z, Z) for g in rng.integers(0, n_gestures, n_hold)])
+    parts = [(sim.read(int(6.0 * fs))[0], g) for g in range(n_gestures)]
+    names = tuple(f"g{i}" for i in range(n_gestures))
+    model = calibrate(parts, fs, names, DEFAULTS, "bench")
+    stream = sim.read(int(stream_s * fs))[0]
+    block = max(1, int(round(0.010 * fs)))
+
+    # per-window latency: one window's features + classification + force, as the core does it
+    core = EdgeCore(model)
+    length = core.windower.length
+    lat = []
+    for a in range(0, min(len(stream) - length, int(20 * fs)), core.windower.step):
+        w = stream[a:a + length].astype(np.float64)
+        t0 = time.perf_counter()
+        core.filter(w[-core.windower.step:])  # the step of new samples the window brings
+        core.decide(w, 0)
+        lat.append(time.perf_counter() - t0)
+    # streaming: everything, block by block, through step()
+    core = EdgeCore(model)
+    t0 = time.perf_counter()
+    n_dec = 0
+    for a in range(0, len(stream) - block + 1, block):
+        n_dec += len(core.step(EmgBlock(t_ns=int(a * 1e9 / fs), fs=fs, samples=stream[a:a + block])))
+    wall = time.perf_counter() - t0
+    lat_ms = np.array(lat) * 1000
+    return {
+        "channels": n_ch, "fs": fs, "gestures": n_gestures, "n_support_vectors": int(len(model.classifier.sv))
+        if hasattr(model.classifier, "sv") else None,
+        "window_latency_p50_ms": float(np.percentile(lat_ms, 50)),
+        "window_latency_p99_ms": float(np.percentile(lat_ms, 99)),
+        "windows_timed": len(lat), "stream_s": stream_s, "decisions": n_dec,
+        "realtime_factor": stream_s / wall, "cv_accuracy": model.report["cv_accuracy"],
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="sleevelink bench edge", description=__doc__.splitlines()[0])
+    p.add_argument("--json", type=Path, metavar="OUT")
+    p.add_argument("--stream-s", type=float, default=60.0, help="seconds of signal streamed per configuration")
+    args = p.parse_args(argv)
+    out = {"settings": DEFAULTS.to_dict(), "controller_delay_ms_at_p99": None, "configs": {}}
+    with threadpool_limits(1):
+        for name, (n_ch, fs, n_g) in tqdm(CONFIGS.items(), desc="bench edge", file=sys.stderr):
+            out["configs"][name] = bench_config(n_ch, fs, n_g, args.stream_s)
+    c16, c8 = out["configs"]["16ch_1khz"], out["configs"]["8ch_200hz"]
+    out.update({
+        "window_latency_p50_ms": c16["window_latency_p50_ms"], "window_latency_p99_ms": c16["window_latency_p99_ms"],
+        "window_latency_p50_ms_8ch_200hz": c8["window_latency_p50_ms"],
+        "window_latency_p99_ms_8ch_200hz": c8["window_latency_p99_ms"],
+        "realtime_factor_16ch_1khz": c16["realtime_factor"], "realtime_factor_8ch_200hz": c8["realtime_factor"],
+        "controller_delay_ms_at_p99": DEFAULTS.delay_ms(max(c16["window_latency_p99_ms"], c8["window_latency_p99_ms"])),
+    })
+    for name, c in out["configs"].items():
+        print(f"{name:<10} window latency p50 {c['window_latency_p50_ms']:.3f} ms  p99 {c['window_latency_p99_ms']:.3f} ms"
+              f"  streaming {c['realtime_factor']:.0f}x real time  ({c['n_support_vectors']} support vectors)")
+    print(f"controller delay at the p99 compute: {out['controller_delay_ms_at_p99']:.1f} ms")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return 0

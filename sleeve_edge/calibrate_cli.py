@@ -1,0 +1,97 @@
+"""`sleevelink calibrate --sleeve ID`: prompt the operator through each gesture, have the sleeve train, print the report.
+
+Talks to a running sleeve agent over its calibration queryable
+(Keys.sleeve_calibration): start, record each gesture for --seconds (default 6,
+seed 000; --one-shot: one 2 s example, seed 003), then train. The report: the
+cross-validated accuracy, the confusion matrix (also saved as a PNG), each
+class's rho range and the training time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from tqdm import tqdm
+
+from protocol.logs import setup_logging
+from protocol.keys import Keys
+from protocol.session import ZenohSettings, add_zenoh_args
+
+from .calibration import report_text
+from .png import confusion_png
+
+
+class CalibrationError(RuntimeError):
+    pass
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sleevelink calibrate", description=__doc__.splitlines()[0])
+    p.add_argument("--sleeve", required=True, help="id of the running sleeve agent")
+    p.add_argument("--seconds", type=float, default=6.0, help="seconds per gesture (seed 000: 6)")
+    p.add_argument("--one-shot", action="store_true", help="one 2 s example per gesture (seed 003)")
+    p.add_argument("--gestures", help="comma-separated gesture names (default: the sleeve's vocabulary)")
+    p.add_argument("--classifier", choices=("svm", "lda", "l1"), help="default: the sleeve's default (svm)")
+    p.add_argument("--png", type=Path, default=Path("confusion.png"), help="where to save the confusion matrix")
+    p.add_argument("--json", type=Path, help="also write the report as JSON")
+    p.add_argument("--log-level", default=None)
+    add_zenoh_args(p)
+    return p
+
+
+def ask(session, key: str, timeout: float = 60.0, **req) -> dict:
+    replies = list(session.get(key, payload=json.dumps(req), timeout=timeout))
+    if not replies:
+        raise CalibrationError(f"no reply on {key}: is the sleeve agent running and reachable?")
+    r = replies[0]
+    if r.ok is None:
+        raise CalibrationError(f"{key}: error reply {r.err.payload.to_bytes().decode(errors='replace')}")
+    doc = json.loads(r.ok.payload.to_bytes())
+    if not doc.get("ok"):
+        raise CalibrationError(f"sleeve refused {req.get('action')}: {doc.get('error')}")
+    return doc
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    setup_logging(args.log_level)
+    seconds = 2.0 if args.one_shot else args.seconds
+    key = Keys(args.namespace).sleeve_calibration(args.sleeve)
+    session = ZenohSettings.from_args(args).open()
+    try:
+        start = ask(session, key, timeout=10.0, action="start")
+        gestures = [g.strip() for g in args.gestures.split(",")] if args.gestures else start["gestures"]
+        for i, g in enumerate(gestures, 1):
+            print(f"[{i}/{len(gestures)}] get ready: {g}", file=sys.stderr)
+            rec = ask(session, key, action="record", gesture=g, seconds=seconds)
+            time.sleep(rec.get("reaction_s", 0.0))
+            with tqdm(total=100, desc=f"hold {g}", unit="%", file=sys.stderr, leave=False) as bar:
+                while True:
+                    st = ask(session, key, action="status")
+                    bar.n = int(100 * st["progress"])
+                    bar.refresh()
+                    if not st["recording"]:
+                        break
+                    time.sleep(0.1)
+        print("training on the sleeve ...", file=sys.stderr)
+        req = {"action": "train"}
+        if args.classifier:
+            req["classifier"] = args.classifier
+        done = ask(session, key, timeout=300.0, **req)
+    except CalibrationError as e:
+        print(f"sleevelink calibrate: {e}", file=sys.stderr)
+        return 2
+    finally:
+        session.close()
+    report = done["report"]
+    print(f"model {done['model_id']} stored on the sleeve host at {done['path']}")
+    print(report_text(report))
+    confusion_png(args.png, report["confusion"])
+    print(f"confusion matrix saved to {args.png}")
+    if args.json:
+        args.json.write_text(json.dumps(done, indent=2))
+    return 0

@@ -1,0 +1,89 @@
+import json
+
+import numpy as np
+import pytest
+
+from sleeve_edge.dataset_cli import main as dataset_main, parse_candidates
+from sleeve_edge.evaluation import myo_split, reps_split, splits, training_folds
+from sleeve_edge.settings import DEFAULTS
+from sleeve_edge.sources.recording import Session
+
+
+def fake_myo_session(sid="p1-1", reps=6, seg=400, seed=0):
+    """8 channels at 200 Hz: 0.txt rest, 1.txt and 2.txt alternating rest / gesture."""
+    rng = np.random.default_rng(seed)
+    s = Session(sid, 200.0, ("rest", "a", "b"))
+    s.add("/x/0.txt", rng.standard_normal((reps * 2 * seg, 8)).astype(np.float32), np.zeros(reps * 2 * seg, int), 3)
+    for g in (1, 2):
+        labels = np.tile(np.repeat([0, g], seg), reps)
+        x = rng.standard_normal((len(labels), 8)) * np.where(labels[:, None] == g, 1 + 4 * (np.arange(8) == g), 1)
+        s.add(f"/x/{g}.txt", x.astype(np.float32), labels, 3)
+    return s
+
+
+def test_reference_split():
+    s = fake_myo_session()
+    sig = dict(s.signals)
+    tr, te = myo_split(s, sig, one_shot=False)
+    assert sorted(lab for _, lab in tr) == [0] + [1] * 4 + [2] * 4
+    assert sorted(lab for _, lab in te) == [0] + [1] * 2 + [2] * 2
+    rest_tr = [x for x, lab in tr if lab == 0][0]
+    assert len(rest_tr) == round(len(sig["/x/0.txt"]) * 2 / 3)
+    tr1, te1 = myo_split(s, sig, one_shot=True)
+    assert sorted(lab for _, lab in tr1) == [0, 1, 2]
+    assert len([x for x, lab in tr1 if lab == 0][0]) == 400  # 2 s at 200 Hz
+    assert [len(x) for x, _ in te1] == [len(x) for x, _ in te]
+
+
+def test_cross_session_trains_on_the_participants_other_sessions():
+    ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2), fake_myo_session("p2-1", seed=3)]
+    out = list(splits(ss, "cross-session", DEFAULTS, "myo"))
+    assert [s.id for s, _, _ in out] == ["p1-1", "p1-2"]  # p2 has one session only
+    own = myo_split(ss[1], ss[1].signals, False)[0]
+    assert len(out[0][1]) == len(own)
+
+
+def test_training_folds_never_mix_repetitions():
+    s = fake_myo_session()
+    tr, _ = myo_split(s, s.signals, False)
+    folds = training_folds(tr)
+    assert len(folds) == 4
+    for ftr, fte in folds:
+        held = {id(x) for x, _ in fte}
+        assert not held & {id(x) for x, _ in ftr}
+        assert sorted({lab for _, lab in fte}) == [0, 1, 2]
+
+
+def test_reps_split_by_train_reps():
+    s = Session("r", 1000.0, ("a", "b"))
+    for rep in (1, 2, 3):
+        for c in (0, 1):
+            s.add(f"R_{rep}_C_{c}.csv", np.zeros((3000, 2), np.float32), np.full(3000, c), 2)
+            s.segments[-1].rep = rep
+    tr, te = reps_split(s, s.signals, False, (1, 2))
+    assert (len(tr), len(te)) == (4, 2)
+    tr1, _ = reps_split(s, s.signals, True, (1, 2))
+    assert [len(x) for x, _ in tr1] == [2000, 2000]
+
+
+def test_candidates_parse():
+    assert parse_candidates("std:svm,logcorr,log_wl:lda") == [("std", "svm"), ("logcorr,log_wl", "lda")]
+    with pytest.raises(ValueError):
+        parse_candidates("std")
+
+
+def test_eval_reps_folder_end_to_end(tmp_path):
+    rng = np.random.default_rng(0)
+    for rep in range(4):
+        for c in range(3):
+            x = rng.standard_normal((1500, 4)) * (1 + 3 * (np.arange(4) == c))
+            np.savetxt(tmp_path / f"R_{rep}_C_{c}.csv", x, delimiter=",", fmt="%.4f")
+    (tmp_path / "meta.json").write_text(json.dumps({"fs": 1000, "class_names": ["rest", "x", "y"]}))
+    out = tmp_path / "r.json"
+    assert dataset_main(["eval", str(tmp_path), "--format", "reps", "--train-reps", "0,1,2", "--peers",
+                         "--vote", "3", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["vote"] == 3 and r["mean_accuracy"] > 0.95
+    assert r["controller_delay_ms"] == pytest.approx(120 + 25 + r["compute_ms_per_window"])
+    assert [p["name"] for p in r["peers"]] == ["seed000_std_svm_200_50", "seed000_std_svm_500_100",
+                                               "libemg_hudgins_lda_200"]
