@@ -231,6 +231,14 @@ class SleeveShell:
             self.recording = {"label": label, "need": int(secs * self.source.fs), "have": 0, "chunks": [],
                               "skip": int(REACTION_S * self.source.fs)}
             return {"ok": True, "recording": name, "seconds": secs, "reaction_s": REACTION_S}
+        if action == "perform":  # drive the simulated operator live (a demo without a person)
+            if not isinstance(self.source, SimSource):
+                raise ValueError("perform drives the simulated sleeve only")
+            name, secs = str(req["gesture"]), float(req.get("seconds", 2.0))
+            if name not in self.names:
+                raise ValueError(f"gesture {name!r} is not one of {', '.join(self.names)}")
+            self.source.perform(self.names.index(name), secs)
+            return {"ok": True, "performing": name, "seconds": secs}
         if action == "status":
             r = self.recording
             return {"ok": True, "recording": r is not None, "progress": (r["have"] / r["need"]) if r else 1.0,
@@ -243,7 +251,7 @@ class SleeveShell:
             model_store.save(model, self.model_path)
             self.use(model, "operator")
             return {"ok": True, "model_id": model.model_id, "report": model.report, "path": str(self.model_path)}
-        raise ValueError(f"action {action!r}: expected start, record, status or train")
+        raise ValueError(f"action {action!r}: expected start, record, perform, status or train")
 
     def status(self) -> dict:
         up = max(time.monotonic() - self.started, 1e-9)

@@ -96,6 +96,12 @@ def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     assert rep["ok"] and rep["report"]["classes"] == ["rest", "fist"]
     assert rep["report"]["cv_accuracy"] > 0.9
     assert status(session, "sleeve", "s1")["calibration"] == "operator"
+    # drive the simulated operator live: the new two-class model sees the fist
+    assert ask(action="perform", gesture="fist", seconds=2.0)["ok"]
+    time.sleep(0.6)
+    live = [decode(b, GestureDecision) for b in collect(session, K.sleeve_gesture("s1"), 1.0)]
+    assert live and {d.class_name for d in live} <= {"rest", "fist"}
+    assert np.mean([d.class_name == "fist" for d in live]) > 0.9
 
 
 def test_mcap_replay_survives_bad_messages(procs, tmp_path):
