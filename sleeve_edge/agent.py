@@ -23,6 +23,7 @@ from protocol.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
+from .evaluation import myo_split, reps_split
 from .settings import DEFAULTS
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset
@@ -38,7 +39,8 @@ def build_parser():
     p.add_argument("--source", default="sim", help="sim | dataset:PATH | mcap:PATH")
     p.add_argument("--script", help="operator script (YAML) for the simulated sleeve")
     p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
-    p.add_argument("--recalibrate", action="store_true", help="sim: calibrate from the script even if a model is stored")
+    p.add_argument("--recalibrate", action="store_true",
+                   help="calibrate from the script (sim) or training split (dataset) even if a model is stored")
     p.add_argument("--emg-every", type=int, default=1, help="publish every Nth emg block; 0 switches emg off")
     p.add_argument("--speed", type=float, default=1.0, help="1 = real time; N = N times faster; 0 = as fast as possible")
     p.add_argument("--fs", type=float, default=1000.0, help="sim sample rate, Hz")
@@ -92,6 +94,9 @@ class SleeveShell:
 
     # -- model -------------------------------------------------------------
     def load_or_calibrate(self) -> None:
+        if self.args.recalibrate:
+            self.calibrate_from_source()
+            return
         try:
             model = model_store.load(self.model_path)
             if compatible(model, self.source):
@@ -100,11 +105,26 @@ class SleeveShell:
             self.agent.log.info("stored model %s is for other settings or another source", self.model_path)
         except model_store.ModelError as e:
             self.agent.log.info("no stored model: %s", e)
+        self.calibrate_from_source()
+
+    def calibrate_from_source(self) -> None:
+        """The sim calibrates from its operator script, a recorded session from its training split."""
         if isinstance(self.source, SimSource) and self.source.script.calibration is not None:
-            parts = self.source.calibration_parts()
-            model = calibrate(parts, self.source.fs, self.names, DEFAULTS, model_store.new_model_id(self.agent.id))
-            model_store.save(model, self.model_path)
-            self.use(model, "from script")
+            parts, how = self.source.calibration_parts(), "from script"
+        elif isinstance(self.source, SessionSource):
+            # a recorded session calibrates on its reference training split (evaluation.py)
+            sess = self.source.session
+            if sess.format == "reps":  # every repetition but the last trains
+                reps = sorted({seg.rep for seg in sess.segments})
+                split = reps_split(sess, sess.signals, False, tuple(reps[:-1]) or tuple(reps))
+            else:
+                split = myo_split(sess, sess.signals, False)
+            parts, how = split[0], "from dataset training split"
+        else:
+            return
+        model = calibrate(parts, self.source.fs, self.names, DEFAULTS, model_store.new_model_id(self.agent.id))
+        model_store.save(model, self.model_path)
+        self.use(model, how)
 
     def use(self, model, how: str) -> None:
         self.core = EdgeCore(model, self.args.pitch_bins)

@@ -68,7 +68,7 @@ def load_session(folder: Path) -> Session:
     files = [f for f in files if f.stem.isdigit()]
     if not files:
         raise LoadError(f"{folder}: no <label>.txt files (myo-readings format)")
-    session = Session(folder.name, FS, vocab.names)
+    session = Session(folder.name, FS, vocab.names, format="myo-readings")
     for f in files:
         try:
             data = read_file(f, session.warnings)

@@ -27,6 +27,7 @@ class Session:
     id: str
     fs: float
     class_names: tuple[str, ...]
+    format: str = ""  # the loader's format name: myo-readings or reps
     signals: dict[str, np.ndarray] = field(default_factory=dict)  # source -> (n_samples, n_channels)
     segments: list[Segment] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)

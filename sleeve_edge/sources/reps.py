@@ -68,7 +68,7 @@ def load_reps(folder: Path) -> Session:
     names = meta.get("class_names") or [f"class_{c}" for c in range(n_classes)]
     if len(names) < n_classes:
         raise LoadError(f"{meta_path}: class_names has {len(names)} names, files use {n_classes} classes")
-    session = Session(folder.name, float(meta.get("fs", 1000.0)), tuple(names))
+    session = Session(folder.name, float(meta.get("fs", 1000.0)), tuple(names), format="reps")
     for rep, c, p in sorted(files):
         data = _read_csv(p, session.warnings)
         if data is not None:

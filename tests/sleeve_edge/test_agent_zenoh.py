@@ -173,3 +173,19 @@ def test_calibrate_cli_against_the_running_sleeve(sim_agent, procs, tmp_path):
     bad = procs.sleevelink("calibrate", "--sleeve", "s1", "--connect", endpoint(port), "--gestures", "wave")
     out, _ = bad.communicate(timeout=30)
     assert bad.returncode == 2 and "not one of" in out
+
+
+def test_dataset_source_calibrates_on_its_training_split(procs, tmp_path):
+    from tests.sleeve_edge.test_loaders import SAMPLE
+
+    port = free_port()
+    p = procs.sleevelink("sleeve", "--id", "d1", "--source", f"dataset:{SAMPLE / '_readings_right_hand' / '12345-1'}",
+                         "--model-dir", str(tmp_path), "--listen", endpoint(port), "--speed", "20")
+    session = open_client(port)
+    st = wait_for(lambda: (s := status(session, "sleeve", "d1"))["decisions"] > 0 and s, timeout=30,
+                  what="decisions")
+    assert st["calibration"] == "from dataset training split" and st["fs"] == 200.0 and st["channels"] == 8
+    got = [decode(b, GestureDecision) for b in collect(session, K.sleeve_gesture("d1"), 1.5)]
+    assert got and {d.class_name for d in got} <= {"rest", "wrist_flexion", "fist"}
+    assert p.poll() is None
+    session.close()
