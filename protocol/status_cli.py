@@ -14,7 +14,7 @@ import time
 
 from .keys import Keys
 from .discovery import alive_agents, all_statuses, query_status
-from .session import ENV_CONNECT, SessionError, ZenohSettings, add_zenoh_args
+from .session import ENV_CONFIG, ENV_CONNECT, SessionError, ZenohSettings, add_zenoh_args
 
 DEFAULT_CONNECT = "tcp/127.0.0.1:7447"
 COLUMNS = ("KIND", "ID", "STATE", "HOST", "PID", "UPTIME_S", "IN", "OUT", "DECODE_ERR", "DETAIL")
@@ -61,9 +61,12 @@ def main(argv: list[str]) -> int:
     p.add_argument("--interval", type=float, default=1.0)
     p.add_argument("--timeout", type=float, default=1.0, help="seconds to wait for replies")
     args = p.parse_args(argv)
-    if not args.connect and not os.environ.get(ENV_CONNECT):
+    # a deployment's config file (deploy/render.py) names the router, the mode and the TLS identity
+    has_config = bool(args.zenoh_config or os.environ.get(ENV_CONFIG))
+    if not args.connect and not os.environ.get(ENV_CONNECT) and not has_config:
         args.connect = [DEFAULT_CONNECT]
-    args.mode = args.mode or "client"
+    if not has_config:
+        args.mode = args.mode or "client"
     settings = ZenohSettings.from_args(args)
     keys = Keys(args.namespace)
     try:
