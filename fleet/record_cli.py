@@ -9,6 +9,7 @@ BLOCK wait with it, so nothing is lost while the disk keeps up.
 from __future__ import annotations
 
 import json
+import queue
 import sys
 import time
 from pathlib import Path
@@ -56,6 +57,45 @@ def start_metadata(agent: Agent, args, keys: list[str]) -> list[tuple[str, dict[
     return meta
 
 
+class ModelWatch:
+    """Attach each sleeve's model id and calibration summary whenever it changes.
+
+    A sleeve answers calibration on a queryable, which no subscriber sees, so
+    the recorder asks every sleeve's status every ``period_s`` (a non-blocking
+    get; replies are handled on the receive thread) and attaches
+    ``calibration/<sleeve>/<model_id>.json`` for each model it has not seen.
+    """
+
+    FIELDS = ("model_id", "calibration", "cv_accuracy", "settings", "source", "fs", "channels")
+
+    def __init__(self, agent: Agent, period_s: float = 2.0):
+        self.agent = agent
+        self.period_s = period_s
+        self.seen: dict[str, str] = {}
+        self.replies: queue.SimpleQueue = queue.SimpleQueue()
+        self.next_s = 0.0
+
+    def _on_reply(self, reply) -> None:
+        if reply.ok is not None:
+            self.replies.put(reply.ok.payload.to_string())
+
+    def poll(self, rec: Recorder, now_s: float) -> None:
+        if now_s >= self.next_s:
+            self.next_s = now_s + self.period_s
+            self.agent.session.get(self.agent.keys.status("sleeve", "*"), self._on_reply, timeout=1.0)
+        while not self.replies.empty():
+            try:
+                st = json.loads(self.replies.get_nowait())
+            except ValueError:
+                continue
+            sid, model = st.get("id", ""), st.get("model_id", "")
+            if sid and model and self.seen.get(sid) != model:
+                self.seen[sid] = model
+                report = {k: st[k] for k in self.FIELDS if k in st}
+                rec.attach(f"calibration/{sid}/{model}.json", "application/json",
+                           json.dumps(report).encode(), time.time_ns())
+
+
 def drain(subs: list, rec: Recorder, limit: int) -> int:
     n = 0
     for sub in subs:
@@ -73,9 +113,11 @@ def drain(subs: list, rec: Recorder, limit: int) -> int:
 def run(agent: Agent, rec: Recorder, subs: list) -> None:
     agent.install_signal_handlers()
     agent.state = "recording"
+    models = ModelWatch(agent)
     while not agent.stopping:
         n = drain(subs, rec, BATCH)
         rec.tick(time.time_ns())
+        models.poll(rec, time.monotonic())
         if rec.stopped.is_set() and agent.state == "recording":
             agent.state = f"stopped: {rec.error}"
         if not n:

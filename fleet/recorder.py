@@ -167,6 +167,14 @@ class Recorder:
         self.cids[key] = ch.id
         return ch.id
 
+    def attach(self, name: str, media_type: str, data: bytes, log_ns: int) -> None:
+        """An attachment between the messages received before it and those after (receive thread)."""
+        if self.stopped.is_set():
+            return
+        self._close_chunk()
+        self._ops.put(("attachment", name, media_type, bytes(data), log_ns))
+        self.attachments += 1
+
     def _attach_calibration(self, key: str, data: bytes, recv_ns: int) -> None:
         try:
             report = json.loads(data)
@@ -175,10 +183,7 @@ class Recorder:
             return
         sid = key.split("/")[-2]
         model = report.get("model_id", "") if isinstance(report, dict) else ""
-        name = f"calibration/{sid}/{model or recv_ns}.json"
-        self._close_chunk()  # the attachment follows the messages before it
-        self._ops.put(("attachment", name, "application/json", bytes(data), recv_ns))
-        self.attachments += 1
+        self.attach(f"calibration/{sid}/{model or recv_ns}.json", "application/json", data, recv_ns)
 
     # -- writer thread ------------------------------------------------------
     def _write_loop(self) -> None:

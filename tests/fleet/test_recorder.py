@@ -192,3 +192,28 @@ def test_disk_full_stops_cleanly_and_keeps_what_it_wrote(procs, net, test_agent,
     with Recording(path) as r:  # the summary fitted once the partial chunk was cut back
         assert r.message_count == st["flushed"]
         assert sum(1 for _ in r.messages()) == st["flushed"]
+
+
+def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_agent, tmp_path):
+    from protocol.runtime import Agent
+    from protocol.session import ZenohSettings
+    rec = start_recorder(procs, net, tmp_path / "rec", "--chunk-s", "0.2")
+    probe = test_agent()
+    ready(probe)
+    sleeve = Agent("sleeve", "s7", ZenohSettings(connect=[net["ep"]]).validate(), namespace=net["ns"]).open()
+    model = {"model_id": "s7-m1", "calibration": "from script", "cv_accuracy": 0.91}
+    sleeve.status_extra = lambda: dict(model)
+    try:
+        wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 1)
+        model.update(model_id="s7-m2", calibration="operator")  # the operator recalibrated
+        wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 2)
+    finally:
+        sleeve.close()
+    rec.signal(signal.SIGTERM)
+    assert rec.wait()[0] == 0
+    [path] = mcap_files(tmp_path / "rec")
+    with Recording(path) as r:
+        atts = {a.name: json.loads(a.data) for a in r.attachments()}
+    assert set(atts) == {"calibration/s7/s7-m1.json", "calibration/s7/s7-m2.json"}
+    assert atts["calibration/s7/s7-m2.json"]["calibration"] == "operator"
+    assert rerun_mcap("check", path).returncode == 0
