@@ -24,7 +24,7 @@ from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
 from .evaluation import myo_split, reps_split
-from .settings import DEFAULTS
+from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset
 from .sources.recording import LoadError
@@ -67,7 +67,7 @@ def make_source(args):
 
 
 def compatible(model, source) -> bool:
-    return (model.settings == DEFAULTS and model.n_channels == source.n_channels
+    return (model.settings in (DEFAULTS, ONE_SHOT) and model.n_channels == source.n_channels
             and abs(model.fs - source.fs) < 1e-6 and model.class_names == tuple(source.class_names or model.class_names))
 
 
@@ -266,7 +266,7 @@ class SleeveShell:
         if action == "train":
             if len({label for _, label in self.recorded}) < 2:
                 raise ValueError("record at least two gestures before training")
-            s = DEFAULTS.with_(classifier=req.get("classifier"))
+            s = defaults_for(bool(req.get("one_shot"))).with_(classifier=req.get("classifier"))
             model = calibrate(self.recorded, self.source.fs, self.names, s, model_store.new_model_id(self.agent.id))
             model_store.save(model, self.model_path)
             self.use(model, "operator")

@@ -35,7 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=6.0, help="seconds per gesture (seed 000: 6)")
     p.add_argument("--one-shot", action="store_true", help="one 2 s example per gesture (seed 003)")
     p.add_argument("--gestures", help="comma-separated gesture names (default: the sleeve's vocabulary)")
-    p.add_argument("--classifier", choices=("svm", "lda", "l1"), help="default: the sleeve's default (svm)")
+    p.add_argument("--classifier", choices=("svm", "lda", "l1"),
+                   help="default: the sleeve's default (svm; lda for --one-shot)")
     p.add_argument("--png", type=Path, default=Path("confusion.png"), help="where to save the confusion matrix")
     p.add_argument("--json", type=Path, help="also write the report as JSON")
     p.add_argument("--log-level", default=None)
@@ -78,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                         break
                     time.sleep(0.1)
         print("training on the sleeve ...", file=sys.stderr)
-        req = {"action": "train"}
+        req = {"action": "train", "one_shot": args.one_shot}
         if args.classifier:
             req["classifier"] = args.classifier
         done = ask(session, key, timeout=300.0, **req)

@@ -1,9 +1,11 @@
 """`sleevelink dataset eval PATH`: offline accuracy on recorded sessions, beside the peer pipelines.
 
 With no settings flags it evaluates exactly the live agent's defaults
-(settings.DEFAULTS). ``--peers`` adds, on the same data and split, seed 000's
-pipeline (per-channel std + RBF SVM at 200/50 and 500/100 ms) and LibEMG's
-default (Hudgins time-domain features + LDA, 200 ms windows).
+(settings.DEFAULTS; settings.ONE_SHOT for --protocol one-shot, as
+`calibrate --one-shot`). ``--peers`` adds, on the same data and split, seed
+000's pipeline (per-channel std + RBF SVM at 200/50 and 500/100 ms), LibEMG's
+default (Hudgins time-domain features + LDA, 200 ms windows) and seed 003's
+one-shot L1 template on MAV.
 """
 
 from __future__ import annotations
@@ -19,17 +21,20 @@ from tqdm import tqdm
 
 from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
 from .training import train
-from .settings import DEFAULTS, Settings
+from .settings import DEFAULTS, Settings, defaults_for
 from .sources.myo_readings import load_session, session_folders
 from .sources.recording import LoadError, Session
 from .sources.reps import load_reps
 
 FORMATS = ("myo-readings", "reps")
+_PEER = dict(vote=1, reject_threshold=0.0, onset_detect=False)
 PEERS = {
-    "seed000_std_svm_200_50": dict(window_ms=200.0, step_ms=50.0, features=("std",), classifier="svm", vote=1),
-    "seed000_std_svm_500_100": dict(window_ms=500.0, step_ms=100.0, features=("std",), classifier="svm", vote=1),
+    "seed000_std_svm_200_50": dict(window_ms=200.0, step_ms=50.0, features=("std",), classifier="svm", **_PEER),
+    "seed000_std_svm_500_100": dict(window_ms=500.0, step_ms=100.0, features=("std",), classifier="svm", **_PEER),
     "libemg_hudgins_lda_200": dict(window_ms=200.0, step_ms=50.0, features=("mav", "zc", "ssc", "wl"),
-                                   classifier="lda", vote=1),
+                                   classifier="lda", **_PEER),
+    # seed 003 decides at 50 Hz from per-channel averages of the rectified signal
+    "seed003_l1_mav": dict(window_ms=200.0, step_ms=20.0, features=("mav",), classifier="l1", **_PEER),
 }
 
 
@@ -111,6 +116,7 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
         "mean_accuracy": statistics.fmean(accs), "median_accuracy": statistics.median(accs),
         "min_accuracy": min(accs), "window_ms": s.window_ms, "step_ms": s.step_ms, "vote": s.vote,
         "features": list(s.features), "classifier": s.classifier, "reject_threshold": s.reject_threshold,
+        "onset_detect": s.onset_detect,
         "compute_ms_per_window": compute, "controller_delay_ms": s.delay_ms(compute),
     }
 
@@ -175,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.action == "cv":
         return cv_main(args)
     try:
-        s = DEFAULTS.with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
+        s = defaults_for(args.protocol == "one-shot").with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
                            vote=args.vote, reject_threshold=args.reject_threshold,
                            features=args.features)
         train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())

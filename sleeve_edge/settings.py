@@ -33,6 +33,7 @@ class Settings:
     classifier: str = "svm"
     vote: int = 1
     reject_threshold: float = 0.0
+    onset_detect: bool = False
     filter: FilterSettings = field(default_factory=FilterSettings)
 
     def __post_init__(self) -> None:
@@ -68,3 +69,14 @@ class Settings:
 
 
 DEFAULTS = Settings()
+# One example per gesture (seed 003; `calibrate --one-shot`, `dataset eval --protocol one-shot`):
+# - LDA: with a few hundred overlapping windows per class, a pooled-covariance linear model
+#   has far less variance than an RBF SVM;
+# - onset detection: the windows of an example before the operator has moved look like rest;
+#   with 2 s of rest against seven such onsets they outnumber the real rest windows, so they
+#   are dropped (with plenty of rest data, as in the standard calibration, they are not).
+ONE_SHOT = DEFAULTS.with_(classifier="lda", onset_detect=True)
+
+
+def defaults_for(one_shot: bool) -> Settings:
+    return ONE_SHOT if one_shot else DEFAULTS

@@ -22,10 +22,32 @@ def window_features(x: np.ndarray, fs: float, s: Settings) -> np.ndarray:
     return extract(w.astype(np.float64, copy=False), s.features)
 
 
-def featurise(parts: list[Part], fs: float, s: Settings) -> tuple[np.ndarray, np.ndarray]:
+def _log_power(x: np.ndarray, fs: float, s: Settings) -> np.ndarray:
+    w = windows(x, to_samples(s.window_ms, fs), to_samples(s.step_ms, fs))
+    return np.log((w.astype(np.float64) ** 2).mean(axis=(1, 2)) + 1e-12)
+
+
+def onset_threshold(parts: list[Part], fs: float, s: Settings, rest: int) -> float | None:
+    """The rest class's 95th percentile of window log-power, or None without rest data."""
+    p = [_log_power(x, fs, s) for x, label in parts if label == rest]
+    p = [v for v in p if len(v)]
+    return float(np.percentile(np.concatenate(p), 95)) if p else None
+
+
+def skip_before_onset(x: np.ndarray, fs: float, s: Settings, threshold: float) -> int:
+    """Windows of a gesture example before its activity first rises above rest (seed 001 uses MAV
+    as its onset detector): the operator has not moved yet, so they are not the gesture."""
+    above = np.flatnonzero(_log_power(x, fs, s) > threshold)
+    return int(above[0]) if len(above) else 0
+
+
+def featurise(parts: list[Part], fs: float, s: Settings, rest: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    threshold = onset_threshold(parts, fs, s, rest) if s.onset_detect else None
     X, y = [], []
     for x, label in parts:
         f = window_features(x, fs, s)
+        if len(f) and threshold is not None and label != rest:
+            f = f[skip_before_onset(x, fs, s, threshold):]
         if len(f):
             X.append(f)
             y.append(np.full(len(f), label))

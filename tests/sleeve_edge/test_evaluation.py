@@ -86,4 +86,19 @@ def test_eval_reps_folder_end_to_end(tmp_path):
     assert r["vote"] == 3 and r["mean_accuracy"] > 0.95
     assert r["controller_delay_ms"] == pytest.approx(120 + 25 + r["compute_ms_per_window"])
     assert [p["name"] for p in r["peers"]] == ["seed000_std_svm_200_50", "seed000_std_svm_500_100",
-                                               "libemg_hudgins_lda_200"]
+                                               "libemg_hudgins_lda_200", "seed003_l1_mav"]
+
+
+def test_onset_detection_drops_the_quiet_start_of_an_example():
+    from sleeve_edge.training import featurise, skip_before_onset
+
+    rng = np.random.default_rng(0)
+    rest = rng.standard_normal((2000, 4))
+    gesture = np.concatenate((rng.standard_normal((500, 4)), 5 * rng.standard_normal((1500, 4))))
+    s = DEFAULTS.with_(onset_detect=True)
+    # 240 ms windows every 25 ms at 1 kHz: the first window reaching the active part starts near 260 ms
+    first = skip_before_onset(gesture, 1000.0, s, threshold=np.log(1.5))
+    assert 10 <= first <= 12
+    X_on, y_on = featurise([(rest, 0), (gesture, 1)], 1000.0, s)
+    X_off, y_off = featurise([(rest, 0), (gesture, 1)], 1000.0, DEFAULTS)
+    assert (y_off == 1).sum() - (y_on == 1).sum() == first and (y_on == 0).sum() == (y_off == 0).sum()
