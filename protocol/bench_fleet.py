@@ -1,8 +1,9 @@
 """`sleevelink bench fleet`: fleet traffic at full rates, robot-free.
 
 Every agent is its own OS process speaking the real protocol through one router:
-- sleeve ``s<i>``: EMG blocks (16 channels, 1 kHz, 20 ms blocks), IMU at 100 Hz and a
-  gesture decision every 25 ms (the shortest window step), stamped when sent;
+- sleeve ``s<i>``: EMG blocks (16 channels, 1 kHz, 10 ms blocks as the sleeve agent
+  sends them), IMU at 100 Hz and a gesture decision every 25 ms (the sleeve's
+  window step), stamped when sent;
 - interpreter ``i<i>``: per decision of its sleeve, one VJ drive to each of its robots,
   published inside the subscriber callback with decision_t_ns = the decision's t_ns;
 - robot ``r<j>``: applies each command in its callback and keeps applied_t_ns -
@@ -43,7 +44,7 @@ from .messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotS
 from .runtime import now_ns
 from .service import open_agent, service_parser
 
-EMG_BLOCK_S = 0.020
+EMG_BLOCK_S = 0.010  # the sleeve agent's default --block-ms
 EMG_CHANNELS = 16
 IMU_PERIOD_S = 0.010
 DECISION_PERIOD_S = 0.025

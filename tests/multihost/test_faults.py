@@ -8,7 +8,7 @@ import time
 import pytest
 
 from deployment import Deployment, applied, is_moving, sleevelink, wait_for, watched
-from scenarios import ROUTERS, fleet_manifest
+from scenarios import ROUTERS, chain_manifest, fleet_manifest
 
 pytestmark = pytest.mark.multihost
 DEADMAN_MS = 300  # the rover's default (shared interface)
@@ -36,21 +36,28 @@ def started_rover(net, tmp_path, robots=("rover-1",), router_kind="embedded") ->
 
 
 def test_killed_interpreter_rover_stops_within_deadman_and_obeys_a_new_one(net, tmp_path, figures):
-    d = started_rover(net, tmp_path)
-    w = d.watch("rover-1", seconds=9)
+    """The real chain (sleeve -> interpreter -> rover1): the operator holds a wrist flexion
+    (VJ left) throughout; kill -9 the interpreter, then start a new one."""
+    d = Deployment(net, chain_manifest(tmp_path), tmp_path)
+    d.start_all()
+    wait_for("rover1 turning", lambda: applied(d.status_of("rover1")) > 20, 90, period=0.5)
+    w = d.watch("rover1", seconds=14)
     wait_for("the watch sees the rover turning", lambda: any(is_moving(s) for s in watched(w)), 5)
     t_kill = time.time_ns()
     d.procs["interp-1"].kill9()
     time.sleep(1.5)
     t_restart = time.time_ns()
     d.start("interp-1")
-    wait_for("the rover turning again", lambda: moving_after(watched(w), t_restart), 15)
+    wait_for("the rover turning again", lambda: moving_after(watched(w), t_restart), 20)
+    resumed_s = (next(s["recv_ns"] for s in watched(w) if s["recv_ns"] > t_restart and is_moving(s))
+                 - t_restart) / 1e9
     stop_ms = first_stop_after(watched(w), t_kill)
     assert stop_ms is not None
-    # the last command left at most one drive period (25 ms) before the kill
-    assert stop_ms <= DEADMAN_MS + 4 * TICK_MS + 50, stop_ms
+    # the last command left at most one decision step before the kill
+    assert stop_ms <= DEADMAN_MS + 4 * TICK_MS + 60, stop_ms
     assert not moving_after([s for s in watched(w) if s["recv_ns"] < t_restart], t_kill + int(stop_ms * 1e6))
     figures["interpreter_kill_stop_ms"] = round(stop_ms, 1)
+    figures["interpreter_restart_resumed_s"] = round(resumed_s, 2)
 
 
 @pytest.mark.parametrize("router_kind", ROUTERS)
