@@ -22,6 +22,7 @@ from tqdm import tqdm
 from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
 from .training import train
 from .settings import DEFAULTS, Settings, defaults_for
+from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders
 from .sources.recording import LoadError, Session
 from .sources.reps import load_reps
@@ -64,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda",
                    help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
     c.add_argument("--json", type=Path, metavar="OUT")
+    m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
+    m.add_argument("--seeds", type=int, default=3, help="independent simulated sessions")
+    m.add_argument("--json", type=Path, metavar="OUT")
     return p
 
 
@@ -176,10 +180,28 @@ def cv_main(args: argparse.Namespace) -> int:
     return 0
 
 
+def sim_main(args: argparse.Namespace) -> int:
+    pipelines = {"default": DEFAULTS, "seed000_std_svm_500_100": DEFAULTS.with_(**PEERS["seed000_std_svm_500_100"])}
+    rows = []
+    for name, s in pipelines.items():
+        for subset, gestures in (("16", tuple(range(16))), ("6", SIX)):
+            accs = [held_out_accuracy(gestures, s, seed=k)
+                    for k in tqdm(range(args.seeds), desc=f"{name} {subset}", file=sys.stderr, leave=False)]
+            rows.append({"pipeline": name, "gestures": subset, "accuracy": statistics.fmean(accs),
+                         "per_seed": accs, "controller_delay_ms": s.delay_ms()})
+            print(f"{name:<26} {subset:>2} gestures  held-out {rows[-1]['accuracy'] * 100:6.2f}%  "
+                  f"(min of {args.seeds} seeds {min(accs) * 100:.2f}%)", flush=True)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.action == "cv":
         return cv_main(args)
+    if args.action == "sim":
+        return sim_main(args)
     try:
         s = defaults_for(args.protocol == "one-shot").with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
                            vote=args.vote, reject_threshold=args.reject_threshold,
