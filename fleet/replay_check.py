@@ -6,6 +6,9 @@ tests/fleet/test_golden.py). Inputs are the recorded messages on the input
 keys in log-time order; the outputs are compared with the recorded messages
 on the output keys, per key and in order, field by field on their wire form.
 A ``seq`` the core leaves at 0 is stamped by the shell, so it is not compared.
+Floats agree when within a relative ``tol`` (default 1e-9): a reordered sum in
+a filter changes the last bits, not the behaviour; integers, strings, flags
+and array bytes must be equal.
 """
 
 from __future__ import annotations
@@ -53,9 +56,12 @@ class CheckReport:
         return "\n".join([head, *(f"  {m}" for m in self.mismatches[:limit])])
 
 
+REL_TOL = 1e-9
+
+
 def _same(a: Any, b: Any, tol: float) -> bool:
     if isinstance(a, float) and isinstance(b, (int, float)) and not isinstance(b, bool):
-        return a == b or abs(a - b) <= tol
+        return a == b or abs(a - b) <= tol * max(abs(a), abs(b))
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         return len(a) == len(b) and all(_same(x, y, tol) for x, y in zip(a, b))
     if isinstance(a, dict) and isinstance(b, dict):
@@ -72,7 +78,7 @@ def compare(key: str, index: int, recorded: Message, produced: Message, ignore: 
 
 
 def replay_check(path: str, step: Step, inputs: list[str], outputs: list[str],
-                 ignore: Iterable[str] = (), tol: float = 0.0) -> CheckReport:
+                 ignore: Iterable[str] = (), tol: float = REL_TOL) -> CheckReport:
     """Step the core over the recorded inputs; compare its outputs with the recorded outputs."""
     report = CheckReport()
     produced: dict[str, list[Message]] = defaultdict(list)

@@ -91,3 +91,12 @@ def test_compare_names_the_field(msg):
     other = replace(msg, t_ns=2)
     [m] = compare("k", 0, msg, other, set(), 0.0)
     assert (m.field, m.recorded, m.produced) == ("t_ns", 1, 2)
+
+
+def test_floats_agree_to_a_relative_tolerance_only():
+    from fleet.replay_check import REL_TOL, compare
+    a = GestureDecision(t_ns=1, rho=28.368124163503797)
+    assert compare("k", 0, a, replace(a, rho=28.36812416350377), set(), REL_TOL) == []
+    [m] = compare("k", 0, a, replace(a, rho=28.3682), set(), REL_TOL)
+    assert m.field == "rho"
+    assert compare("k", 0, a, replace(a, rho=28.36812416350377), set(), 0.0)  # exact when asked
