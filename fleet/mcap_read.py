@@ -70,10 +70,12 @@ class Recording:
 
     def topics(self, patterns: Iterable[str] | None) -> list[str]:
         import zenoh  # key-expression matching only
+
+        from .keyexprs import key_expr
         all_topics = sorted({c.topic for c in self.channels.values()})
         if not patterns:
             return all_topics
-        exprs = [zenoh.KeyExpr.autocanonize(p) for p in patterns]
+        exprs = [key_expr(p) for p in patterns]
         return [t for t in all_topics if any(e.intersects(zenoh.KeyExpr(t)) for e in exprs)]
 
     def messages(self, topics: list[str] | None = None) -> Iterator[tuple[Channel, Message]]:

@@ -19,6 +19,7 @@ import zenoh
 from protocol.runtime import Agent
 from protocol.service import open_agent, service_parser
 
+from .keyexprs import key_expr
 from .recorder import Recorder, RecorderConfig
 
 BATCH = 4096  # samples drained per FIFO before the chunk timer is checked again
@@ -127,14 +128,36 @@ def run(agent: Agent, rec: Recorder, subs: list) -> None:
         sub.undeclare()
 
 
+def check_args(args) -> str:
+    """The first problem with the command line, in words, or ''."""
+    if args.manifest and not Path(args.manifest).is_file():
+        return f"--manifest {args.manifest}: no such file"
+    for flag in ("rotate_mb", "rotate_s", "chunk_s"):
+        v = getattr(args, flag)
+        if v is not None and not v > 0:
+            return f"--{flag.replace('_', '-')} {v}: must be positive"
+    if args.fifo < 1:
+        return f"--fifo {args.fifo}: must be at least 1"
+    try:
+        for k in args.keys or []:
+            key_expr(k)
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+    except ValueError as e:
+        return str(e)
+    except OSError as e:
+        return f"--out {args.out}: cannot create ({e.strerror})"
+    return ""
+
+
 def main(argv: list[str]) -> int:
     argv = list(argv)
     if argv and argv[0] == "repair":
         from .repair import main as repair_main
         return repair_main(argv[1:])
     args = build_parser().parse_args(argv)
-    if args.manifest and not Path(args.manifest).is_file():
-        print(f"sleevelink record: manifest {args.manifest}: no such file", file=sys.stderr)
+    problem = check_args(args)
+    if problem:
+        print(f"sleevelink record: {problem}", file=sys.stderr)
         return 2
     agent = open_agent("recorder", args)
     keys = args.keys or [agent.keys.all()]

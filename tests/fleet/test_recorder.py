@@ -217,3 +217,15 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
     assert set(atts) == {"calibration/s7/s7-m1.json", "calibration/s7/s7-m2.json"}
     assert atts["calibration/s7/s7-m2.json"]["calibration"] == "operator"
     assert rerun_mcap("check", path).returncode == 0
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--keys", "a/?"], "--keys 'a/?': not a key expression"),
+    (["--rotate-s", "0"], "--rotate-s 0.0: must be positive"),
+    (["--rotate-mb", "5", "--rotate-s", "5"], "not allowed with argument"),
+    (["--manifest", "/nonexistent.yaml"], "--manifest /nonexistent.yaml: no such file"),
+    (["--out", "/proc/nope"], "--out /proc/nope: cannot create"),
+])
+def test_bad_command_lines_are_named(args, words):
+    r = sleevelink("record", *args)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
