@@ -200,6 +200,17 @@ def live(args, stream: rr.RecordingStream) -> Visualizer:
     return viz
 
 
+class SinkError(RuntimeError):
+    """The .rrd cannot be written or the viewer cannot be started."""
+
+
+def open_sink(stream: rr.RecordingStream, out: str | None) -> None:
+    try:
+        stream.save(out) if out else stream.spawn()
+    except (RuntimeError, OSError) as e:
+        raise SinkError(f"{out or 'viewer'}: {str(e).split(', path:')[0]}") from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     from protocol.session import add_zenoh_args
     p = argparse.ArgumentParser(prog="sleevelink viz", description=__doc__.splitlines()[0])
@@ -223,9 +234,9 @@ def main(argv: list[str]) -> int:
     try:
         if args.file:
             Recording(args.file).close()  # a bad file fails here, before an empty .rrd is written
-        stream.save(args.out) if args.out else stream.spawn()
+        open_sink(stream, args.out)
         viz = from_file(args.file, stream) if args.file else live(args, stream)
-    except RecordingError as e:
+    except (RecordingError, SinkError) as e:
         print(f"sleevelink viz: {e}", file=sys.stderr)
         return 2
     finally:

@@ -86,3 +86,9 @@ def test_live_viz_logs_what_crosses_zenoh(procs, net, test_agent, tmp_path):
     assert rc == 0 and "10 messages logged" in err, err
     v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
     assert v.returncode == 0, v.stdout + v.stderr
+
+
+def test_unwritable_rrd_is_named(tmp_path):
+    path = write_recording(tmp_path / "rec", samples()[:4], "sleevelink")
+    r = sleevelink("viz", path, "-o", "/proc/none/out.rrd")
+    assert r.returncode == 2 and "sleevelink viz: /proc/none/out.rrd: Failed to create file" in r.stderr, r.stderr
