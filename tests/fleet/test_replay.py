@@ -110,3 +110,30 @@ def test_bad_files_give_a_clear_error_and_non_zero_exit(cmd, tmp_path):
         assert r.returncode == 0 and "63 messages" in r.stdout and "ends inside a record" in r.stdout, r.stderr  # repair is for exactly this
     else:
         assert r.returncode == 2 and "truncated MCAP file" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_loop_starts_again_until_stopped(procs, net, test_agent, tmp_path):
+    import signal
+    ns = net["ns"]
+    recorded = stream(ns, 20, 0.2)
+    path = write_recording(tmp_path, recorded, ns)
+    probe = test_agent(listen=True)
+    sink = Collector(probe, ns)
+    rp = procs("replay", path, "--id", "rp", "--namespace", ns, "--connect", net["ep"], "--loop", "--speed", "4")
+    wait_until(lambda: len(sink.got) >= 3 * len(recorded), 20)
+    rp.signal(signal.SIGTERM)
+    rc, _out, err = rp.wait()
+    assert rc == 0, err
+    first = [d for _k, d, _t in sink.got[:len(recorded)]]
+    assert first == [d for _k, d, _t in recorded]
+    assert [d for _k, d, _t in sink.got[len(recorded):2 * len(recorded)]] == first
+
+
+def test_restamp_moves_source_times_and_keeps_the_rest():
+    from fleet.replay import restamp
+    from protocol.messages import RobotCommand, decode
+    cmd = RobotCommand(seq=4, t_ns=T0, ctype="VJ", name="drive", args={"linear": 0.5, "angular": 0.0},
+                       decision_t_ns=T0 - 5)
+    out = decode(restamp(encode(cmd), 1000))
+    assert (out.t_ns, out.decision_t_ns, out.seq, out.args) == (T0 + 1000, T0 - 5 + 1000, 4, cmd.args)
+    assert restamp(b"\x01 raw", 1000) == b"\x01 raw"
