@@ -1,0 +1,56 @@
+# A shortened field day for CI (tests/test_demo.py): one demonstration of each
+# command type on each robot. Same world, command sets and checks as field-day.yaml.
+name: field-day-short
+settle_s: 1.0
+agents:
+  rover1: [--world, field_day.yaml]
+  rover2: [--world, field_day.yaml]
+operator:
+  vocabulary: biosleeve16
+  calibration:
+    seconds_per_gesture: 4
+    gestures: [rest, fist, open_hand, pinch, point, pronation, supination, index_flex]
+    force: [0.3, 1.0]
+  timeline:
+    - {gesture: rest, duration_s: 1.5, force: 0.5, forearm: [0, 0, 0], upper_arm: [0, 0, 0]}
+    - {step: select the arm, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: fist, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.5}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {step: scan the table, gesture: supination, duration_s: 1.0}
+    - {gesture: rest, duration_s: 3.5}
+    - {step: select rover 2, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: pinch, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.5}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {step: rover B drives into the gap, gesture: pronation, duration_s: 1.0}
+    - {gesture: rest, duration_s: 8.0}
+    - {step: select rover 1, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: point, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.5}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {step: rover A crosses the bridge by VJ, gesture: fist, duration_s: 5.5, force: 0.5}
+    - {step: VJ faster with force until the guard stops it, gesture: fist, duration_s: 4.0, force: [0.5, 0.9]}
+    - {gesture: rest, duration_s: 0.5}
+    - {step: U-turn by SP, gesture: supination, duration_s: 1.0}
+    - {gesture: rest, duration_s: 3.5}
+    - {step: select the hand, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: open_hand, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.5}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {step: close the index, gesture: index_flex, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.4}
+    - {step: open all fingers, gesture: open_hand, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.8}
+steps:
+  - {name: select the arm, check: selected, robot: arm1}
+  - {name: scan the table, check: scan, robot: arm1, objects: 3}
+  - {name: select rover 2, check: selected, robot: rover2}
+  - {name: rover B drives into the gap, check: position, robot: rover2, x: [3.05, 3.37], y: [1.7, 2.3]}
+  - {name: select rover 1, check: selected, robot: rover1}
+  - {name: rover A crosses the bridge by VJ, check: position, robot: rover1, x: [3.5, 10.0], z_min: 0.2}
+  - {name: VJ faster with force until the guard stops it, check: guard_stop, robot: rover1, reason: obstacle_front}
+  - {name: U-turn by SP, check: turn, robot: rover1, degrees: 180, tolerance_deg: 5, procedure: u_turn}
+  - {name: select the hand, check: selected, robot: hand1}
+  - {name: close the index, check: fingers, robot: hand1, closure: [1, 0, 0, 0]}
+  - {name: open all fingers, check: fingers, robot: hand1, closure: [0, 0, 0, 0]}

@@ -1,0 +1,62 @@
+"""The shortened field day end to end: real processes, real Zenoh, real physics, every step asserted."""
+
+import json
+import subprocess
+
+import pytest
+from mcap.reader import make_reader
+
+from tests.conftest import ROOT, SLEEVELINK
+
+SHORT = ROOT / "deploy" / "scenarios" / "field-day-short.yaml"
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    done = subprocess.run([*SLEEVELINK, "demo", "--scenario", str(SHORT), "--out", str(out),
+                           "--json", str(out / "report.json")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=420)
+    report = json.loads((out / "report.json").read_text())
+    return done, report, out
+
+
+def test_every_step_passes(short_run):
+    done, report, out = short_run
+    failed = [s for s in report["steps"] if not s["ok"]]
+    assert not failed, f"{failed}\n{done.stdout[-3000:]}\n{(out / 'agents.log').read_text()[-3000:]}"
+    assert len(report["steps"]) == 11
+    assert report["ok"] and done.returncode == 0
+    assert not report["crashed_agents"]
+
+
+def test_report_has_classification_and_latency(short_run):
+    _, report, _ = short_run
+    c = report["classification"]
+    assert c["decisions"] > 500 and 0.5 < c["accuracy"] <= 1.0
+    assert sum(sum(row.values()) for row in c["counts"].values()) == c["decisions"]
+    for k in ("latency_ms", "zenoh_3hop_ms"):
+        assert report[k]["n"] > 50
+        assert 0 < report[k]["p50"] <= report[k]["p95"] <= report[k]["p99"]
+
+
+def test_recording_holds_the_run(short_run):
+    _, report, _ = short_run
+    with open(report["mcap"][0], "rb") as f:
+        summary = make_reader(f).get_summary()
+    topics = {c.topic for c in summary.channels.values()}
+    for key in ("sleevelink/sleeve/s1/gesture", "sleevelink/robot/rover1/cmd", "sleevelink/robot/hand1/state",
+                "sleevelink/robot/arm1/perception", "sleevelink/interpreter/i1/state"):
+        assert key in topics
+    assert all(c.message_encoding == "msgpack" for c in summary.channels.values())
+    assert report["rrd"] and report["rrd"].endswith(".rrd")
+
+
+def test_bad_scenario_is_named(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("operator: {timeline: [{gesture: rest, duration_s: 1, step: a}]}\n"
+                   "steps: [{name: a, check: teleport}]\n")
+    done = subprocess.run([*SLEEVELINK, "demo", "--scenario", str(bad)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2
+    assert "steps[0].check: 'teleport' is not one of" in done.stderr
