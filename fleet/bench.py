@@ -76,7 +76,16 @@ def publish(endpoint: str, namespace: str, seconds: float, size: int) -> dict:
     return {"published": n, "publish_s": elapsed, "bytes": len(buf)}
 
 
-def bare_writer_rate(n: int, size: int) -> float:
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc), or nan elsewhere."""
+    try:
+        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    except OSError:
+        return float("nan")
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def bare_writer_rate(n: int, size: int) -> tuple[float, float]:
     """The mcap package's Writer, chunked and zstd as the recorder, fed n messages in memory."""
     from mcap.writer import CompressionType, Writer
     buf, seq_at, t_at = template(size)
@@ -88,13 +97,13 @@ def bare_writer_rate(n: int, size: int) -> float:
     w = Writer(io.BytesIO(), compression=CompressionType.ZSTD)
     w.start()
     cid = w.register_channel(BENCH_KEY, "msgpack", 0)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in range(n):
         m = msgs[i % len(msgs)]
         t = time.time_ns()
         w.add_message(cid, t, m, t, i + 1)
     w.finish()
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), n / (time.process_time() - c0)
 
 
 def written(path: str, key: str) -> tuple[int, float]:
@@ -123,6 +132,7 @@ def main_recorder(argv: list[str]) -> int:
                                 "--namespace", ns, "--listen", ep, "--out", out, "--status-timeout", "0.2"],
                                stderr=subprocess.PIPE, text=True)
         try:
+            cpu0 = cpu_s(rec.pid)
             pub = subprocess.run([sys.executable, "-m", "fleet.bench", "publish", ep, ns,
                                   str(args.seconds), str(args.size)],
                                  capture_output=True, text=True, timeout=args.seconds + 60)
@@ -131,6 +141,7 @@ def main_recorder(argv: list[str]) -> int:
                 return 1
             sent = json.loads(pub.stdout.strip().splitlines()[-1])
             time.sleep(1.5)  # let the recorder drain and close its last chunk
+            rec_cpu = cpu_s(rec.pid) - cpu0
         finally:
             rec.send_signal(signal.SIGTERM)
             _, err = rec.communicate(timeout=60)
@@ -142,7 +153,7 @@ def main_recorder(argv: list[str]) -> int:
         for path in files:
             k, s = written(path, f"{ns}/{BENCH_KEY}")
             n, span = n + k, span + s
-    bare = bare_writer_rate(max(n, 100_000), args.size)
+    bare, bare_cpu = bare_writer_rate(max(n, 100_000), args.size)
     rate = n / span if span else 0.0
     res = {
         "recorder_msgs_per_s": round(rate),
@@ -152,6 +163,9 @@ def main_recorder(argv: list[str]) -> int:
         "publisher_msgs_per_s": round(sent["published"] / sent["publish_s"]),
         "bare_writer_msgs_per_s": round(bare),
         "recorder_vs_bare": round(rate / bare, 3) if bare else None,
+        # per CPU second: what each could do if it had a core to itself (the machine is shared)
+        "recorder_msgs_per_cpu_s": round(n / rec_cpu) if rec_cpu > 0 else None,
+        "bare_writer_msgs_per_cpu_s": round(bare_cpu),
         "payload_bytes": sent["bytes"],
         "seconds": args.seconds,
     }
