@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -73,13 +74,24 @@ def bench_config(n_ch: int, fs: float, n_gestures: int, stream_s: float) -> dict
     }
 
 
+def reference_us(n: int = 20000) -> float:
+    """The cost of one trivial numpy call on this machine now: a yardstick for a shared, noisy host."""
+    a = np.ones((240, 16))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        a.sum()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench edge", description=__doc__.splitlines()[0])
     p.add_argument("--json", type=Path, metavar="OUT")
     p.add_argument("--stream-s", type=float, default=60.0, help="seconds of signal streamed per configuration")
     args = p.parse_args(argv)
-    out = {"settings": DEFAULTS.to_dict(), "controller_delay_ms_at_p99": None, "configs": {}}
+    out = {"settings": DEFAULTS.to_dict(), "controller_delay_ms_at_p99": None, "configs": {},
+           "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count()}
     with threadpool_limits(1):
+        out["reference_numpy_sum_us"] = reference_us()
         for name, (n_ch, fs, n_g) in tqdm(CONFIGS.items(), desc="bench edge", file=sys.stderr):
             out["configs"][name] = bench_config(n_ch, fs, n_g, args.stream_s)
     c16, c8 = out["configs"]["16ch_1khz"], out["configs"]["8ch_200hz"]
@@ -94,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:<10} window latency p50 {c['window_latency_p50_ms']:.3f} ms  p99 {c['window_latency_p99_ms']:.3f} ms"
               f"  streaming {c['realtime_factor']:.0f}x real time  ({c['n_support_vectors']} support vectors)")
     print(f"controller delay at the p99 compute: {out['controller_delay_ms_at_p99']:.1f} ms")
+    print(f"host: load average {out['load_average_1min']:.2f} on {out['cpu_count']} cores; one numpy sum of a "
+          f"240x16 array took {out['reference_numpy_sum_us']:.2f} us")
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
     return 0

@@ -7,6 +7,7 @@ sample time and fs. Replaying a recording into it gives the same decisions.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 import numpy as np
@@ -15,7 +16,6 @@ from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message
 
 from .features import extract
 from .filters import StreamingFilter
-from .force import rho
 from .model_store import EdgeModel
 from .pitch import PitchBins
 from .postprocess import MajorityVote, reject
@@ -73,15 +73,16 @@ class EdgeCore:
 
     def decide(self, window: np.ndarray, t_ns: int, label: int = -1) -> GestureDecision:
         m = self.model
-        x = extract(window[None], m.settings.features)
+        x = extract(window, m.settings.features)[None]  # one 2-D window: no batch broadcasting
         pred, conf = m.classifier.predict(x)
-        idx, rejected = reject(int(pred[0]), float(conf[0]), m.settings.reject_threshold, self.rest_index)
+        confidence = min(max(float(conf[0]), 0.0), 1.0)
+        idx, rejected = reject(int(pred[0]), confidence, m.settings.reject_threshold, self.rest_index)
         idx = self.vote(idx)
-        r = float(rho(x)[0])
+        r = math.sqrt(float(x[0] @ x[0]))  # seed 000 §IV-B: rho = ||x||
         name = m.class_names[idx]
         self.per_class[name] += 1
         self.decisions += 1
         return GestureDecision(
-            t_ns=t_ns, class_name=name, class_index=idx, confidence=float(np.clip(conf[0], 0, 1)),
-            rejected=rejected, rho=r, rho_norm=m.force.normalise(r, idx), pitch_bin=self.pitch(self.forearm_pitch),
+            t_ns=t_ns, class_name=name, class_index=idx, confidence=confidence, rejected=rejected, rho=r,
+            rho_norm=m.force.normalise(r, idx), pitch_bin=self.pitch(self.forearm_pitch),
             window_ms=m.settings.window_ms, model_id=m.model_id, label=label)

@@ -146,10 +146,10 @@ def logcorr(x: np.ndarray) -> np.ndarray:
     c = x - x.mean(axis=-2, keepdims=True)
     cov = np.swapaxes(c, -1, -2) @ c / max(c.shape[-2] - 1, 1)
     var = np.diagonal(cov, axis1=-2, axis2=-1) + _EPS
-    sd = np.sqrt(var)
+    inv_sd = 1.0 / np.sqrt(var)
+    corr = cov * inv_sd[..., :, None] * inv_sd[..., None, :]
     i, j = _offdiag(x.shape[-1])
-    r = cov[..., i, j] / (sd[..., i] * sd[..., j])
-    return np.concatenate((np.log(var), np.arctanh(np.clip(r, -0.999, 0.999))), axis=-1)
+    return np.concatenate((np.log(var), np.arctanh(np.clip(corr[..., i, j], -0.999, 0.999))), axis=-1)
 
 
 FEATURES: dict[str, Feature] = {

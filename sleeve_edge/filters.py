@@ -38,23 +38,47 @@ def design(fs: float, s: FilterSettings) -> np.ndarray | None:
 
 
 class StreamingFilter:
-    """Filter (n_samples, n_channels) blocks; state persists between calls."""
+    """Filter (n_samples, n_channels) blocks; state persists between calls.
+
+    Short blocks (the usual case: one window step) go through the same linear
+    filter written as block matrices, y = H x + O z and z' = P z + G x, where z
+    is sosfilt's state: sosfilt's per-call overhead is far larger than the
+    arithmetic of a 25-sample block. The matrices are built by running sosfilt
+    itself on unit inputs and unit states, so both paths are the same filter.
+    """
+
+    MATRIX_MAX = 64  # longer blocks go straight to sosfilt
 
     def __init__(self, fs: float, n_channels: int, settings: FilterSettings = FilterSettings()):
         self.fs = fs
         self.n_channels = n_channels
         self.sos = design(fs, settings)
+        self._blocks: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         self.reset()
 
     def reset(self) -> None:
         # zero initial state: a stream starts from silence, as the offline reference does
         self.zi = None if self.sos is None else np.zeros((self.sos.shape[0], 2, self.n_channels))
 
+    def _matrices(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if n not in self._blocks:
+            k = self.sos.shape[0] * 2
+            H, G = signal.sosfilt(self.sos, np.eye(n), axis=0, zi=np.zeros((self.sos.shape[0], 2, n)))
+            O, P = signal.sosfilt(self.sos, np.zeros((n, k)), axis=0, zi=np.eye(k).reshape(-1, 2, k))
+            self._blocks[n] = (H, O, G.reshape(k, n), P.reshape(k, k))
+        return self._blocks[n]
+
     def __call__(self, block: np.ndarray) -> np.ndarray:
         x = np.asarray(block, dtype=np.float64)
         if self.sos is None or len(x) == 0:
             return x
-        y, self.zi = signal.sosfilt(self.sos, x, axis=0, zi=self.zi)
+        if len(x) > self.MATRIX_MAX:
+            y, self.zi = signal.sosfilt(self.sos, x, axis=0, zi=self.zi)
+            return y
+        H, O, G, P = self._matrices(len(x))
+        z = self.zi.reshape(-1, self.n_channels)
+        y = H @ x + O @ z
+        self.zi = (P @ z + G @ x).reshape(self.zi.shape)
         return y
 
 

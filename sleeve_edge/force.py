@@ -20,6 +20,7 @@ class ForceRange:
 
     def __init__(self, classes: np.ndarray, rho_min: np.ndarray, rho_max: np.ndarray):
         self.classes, self.rho_min, self.rho_max = np.asarray(classes), np.asarray(rho_min), np.asarray(rho_max)
+        self._by_label = {int(c): (float(lo), float(hi)) for c, lo, hi in zip(self.classes, self.rho_min, self.rho_max)}
 
     @classmethod
     def fit(cls, rhos: np.ndarray, y: np.ndarray) -> "ForceRange":
@@ -30,10 +31,9 @@ class ForceRange:
 
     def normalise(self, value: float, label: int) -> float:
         """(rho - rho_min) / (rho_max - rho_min) clipped to 0..1 (the cases of seed 000 eq. 1)."""
-        i = np.searchsorted(self.classes, label)
-        if i >= len(self.classes) or self.classes[i] != label:
+        if label not in self._by_label:
             return 0.0
-        span = self.rho_max[i] - self.rho_min[i]
-        if span <= 0:
-            return 1.0 if value >= self.rho_max[i] else 0.0
-        return float(np.clip((value - self.rho_min[i]) / span, 0.0, 1.0))
+        lo, hi = self._by_label[label]
+        if hi <= lo:
+            return 1.0 if value >= hi else 0.0
+        return min(max((value - lo) / (hi - lo), 0.0), 1.0)
