@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--window-ms", type=float)
     c.add_argument("--step-ms", type=float)
     c.add_argument("--candidates", default="std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,"
-                   "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda",
+                   "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda,logcorr,log_wl:svm,logcorr,log_wl:lda",
                    help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
     c.add_argument("--json", type=Path, metavar="OUT")
     m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
