@@ -100,3 +100,28 @@ def test_floats_agree_to_a_relative_tolerance_only():
     [m] = compare("k", 0, a, replace(a, rho=28.3682), set(), REL_TOL)
     assert m.field == "rho"
     assert compare("k", 0, a, replace(a, rho=28.36812416350377), set(), 0.0)  # exact when asked
+
+
+def test_a_live_interpreter_fed_by_replay_gives_the_recorded_commands(procs, net, test_agent):
+    """Replay over Zenoh into a real interpreter process: downstream sees the recording as live data."""
+    from fleet.mcap_read import Recording
+    from fleet.replay_check import compare
+    from protocol.messages import decode
+    from tests.fleet.conftest import sleevelink, wait_status, wait_until
+    from tests.fleet.test_replay import Collector
+    ns = net["ns"]
+    probe = test_agent(listen=True)
+    sink = Collector(probe, ns)
+    procs("interpreter", "--id", "i1", "--sleeve", "s1", "--namespace", ns, "--connect", net["ep"])
+    wait_status(probe, "interpreter", "i1", lambda s: s["state"] == "running", timeout=20)
+    r = sleevelink("replay", GOLDEN, "--namespace", ns, "--connect", net["ep"], "--speed", "4",
+                   "--keys", "golden/sleeve/s1/gesture", "--keys", "golden/sleeve/s1/imu")
+    assert r.returncode == 0, r.stderr
+    with Recording(GOLDEN) as rec:
+        recorded = [decode(m.data) for _c, m in rec.messages(["golden/robot/rover1/cmd"])]
+    live = lambda: [decode(d) for k, d, _t in sink.got if k == f"{ns}/robot/rover1/cmd"]  # noqa: E731
+    wait_until(lambda: len(live()) >= len(recorded), 10)
+    got = live()
+    assert len(got) == len(recorded)
+    for i, (a, b) in enumerate(zip(recorded, got)):
+        assert compare("cmd", i, a, b, {"seq"}, 1e-9) == []
