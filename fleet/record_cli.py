@@ -36,6 +36,7 @@ def build_parser():
     rot.add_argument("--rotate-s", type=float, metavar="N", help="start a new file after N seconds")
     p.add_argument("--manifest", metavar="FILE", help="deployment manifest kept as MCAP metadata")
     p.add_argument("--chunk-s", type=float, default=1.0, help="close a chunk after this much data (s)")
+    p.add_argument("--chunk-mb", type=float, default=1.048576, help="... or after this many MB (default 1 MiB)")
     p.add_argument("--fifo", type=int, default=1 << 16, help="Zenoh FIFO capacity (samples)")
     p.add_argument("--status-timeout", type=float, default=1.0,
                    help="how long to collect every agent's status at start (s)")
@@ -132,7 +133,7 @@ def check_args(args) -> str:
     """The first problem with the command line, in words, or ''."""
     if args.manifest and not Path(args.manifest).is_file():
         return f"--manifest {args.manifest}: no such file"
-    for flag in ("rotate_mb", "rotate_s", "chunk_s"):
+    for flag in ("rotate_mb", "rotate_s", "chunk_s", "chunk_mb"):
         v = getattr(args, flag)
         if v is not None and not v > 0:
             return f"--{flag.replace('_', '-')} {v}: must be positive"
@@ -163,6 +164,7 @@ def main(argv: list[str]) -> int:
     keys = args.keys or [agent.keys.all()]
     cfg = RecorderConfig(
         out_dir=args.out, rec_id=agent.id, namespace=agent.keys.namespace, chunk_s=args.chunk_s,
+        chunk_bytes=int(args.chunk_mb * 1e6),
         rotate_bytes=int(args.rotate_mb * 1e6) if args.rotate_mb else None,
         rotate_s=args.rotate_s, fsync=not args.no_fsync)
     rec = Recorder(cfg, agent.log)

@@ -103,21 +103,19 @@ def test_sigterm_finishes_a_file_that_passes_independent_checks(procs, net, test
 
 
 def test_kill9_then_repair_keeps_exactly_what_was_flushed(procs, net, test_agent, tmp_path):
-    rec = start_recorder(procs, net, tmp_path / "rec", "--chunk-s", "3")
+    # chunks close by size only (0.5 MB, about 300 blocks), so what is flushed cannot change before the kill
+    rec = start_recorder(procs, net, tmp_path / "rec", "--chunk-s", "600", "--chunk-mb", "0.5")
     probe = test_agent()
     ready(probe)
     pe = blocking_publisher(probe, f"{net['ns']}/sleeve/{SID}/emg")
     payloads = emg_payloads(400, time.time_ns())
-    for p in payloads[:250]:
+    for p in payloads:
         pe.put(p)
-    wait_status(probe, "recorder", "rec", lambda s: s["flushed"] == 250)  # the 3 s chunk closed
-    for p in payloads[250:]:
-        pe.put(p)
-    st = wait_status(probe, "recorder", "rec", lambda s: s["received"] == 400, timeout=2.5)
+    st = wait_status(probe, "recorder", "rec", lambda s: s["received"] == 400 and s["flushed"] > 0)
+    flushed = st["flushed"]
+    assert 250 < flushed < 400  # one whole chunk on disk, the rest in the open one
     rec.p.kill()  # kill -9 while the second chunk is still open
     rec.wait()
-    flushed = st["flushed"]
-    assert flushed == 250
     [path] = mcap_files(tmp_path / "rec")
 
     with pytest.raises(RecordingError, match="truncated MCAP file"):
