@@ -393,7 +393,7 @@ def main(argv: list[str]) -> int:
     p.add_argument("--sleeves", type=int, default=8)
     p.add_argument("--robots", type=int, default=12)
     p.add_argument("--seconds", type=float, default=60.0)
-    p.add_argument("--baseline-seconds", type=float, default=15.0, help="the unloaded phase")
+    p.add_argument("--baseline-seconds", type=float, default=20.0, help="each unloaded phase")
     p.add_argument("--startup", type=float, default=12.0, help="seconds for every agent to come up")
     p.add_argument("--json", metavar="FILE", help="write the figures here")
     p.add_argument("--logs", default="out/bench/fleet-logs", help="one log per agent")

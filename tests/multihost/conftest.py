@@ -42,9 +42,13 @@ def figures():
     """Measured recovery figures, printed and written to out/multihost/figures.json."""
     found: dict[str, float] = {}
     yield found
-    if found:
+    if found:  # merged into what earlier runs found (the slow load test runs on its own)
         FIGURES_FILE.parent.mkdir(parents=True, exist_ok=True)
-        FIGURES_FILE.write_text(json.dumps(found, indent=2, sort_keys=True) + "\n")
+        try:
+            earlier = json.loads(FIGURES_FILE.read_text())
+        except (OSError, ValueError):
+            earlier = {}
+        FIGURES_FILE.write_text(json.dumps({**earlier, **found}, indent=2, sort_keys=True) + "\n")
         print("\nmultihost figures:", json.dumps(found, sort_keys=True))
 
 

@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sleeves", type=int, default=8)
     p.add_argument("--robots", type=int, default=12)
     p.add_argument("--seconds", type=float, default=60.0)
-    p.add_argument("--baseline-seconds", type=float, default=15.0)
+    p.add_argument("--baseline-seconds", type=float, default=20.0)
     p.add_argument("--startup", type=float, default=15.0)
     p.add_argument("--json", metavar="FILE")
     args = p.parse_args(argv)

@@ -12,7 +12,7 @@ pytestmark = [pytest.mark.multihost, pytest.mark.slow]
 
 
 def test_eight_sleeves_twelve_robots_keep_latency_lose_nothing_stay_flat(tmp_path, figures):
-    result = load.run(sleeves=8, robots=12, seconds=60, baseline_s=15, startup_s=15, logdir=tmp_path / "logs")
+    result = load.run(sleeves=8, robots=12, seconds=60, baseline_s=20, startup_s=15, logdir=tmp_path / "logs")
     (tmp_path / "load.json").write_text(json.dumps(result, indent=2))
     lo, v = result["loaded"], result["verdict"]
     figures.update({"load_p99_ms": lo["latency_ms"]["p99"], "load_p99_ratio": v["p99_ratio"],

@@ -11,6 +11,7 @@ import yaml
 import zenoh
 
 from deployment import ROOT, render
+from protocol.manifest import load_manifest as load_launch_manifest
 
 MANIFEST = ROOT / "deploy" / "hosts" / "three-hosts.yaml"
 
@@ -28,6 +29,12 @@ def test_three_host_manifest_renders_per_host_files(tmp_path):
     host = yaml.safe_load((tmp_path / "robot-host/manifest.yaml").read_text())
     assert [a["id"] for a in host["agents"]] == ["rover1", "arm1", "hand1"]
     assert host["zenoh"] == {"mode": "client", "connect": ["tls/192.168.50.10:7447"]}
+    # `sleevelink up` on that host reads it and starts each agent with its own config
+    launch = load_launch_manifest(tmp_path / "robot-host/manifest.yaml")
+    argv = launch.command(launch.agents[0], ["sleevelink"])
+    assert argv[:3] == ["sleevelink", "robot", "rover"] and "--zenoh-config" in argv
+    assert argv[argv.index("--zenoh-config") + 1] == "/etc/sleevelink/zenoh/rover1.json5"
+    assert argv[argv.index("--mode") + 1] == "client"
     for p in written:
         if p.endswith(".json5"):
             zenoh.Config.from_json5((tmp_path / p).read_text())  # Zenoh itself accepts every config
