@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Install what the multi-host tests need: iproute2 (ip netns), util-linux (unshare),
+# Install what the multi-host tests need: iproute2 (ip netns), util-linux (unshare), hostname,
 # openssl (deploy/tls/make-certs.sh) and zenohd, the Zenoh router, at the version of
 # the eclipse-zenoh in .venv (built from crates.io: about 9 minutes on 2 cores).
 #
@@ -18,6 +18,7 @@ need=()
 command -v ip >/dev/null || need+=(iproute2)
 command -v unshare >/dev/null || need+=(util-linux)
 command -v openssl >/dev/null || need+=(openssl)
+command -v hostname >/dev/null || need+=(hostname)
 if [ ${#need[@]} -gt 0 ]; then
   echo "install-multihost: apt-get install ${need[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -25,8 +26,9 @@ if [ ${#need[@]} -gt 0 ]; then
   apt-get install -y -qq "${need[@]}" >/dev/null
 fi
 
+# zenohd must match the eclipse-zenoh that pip resolved for .venv, so build .venv first
 py=.venv/bin/python
-[ -x "$py" ] || py=python3
+[ -x "$py" ] || make .venv
 version=$("$py" -c "import importlib.metadata as m; print(m.version('eclipse-zenoh'))" 2>/dev/null || true)
 if [ -z "$version" ]; then
   echo "install-multihost: eclipse-zenoh is not installed in .venv (make .venv first)" >&2
