@@ -19,6 +19,7 @@ from protocol.keys import Keys
 from protocol.messages import GestureDecision, RobotCommand
 from sleeve_edge import model_store
 from sleeve_edge.core import EdgeCore
+from sleeve_edge.force import ForceRange
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 GOLDEN = str(DATA / "golden_s1.mcap")
@@ -63,8 +64,10 @@ def test_interpreter_core_reproduces_every_recorded_command():
 
 def test_a_changed_parameter_is_caught():
     """Perturb one parameter of each core; the check must report mismatches and name the field."""
-    core = edge_core()
-    core.model.force.rho_max = core.model.force.rho_max * 1.1  # seed 000 eq. 1's upper force bound, 10 % up
+    model = model_store.load(DATA / "golden_model" / "s1")
+    f = model.force
+    model.force = ForceRange(f.classes, f.rho_min, f.rho_max * 1.1)  # seed 000 eq. 1's upper bound, 10 % up
+    core = EdgeCore(model)
     rep = replay_check(GOLDEN, sleeve_step(core), inputs=[K.sleeve_emg("s1")], outputs=[K.sleeve_gesture("s1")])
     assert not rep.ok
     assert {m.field for m in rep.mismatches} == {"rho_norm"}, rep.describe()
