@@ -112,7 +112,7 @@ def drain(subs: list, rec: Recorder, limit: int) -> int:
     return n
 
 
-def run(agent: Agent, rec: Recorder, subs: list) -> None:
+def run(agent: Agent, rec: Recorder, subs: list, fifo: int) -> None:
     agent.install_signal_handlers()
     agent.state = "recording"
     models = ModelWatch(agent)
@@ -124,7 +124,7 @@ def run(agent: Agent, rec: Recorder, subs: list) -> None:
             agent.state = f"stopped: {rec.error}"
         if not n:
             time.sleep(IDLE_S)
-    drain(subs, rec, 1 << 30)  # what arrived before the stop
+    drain(subs, rec, fifo)  # what was queued when the stop came
     for sub in subs:
         sub.undeclare()
 
@@ -172,7 +172,7 @@ def main(argv: list[str]) -> int:
     try:
         subs = [agent.session.declare_subscriber(k, zenoh.handlers.FifoChannel(args.fifo)) for k in keys]
         rec.start(start_metadata(agent, args, keys))
-        run(agent, rec, subs)
+        run(agent, rec, subs, args.fifo)
     finally:
         rec.finish()
         agent.close()

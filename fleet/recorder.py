@@ -195,7 +195,7 @@ class Recorder:
                 continue
             try:
                 self._apply(op)
-            except OSError as e:
+            except Exception as e:  # the writer must never die silently: the receive thread would block
                 self._fail(e)
 
     def _apply(self, op: tuple) -> None:
@@ -222,17 +222,20 @@ class Recorder:
             self.file.close()
             self.log.info("finished %s: %d messages", self.file.path, self.file.messages)
 
-    def _fail(self, e: OSError) -> None:
+    def _fail(self, e: Exception) -> None:
         """Stop recording, keep what is on disk, say why in status and log."""
-        what = "disk full" if e.errno == errno.ENOSPC else f"write error ({e.strerror})"
+        if isinstance(e, OSError):
+            what = "disk full" if e.errno == errno.ENOSPC else f"write error ({e.strerror})"
+        else:
+            what = f"writer error ({type(e).__name__}: {e})"
         self.error = f"{what}: {self.file.path if self.file else self.cfg.out_dir}"
         self.stopped.set()
         kept = self.file.messages if self.file else 0
         if self.file is not None:
             try:
                 self.file.finish()
-            except OSError:
-                self.file.cut_back()  # no room for the summary: readable up to the last chunk
+            except Exception:  # e.g. no room for the summary: the file stays readable up to its last chunk
+                self.file.cut_back()
             self.file.close()
         self.log.error("recording stopped, %s; kept %d messages in %s (%d in all)",
                        self.error, kept, self.file.path if self.file else "-", self.flushed)

@@ -73,3 +73,30 @@ def test_calibration_reports_become_json_messages_and_attachments(tmp_path):
     assert [m.data for _t, m in msgs] == [good, b"{bad"]
     assert [c.message_encoding for c in summary.channels.values()] == ["json"]
     assert rec.status()["attachments"] == 1
+
+
+def test_a_writer_failure_stops_recording_and_says_why(tmp_path):
+    import time
+
+    def broken(_chunk):
+        raise OSError(5, "Input/output error")
+
+    rec = Recorder(RecorderConfig(out_dir=str(tmp_path), fsync=False))
+    rec.start([])
+    key = "sleevelink/sleeve/s1/gesture"
+    rec.on_sample(key, encode(GestureDecision(seq=1, t_ns=T)), T)
+    rec.tick(T + 2_000_000_000)  # the first chunk is due
+    end = time.monotonic() + 5
+    while rec.flushed < 1 and time.monotonic() < end:
+        time.sleep(0.01)
+    rec.file.write_chunk = broken  # the next write fails
+    rec.on_sample(key, encode(GestureDecision(seq=2, t_ns=T)), T + 3_000_000_000)
+    rec.tick(T + 5_000_000_000)
+    assert rec.stopped.wait(5)
+    rec.on_sample(key, encode(GestureDecision(seq=3, t_ns=T)), T + 6_000_000_000)
+    rec.finish()
+    st = rec.status()
+    assert st["recording"] is False and st["error"].startswith("write error (Input/output error)")
+    assert st["flushed"] == 1 and st["drops"] == 1
+    with open(rec.files[0], "rb") as f:  # finished with what reached the disk
+        assert make_reader(f).get_summary().statistics.message_count == 1
