@@ -70,6 +70,7 @@ class Visualizer:
         self.skipped: dict[str, int] = defaultdict(int)
         self._last_class: dict[str, str] = {}
         self._last_state: dict[str, tuple] = {}
+        self._robots: set[str] = set()
 
     def feed(self, topic: str, data: bytes, log_ns: int) -> None:
         parts = topic[len(self.keys.namespace) + 1:].split("/")
@@ -148,7 +149,10 @@ class Visualizer:
         x, y, z, roll, pitch, yaw = m.pose
         self.rr.log(f"world/{rid}/base", rr.Transform3D(translation=[x, y, z],
                                                         quaternion=rpy_quaternion(roll, pitch, yaw)))
-        self.rr.log(f"world/{rid}/base/origin", rr.Points3D([[0.0, 0.0, 0.0]], labels=[rid], radii=0.03))
+        if rid not in self._robots:  # the marker moves with the transform: log it once
+            self._robots.add(rid)
+            self.rr.log(f"world/{rid}/base/origin", rr.Points3D([[0.0, 0.0, 0.0]], labels=[rid], radii=0.03),
+                        static=True)
         if m.joints:
             self.rr.log(f"robot/{rid}/joints", rr.Scalars(m.joints))
         self.rr.log(f"robot/{rid}/velocity", rr.Scalars(m.velocity))
@@ -243,5 +247,5 @@ def main(argv: list[str]) -> int:
         stream.flush()
     skipped = sum(viz.skipped.values())
     where = args.out or "the viewer"
-    print(f"{where}: {viz.logged} messages logged, {skipped} skipped (not decodable)", file=sys.stderr)
+    print(f"{where}: {viz.logged} messages logged, {skipped} skipped (not protocol messages)", file=sys.stderr)
     return 0
