@@ -14,6 +14,7 @@ import time
 
 from .keys import Keys
 from .discovery import alive_agents, all_statuses, query_status
+from .fleet_view import fleet_lines, fleet_view
 from .session import ENV_CONFIG, ENV_CONNECT, SessionError, ZenohSettings, add_zenoh_args
 
 DEFAULT_CONNECT = "tcp/127.0.0.1:7447"
@@ -57,6 +58,8 @@ def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="sleevelink status", description=__doc__.splitlines()[0])
     add_zenoh_args(p)
     p.add_argument("--json", action="store_true", help="print the status replies as JSON")
+    p.add_argument("--fleet", action="store_true",
+                   help="with --json: print the fleet view (groups, selected robots, what is stale) instead")
     p.add_argument("--watch", action="store_true", help="refresh every --interval seconds until Ctrl-C")
     p.add_argument("--interval", type=float, default=1.0)
     p.add_argument("--timeout", type=float, default=1.0, help="seconds to wait for replies")
@@ -77,12 +80,16 @@ def main(argv: list[str]) -> int:
     with session:
         while True:
             rows = collect(session, keys, args.timeout)
+            view = fleet_view([r for r in rows if r.get("state") != "not answering"],
+                              [(r["kind"], r["id"]) for r in rows], time.time())
             if args.json:
-                print(json.dumps(rows, indent=2, default=str))
+                print(json.dumps(view if args.fleet else rows, indent=2, default=str))
             else:
                 if args.watch:
                     print("\033[2J\033[H", end="")
                 print(table(rows) if rows else f"no agents alive under {keys.namespace}/")
+                if rows:
+                    print("\n" + "\n".join(fleet_lines(view)))
             if not args.watch:
                 return 0
             try:

@@ -68,6 +68,10 @@ def test_status_lists_both_agents_with_their_fields(deployment):
                            capture_output=True, text=True, timeout=30).stdout
     assert "KIND" in table.splitlines()[0]
     assert any(line.split()[:3] == ["test", "e1", "running"] for line in table.splitlines())
+    assert "others (2):" in table  # the fleet view under the table groups agents by kind
+    view = json.loads(subprocess.run([*SLEEVELINK, "status", "--connect", endpoint(port), "--json", "--fleet"],
+                                     cwd=ROOT, capture_output=True, text=True, timeout=30).stdout)
+    assert sorted(r["id"] for r in view["others"]) == ["e1", "e2"] and view["stale"] == []
 
 
 def test_zenoh_cli_reads_the_same_status(deployment):
