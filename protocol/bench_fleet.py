@@ -39,7 +39,6 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from .keys import Keys
 from .messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
 from .runtime import now_ns
 from .service import open_agent, service_parser
@@ -81,12 +80,16 @@ class Meter:
     def __init__(self, window: Window):
         self.window = window
         self.rss = [0.0, 0.0, 0.0]
+        self.cpu_s = 0.0  # this process's CPU time (all threads) inside the window
 
     def run_until_end(self) -> None:
         w = self.window
+        w.wait_start()
+        cpu0 = time.process_time()
         for i, at in enumerate((w.start + MEMORY_WARMUP_S, (w.start + w.end) / 2, w.end)):
             time.sleep(max(0.0, at - time.time()))
             self.rss[i] = rss_mb()
+        self.cpu_s = time.process_time() - cpu0
 
 
 def role_sleeve(agent, args, window: Window, out: dict) -> None:
@@ -211,6 +214,7 @@ def run_role(argv: list[str]) -> int:
         out["latency_ms"] = list(out.get("latency_ms", []))
         out["late"] = out.get("late", [0])[0]
         out["rss_mb"] = [round(x, 2) for x in meter.rss]
+        out["cpu_s"] = round(meter.cpu_s, 3)
         out["handler_errors"] = agent.handler_errors
         out["decode_errors"] = sum(agent.decode_errors.values())
     print("RESULT " + json.dumps(out), flush=True)
@@ -292,6 +296,8 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
                       "max_growth_second_half": round(max(second_half), 2),
                       "max_rss": round(max(r["rss_mb"][2] for r in results), 1)},
         "errors": sum(r["handler_errors"] + r["decode_errors"] for r in results),
+        # the agents' own CPU over the window, in cores (the router's is not included)
+        "agents_cpu_cores": round(sum(r["cpu_s"] for r in results) / seconds, 3),
         "late_s": late_s,
     }
 
@@ -378,7 +384,8 @@ def report(result: dict) -> str:
         lines.append(f"  {name:14s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
                      f"  max {lat.get('max', 0):.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
                      f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB"
-                     f" ({ph['memory_mb']['max_growth_second_half']:.2f} MB in the second half)")
+                     f" ({ph['memory_mb']['max_growth_second_half']:.2f} MB in the second half);"
+                     f"  agents' CPU {ph['agents_cpu_cores']:.2f} cores")
     lines.append(f"  p99 loaded / best unloaded ({c['unloaded_p99']:.3f} ms) {c['p99_ratio']:.2f}"
                  f" (<= 2: {c['p99_within_2x']});"
                  f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB per agent in the"

@@ -11,7 +11,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -204,11 +203,3 @@ def _status_maps(obj) -> list[dict]:
 def make_certs(tls_dir: Path, names: list[str]) -> None:
     r = subprocess.run(["bash", str(MAKE_CERTS), str(tls_dir), *names], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, f"make-certs.sh failed: {r.stderr}"
-
-
-def free_port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port

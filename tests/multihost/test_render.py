@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
 import string
-from pathlib import Path
 
 import pytest
 import yaml
@@ -86,13 +86,8 @@ def test_bad_manifests_name_the_field(tmp_path, edit, message):
     edit(m)
     f = tmp_path / "bad.yaml"
     f.write_text(yaml.safe_dump(m))
-    with pytest.raises(render.ManifestError, match=".*".join(map(_re, message.split("*")))):
+    with pytest.raises(render.ManifestError, match=re.escape(message)):
         render.load_manifest(f)
-
-
-def _re(s: str) -> str:
-    import re
-    return re.escape(s)
 
 
 def test_render_cli_reports_a_bad_manifest_in_one_line(tmp_path, capsys):
