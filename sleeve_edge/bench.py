@@ -25,7 +25,6 @@ from protocol.messages import EmgBlock
 
 from .calibration import calibrate
 from .core import EdgeCore
-from .features import extract
 from .settings import DEFAULTS
 from .sources.script import ScriptSegment
 from .sources.sim import SimSleeve

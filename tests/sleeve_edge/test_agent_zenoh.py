@@ -5,7 +5,6 @@ import time
 
 import numpy as np
 import pytest
-import zenoh
 
 from protocol.keys import Keys
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, decode, encode

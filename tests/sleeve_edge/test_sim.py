@@ -3,8 +3,6 @@ import pytest
 
 from sleeve_edge.calibration import calibrate
 from sleeve_edge.core import EdgeCore
-from sleeve_edge.evaluation import score
-from sleeve_edge.filters import filter_offline
 from sleeve_edge.settings import DEFAULTS
 from sleeve_edge.sources import script as scripts
 from sleeve_edge.sources.script import ScriptSegment
@@ -22,7 +20,7 @@ def session(gestures, hold_s=6.0, seed=0):
     rng = np.random.default_rng(seed + 1)
     test = [ScriptSegment(int(g), hold_s, tuple(rng.uniform(0.3, 1.0, 2)), Z, Z) for g in rng.permutation(gestures)]
     sim.play(cal + test)
-    parts, emg = [], []
+    parts = []
     for seg in cal + test:
         x, labels, _ = sim.read(int(seg.duration_s * 1000))
         assert (labels == seg.gesture).all()
