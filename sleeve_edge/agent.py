@@ -134,6 +134,7 @@ class SleeveShell:
 
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:
+        self.started = time.monotonic()  # rates count from the first sample, not from calibration
         speed = self.args.speed
         fs = self.source.fs
         t_start = time.time_ns()

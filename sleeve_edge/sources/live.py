@@ -116,7 +116,8 @@ class McapSource:
         self.warnings = warnings if warnings is not None else []
         first = next((m for m in self._messages() if isinstance(m, EmgBlock)), None)
         if first is None:
-            raise LoadError(f"{self.path}: no sleeve emg messages")
+            why = f" ({self.warnings[-1]})" if self.warnings else ""
+            raise LoadError(f"{self.path}: no sleeve emg messages{why}")
         self.fs, self.n_channels = first.fs, first.samples.shape[1]
         self.class_names: tuple[str, ...] = ()
 

@@ -75,3 +75,14 @@ def test_cli_eval_on_the_sample(tmp_path, capsys):
         assert key in r
     assert r["controller_delay_ms"] <= 125
     assert any("1322" in w for w in r["warnings"])
+
+
+def test_mcap_source_errors(tmp_path):
+    from sleeve_edge.sources.live import McapSource
+
+    with pytest.raises(LoadError, match="no such file"):
+        McapSource(str(tmp_path / "absent.mcap"))
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not an mcap file")
+    with pytest.raises(LoadError, match="no sleeve emg messages .*not a valid MCAP"):
+        McapSource(str(bad))
