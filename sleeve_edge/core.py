@@ -7,7 +7,6 @@ sample time and fs. Replaying a recording into it gives the same decisions.
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 import numpy as np
@@ -16,6 +15,7 @@ from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message
 
 from .features import extract
 from .filters import StreamingFilter
+from .force import rho
 from .model_store import EdgeModel
 from .pitch import PitchBins
 from .postprocess import MajorityVote, reject
@@ -78,11 +78,12 @@ class EdgeCore:
         confidence = min(max(float(conf[0]), 0.0), 1.0)
         idx, rejected = reject(int(pred[0]), confidence, m.settings.reject_threshold, self.rest_index)
         idx = self.vote(idx)
-        r = math.sqrt(float(x[0] @ x[0]))  # seed 000 §IV-B: rho = ||x||
+        r = float(rho(window)[0])  # seed 000 §IV-B: rho = ||x||, x the per-channel std
+        rho_min, rho_max = m.force.range_of(idx)
         name = m.class_names[idx]
         self.per_class[name] += 1
         self.decisions += 1
         return GestureDecision(
             t_ns=t_ns, class_name=name, class_index=idx, confidence=confidence, rejected=rejected, rho=r,
-            rho_norm=m.force.normalise(r, idx), pitch_bin=self.pitch(self.forearm_pitch),
+            rho_norm=m.force.normalise(r, idx), rho_min=rho_min, rho_max=rho_max, pitch_bin=self.pitch(self.forearm_pitch),
             window_ms=m.settings.window_ms, model_id=m.model_id, label=label)

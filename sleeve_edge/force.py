@@ -3,6 +3,11 @@
 Seed 000 eq. 1 interpolates a speed between v_min and v_max as rho moves from
 rho_min to rho_max of the decided class's training windows; the sleeve
 publishes rho raw and normalised to 0..1 so the interpreter can apply eq. 1.
+
+x here is always seed 000's own feature vector, the per-channel standard
+deviation of the filtered window, whatever features the classifier uses: its
+norm grows with muscle force, which the classifier's log and correlation
+features (chosen for accuracy) do not.
 """
 
 from __future__ import annotations
@@ -10,9 +15,10 @@ from __future__ import annotations
 import numpy as np
 
 
-def rho(x: np.ndarray) -> np.ndarray:
-    """2-norm of the feature vector(s) (seed 000 §IV-B)."""
-    return np.linalg.norm(np.atleast_2d(x), axis=-1)
+def rho(window: np.ndarray) -> np.ndarray:
+    """||x|| with x the per-channel std of each window (seed 000 §III, §IV-B); window(s): (..., n, ch)."""
+    w = np.asarray(window)
+    return np.linalg.norm((w[None] if w.ndim == 2 else w).std(axis=-2), axis=-1)
 
 
 class ForceRange:
@@ -28,6 +34,10 @@ class ForceRange:
         lo = np.array([rhos[y == c].min() for c in classes])
         hi = np.array([rhos[y == c].max() for c in classes])
         return cls(classes, lo, hi)
+
+    def range_of(self, label: int) -> tuple[float, float]:
+        """(rho_min, rho_max) of a class; (0, 0) for a class without calibration windows."""
+        return self._by_label.get(label, (0.0, 0.0))
 
     def normalise(self, value: float, label: int) -> float:
         """(rho - rho_min) / (rho_max - rho_min) clipped to 0..1 (the cases of seed 000 eq. 1)."""

@@ -41,26 +41,37 @@ def skip_before_onset(x: np.ndarray, fs: float, s: Settings, threshold: float) -
     return int(above[0]) if len(above) else 0
 
 
-def featurise(parts: list[Part], fs: float, s: Settings, rest: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def training_windows(parts: list[Part], fs: float, s: Settings, rest: int = 0):
+    """(windows, label) of each part, without a gesture's windows before its onset when asked."""
     threshold = onset_threshold(parts, fs, s, rest) if s.onset_detect else None
-    X, y = [], []
     for x, label in parts:
-        f = window_features(x, fs, s)
-        if len(f) and threshold is not None and label != rest:
-            f = f[skip_before_onset(x, fs, s, threshold):]
-        if len(f):
-            X.append(f)
-            y.append(np.full(len(f), label))
+        w = windows(x, to_samples(s.window_ms, fs), to_samples(s.step_ms, fs)).astype(np.float64, copy=False)
+        if len(w) and threshold is not None and label != rest:
+            w = w[skip_before_onset(x, fs, s, threshold):]
+        if len(w):
+            yield w, label
+
+
+def featurise(parts: list[Part], fs: float, s: Settings, rest: int = 0,
+              with_rho: bool = False) -> tuple[np.ndarray, ...]:
+    """Feature rows and labels of the training windows (and each window's force rho)."""
+    X, y, r = [], [], []
+    for w, label in training_windows(parts, fs, s, rest):
+        X.append(extract(w, s.features))
+        y.append(np.full(len(w), label))
+        if with_rho:
+            r.append(rho(w))
     if not X:
         raise ValueError(f"no training window: every part is shorter than {s.window_ms} ms")
-    return np.concatenate(X), np.concatenate(y)
+    out = (np.concatenate(X), np.concatenate(y))
+    return (*out, np.concatenate(r)) if with_rho else out
 
 
 def train(parts: list[Part], fs: float, n_channels: int, class_names: tuple[str, ...],
           s: Settings, model_id: str = "") -> EdgeModel:
-    X, y = featurise(parts, fs, s)
+    X, y, rhos = featurise(parts, fs, s, with_rho=True)
     if len(np.unique(y)) < 2:
         raise ValueError(f"training data holds one class only ({class_names[int(y[0])]}); need two or more")
     clf = classifiers.make(s.classifier).fit(X, y)
-    return EdgeModel(s, fs, n_channels, tuple(class_names), clf, ForceRange.fit(rho(X), y), model_id,
+    return EdgeModel(s, fs, n_channels, tuple(class_names), clf, ForceRange.fit(rhos, y), model_id,
                      report={"n_train_windows": int(len(X))})

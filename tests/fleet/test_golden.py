@@ -70,7 +70,7 @@ def test_a_changed_parameter_is_caught():
     core = EdgeCore(model)
     rep = replay_check(GOLDEN, sleeve_step(core), inputs=[K.sleeve_emg("s1")], outputs=[K.sleeve_gesture("s1")])
     assert not rep.ok
-    assert {m.field for m in rep.mismatches} == {"rho_norm"}, rep.describe()
+    assert {m.field for m in rep.mismatches} == {"rho_norm", "rho_max"}, rep.describe()  # both carry the bound
 
     cfg = load_config(DEFAULT_FILE)
     rep = replay_check(GOLDEN, interpreter_step(Interpreter(cfg, iid="i1", sleeve="s1")),

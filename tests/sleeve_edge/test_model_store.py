@@ -60,7 +60,14 @@ def test_force_range_is_seed000_eq1_normalised():
     assert f.normalise(2.0, 0) == pytest.approx(0.5)
     assert f.normalise(0.5, 0) == 0.0 and f.normalise(9.0, 0) == 1.0
     assert f.normalise(15.0, 1) == pytest.approx(0.5)
-    assert rho(np.array([3.0, 4.0]))[0] == pytest.approx(5.0)
+    assert f.range_of(1) == (10.0, 20.0) and f.range_of(7) == (0.0, 0.0)
+
+
+def test_rho_is_the_norm_of_the_per_channel_std():
+    # channel stds 3 and 4 (alternating +-3, +-4 about any offset) -> rho = 5
+    w = np.stack([np.tile([3.0, -3.0], 50) + 7.0, np.tile([-4.0, 4.0], 50)], axis=1)
+    assert rho(w)[0] == pytest.approx(5.0)
+    assert rho(np.stack([w, 2 * w]))[1] == pytest.approx(10.0)  # twice the force, twice rho
 
 
 def test_pitch_bins():
