@@ -48,7 +48,9 @@ def build_parser():
     p.add_argument("--no-nuisances", action="store_true", help="sim: no noise, hum, artefacts, fatigue, shift or drift")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
-    p.add_argument("--block-ms", type=float, default=10.0, help="sim / dataset block length")
+    # 5 ms divides the default window (240 ms) and step (25 ms), so every window ends exactly at
+    # a block's last sample and its decision goes out as that block arrives, not up to a block later
+    p.add_argument("--block-ms", type=float, default=5.0, help="sim / dataset block length")
     p.add_argument("--once", action="store_true", help="dataset / mcap: play once instead of looping")
     return p
 
@@ -156,9 +158,9 @@ class SleeveShell:
                 if wait > 0 and self.agent.wait(wait):
                     return
             if t_first is None:
-                # real time: stamp with the wall clock now the last sample is generated
-                t_first = (time.time_ns() - int((n - 1) * 1e9 / fs)) if speed == 1.0 else \
-                    t_start + int(k * 1e9 / fs)
+                # each sample at its own time on the sample clock: stamps never run backwards, and
+                # a block handed over late counts its lateness as latency instead of hiding it
+                t_first = t_start + int(k * 1e9 / fs)
             with self.agent.lock:
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()

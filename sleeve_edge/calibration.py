@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .evaluation import score_predictions
-from .filters import filter_offline
+from .filters import filter_offline, settle_samples
 from .model_store import EdgeModel
 from .settings import Settings
 from .training import Part, train
@@ -26,7 +26,8 @@ def calibrate(raw_parts: list[Part], fs: float, class_names: tuple[str, ...], s:
               model_id: str = "") -> EdgeModel:
     """Filter each recording, cross-validate, train on all of it; the report goes in model.report."""
     t0 = time.perf_counter()
-    parts = [(filter_offline(x, fs, s.filter), label) for x, label in raw_parts]
+    settle = settle_samples(fs)
+    parts = [(filter_offline(x, fs, s.filter)[settle:], label) for x, label in raw_parts]
     n_ch = parts[0][0].shape[1]
     labels = sorted({label for _, label in parts})
     confusion = np.zeros((len(class_names), len(class_names)), dtype=np.int64)

@@ -14,7 +14,7 @@ import numpy as np
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message
 
 from .features import extract
-from .filters import StreamingFilter
+from .filters import StreamingFilter, settle_samples
 from .force import rho
 from .model_store import EdgeModel
 from .pitch import PitchBins
@@ -27,6 +27,7 @@ class EdgeCore:
         self.model = model
         s = model.settings
         self.filter = StreamingFilter(model.fs, model.n_channels, s.filter)
+        self.settle = settle_samples(model.fs)
         self.windower = Windower(to_samples(s.window_ms, model.fs), to_samples(s.step_ms, model.fs),
                                  model.n_channels)
         self.vote = MajorityVote(s.vote)
@@ -66,6 +67,8 @@ class EdgeCore:
         blocks, self.pending = self.pending, []
         out = []
         for last, window in self.windower.push(self.filter(raw)):
+            if last - len(window) + 1 < self.settle:  # the filter is still settling
+                continue
             start, t0, label, _ = next(b for b in reversed(blocks) if b[0] <= last)
             t_ns = t0 + int(round((last - start) * 1e9 / m.fs))
             out.append(self.decide(window, t_ns, label))

@@ -13,6 +13,17 @@ import numpy as np
 from scipy import signal
 
 
+# A stream (and every calibration recording) starts from zero filter state; the band-pass
+# rings on the first samples' offset for a few of its 20 Hz periods. Windows that start
+# inside this time carry that transient rather than muscle activity, so neither training
+# nor live decisions use them.
+SETTLE_MS = 100.0
+
+
+def settle_samples(fs: float) -> int:
+    return int(round(SETTLE_MS * fs / 1000.0))
+
+
 @dataclass(frozen=True)
 class FilterSettings:
     band_hz: tuple[float, float] | None = (20.0, 450.0)

@@ -66,7 +66,7 @@ def test_publishes_decisions_imu_and_decimated_emg(sim_agent):
     imu = [decode(b, ImuSample) for b in collect(session, K.sleeve_imu("s1"), 0.5)]
     assert 30 <= len(imu) <= 70  # 100 Hz
     emg = [decode(b, EmgBlock) for b in collect(session, K.sleeve_emg("s1"), 0.5)]
-    assert 5 <= len(emg) <= 15 and emg[0].samples.shape == (10, 16)  # every 5th 10 ms block
+    assert 10 <= len(emg) <= 30 and emg[0].samples.shape == (5, 16)  # every 5th 5 ms block
     st = status(session, "sleeve", "s1")
     assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
     assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()

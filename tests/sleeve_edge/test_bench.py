@@ -11,5 +11,5 @@ def test_bench_writes_the_named_fields(tmp_path):
               "realtime_factor_8ch_200hz", "window_latency_p99_ms_8ch_200hz"):
         assert r[k] > 0, k
     assert r["window_latency_p50_ms"] <= r["window_latency_p99_ms"]
-    assert r["configs"]["16ch_1khz"]["decisions"] == (2000 - 240) // 25 + 1
+    assert r["configs"]["16ch_1khz"]["decisions"] == (2000 - 240) // 25 + 1 - 100 // 25  # after settling
     assert r["configs"]["8ch_200hz"]["channels"] == 8

@@ -62,13 +62,14 @@ def test_core_streams_decisions_with_window_end_times():
     out = []
     for i in range(0, 1000, 10):
         out += core.step(EmgBlock(t_ns=10**9 + i * 10**6, fs=1000.0, samples=x[i:i + 10], label=g))
-    # 240 ms window every 25 ms: first decision at the 240th sample (t = 1 s + 239 ms)
-    assert out[0].t_ns == 10**9 + 239 * 10**6
+    # 240 ms window every 25 ms; windows starting in the filter's first 100 ms are skipped, so the
+    # first decision is the window starting at 100 ms, ending at sample 339 (t = 1 s + 339 ms)
+    assert out[0].t_ns == 10**9 + 339 * 10**6
     assert [d.t_ns - out[0].t_ns for d in out[:3]] == [0, 25 * 10**6, 50 * 10**6]
-    assert len(out) == (1000 - 240) // 25 + 1
+    assert len(out) == (1000 - 240) // 25 + 1 - 100 // 25
     assert all(d.label == g for d in out)
     # the first windows still hold the previous gesture's decay; after that every decision is right
-    assert all(d.class_index == g for d in out[8:])
+    assert all(d.class_index == g for d in out[4:])
     assert all(0.0 <= d.rho_norm <= 1.0 and d.window_ms == 240.0 for d in out)
 
 
