@@ -112,6 +112,9 @@ class Observer:
         if "/bench/" in key or key.endswith("/status"):
             return
         recv = time.time_ns()
+        if self.first_emg_t_ns is not None and key.endswith("/emg"):
+            self.emg_blocks += 1  # only the first block's time is needed; the rest stay undecoded
+            return
         try:
             msg = decode(sample.payload.to_bytes())
         except ProtocolError:

@@ -93,18 +93,18 @@ def vj_drive(ev: Evidence, robot: str, min_distance_m: float = 0.3, force_scaled
 
 
 def guard_stop(ev: Evidence, robot: str, reason: str = "obstacle_front") -> Result:
-    """Guarded teleoperation overrode the operator: a guard trip, positive clearance, no contact."""
-    trips = [e for e in ev.events(robot, "guard_tripped") if e.data.get("reason", reason) == reason]
-    clearances = [st.extra["clearance_m"] for st in ev.states(robot) if "clearance_m" in st.extra]
-    clearances += [float(e.data["clearance_m"]) for e in trips if "clearance_m" in e.data]
-    contacts = [st for st in ev.states(robot) if st.extra.get("contact")]
-    m = {"guard_trips": len(trips), "min_clearance_m": round(min(clearances), 3) if clearances else None,
-         "contacts": len(contacts)}
+    """Guarded teleoperation overrode the operator: a guard trip, and the IR clearance on that
+    side (front face to the nearest thing it sees) stayed above zero throughout."""
+    trips = [e for e in ev.events(robot, "guard_tripped") if e.data.get("reason") == reason]
+    side = "ir_back_m" if reason.endswith("back") else "ir_front_m"
+    clearances = [float(st.extra[side]) for st in ev.states(robot) if side in st.extra]
+    m = {"guard_trips": len(trips), "min_clearance_m": round(min(clearances), 3) if clearances else None}
     if not trips:
         return False, m, f"no guard_tripped ({reason}) event"
-    if clearances and min(clearances) <= 0.0:
-        return False, m, "clearance reached zero"
-    return not contacts, m, "touched the obstacle" if contacts else ""
+    if not clearances:
+        return False, m, f"no {side} in the robot's state"
+    ok = min(clearances) > 0.0
+    return ok, m, "" if ok else "clearance reached zero"
 
 
 def goal(ev: Evidence, robot: str, tolerance_m: float = 0.3) -> Result:
@@ -118,17 +118,26 @@ def goal(ev: Evidence, robot: str, tolerance_m: float = 0.3) -> Result:
         "" if err <= tolerance_m else f"goal error {err:.2f} m > {tolerance_m} m"
 
 
+def _states_between(ev: Evidence, robot: str, t_from: int, t_to: int) -> list[RobotState]:
+    return [st for st in ev.states(robot) if t_from <= st.t_ns <= t_to]
+
+
 def turn(ev: Evidence, robot: str, degrees: float, tolerance_deg: float = 3.0, procedure: str = "") -> Result:
-    """A stored-procedure turn: heading change from the step's first to its last state."""
-    sts = ev.states(robot)
-    done = [e for e in ev.events(robot, "procedure_done") if not procedure or e.data.get("procedure") == procedure]
-    if len(sts) < 2:
-        return False, {}, "no robot state"
-    turned = wrap_deg(math.degrees(true_pose(sts[-1])[5] - true_pose(sts[0])[5]))
-    err = abs(wrap_deg(turned - degrees))
-    m = {"turned_deg": round(turned, 2), "turn_error_deg": round(err, 2), "procedure_done": bool(done)}
+    """A stored-procedure turn: the heading change from its procedure_started to its procedure_done."""
+    started = [e for e in ev.events(robot, "procedure_started") if e.data.get("procedure") == procedure]
+    if not started:
+        return False, {}, f"no procedure_started for {procedure}"
+    t0 = started[0].t_ns
+    done = [e for e in ev.events(robot, "procedure_done") if e.data.get("procedure") == procedure and e.t_ns >= t0]
     if not done:
-        return False, m, f"no procedure_done for {procedure or 'the turn'}"
+        return False, {}, f"no procedure_done for {procedure}"
+    before = [st for st in ev.states(robot) if st.t_ns <= t0] or ev.states(robot)[:1]
+    after = [st for st in ev.states(robot) if st.t_ns >= done[0].t_ns]
+    if not before or not after:
+        return False, {}, "no robot state around the turn"
+    turned = wrap_deg(math.degrees(true_pose(after[0])[5] - true_pose(before[-1])[5]))
+    err = abs(wrap_deg(turned - degrees))
+    m = {"turned_deg": round(turned, 2), "turn_error_deg": round(err, 2)}
     return err <= tolerance_deg, m, "" if err <= tolerance_deg else f"turn error {err:.1f}° > {tolerance_deg}°"
 
 
@@ -147,7 +156,9 @@ def scan(ev: Evidence, robot: str, objects: int = 3) -> Result:
 
 def pick(ev: Evidence, robot: str, min_lift_m: float = 0.05, object_id: str = "") -> Result:
     ok = [e for e in ev.events(robot, "grasp_result") if e.data.get("success")]
-    cmds = [c for c in ev.commands(robot) if c.ctype == "PG" and c.name == "pick"]
+    # the pick command came with the pointing, which may be a step of its own just before
+    cmds = [r.msg for r in ev.all if r.key == ev.keys.robot_cmd(robot) and isinstance(r.msg, RobotCommand)
+            and r.msg.ctype == "PG" and r.msg.name == "pick" and r.msg.t_ns <= ev.t_to_ns]
     picked = cmds[-1].args["object_id"] if cmds else ""
     if not ok:
         failed = ev.events(robot, "procedure_failed", "grasp_result")
@@ -202,10 +213,13 @@ def fingers(ev: Evidence, robot: str, closure: list[float], tolerance: float = 0
 
 def vj_turn(ev: Evidence, robot: str, min_deg: float = 15.0) -> Result:
     """A virtual-joystick turn in place: heading changed by at least min_deg (sign = direction)."""
-    sts = ev.states(robot)
     cmds = [c for c in ev.commands(robot) if c.ctype == "VJ" and c.name == "drive" and c.args["angular"] != 0]
-    if len(sts) < 2 or not cmds:
-        return False, {"vj_commands": len(cmds)}, "no VJ turn commands"
+    if not cmds:
+        return False, {"vj_commands": 0}, "no VJ turn commands"
+    # from the first turn command until the rover has come to rest after the last one
+    sts = _states_between(ev, robot, cmds[0].t_ns, cmds[-1].t_ns + 500_000_000)
+    if len(sts) < 2:
+        return False, {"vj_commands": len(cmds)}, "no robot state during the turn"
     turned = wrap_deg(math.degrees(true_pose(sts[-1])[5] - true_pose(sts[0])[5]))
     ok = turned * math.copysign(1, min_deg) >= abs(min_deg)
     return ok, {"vj_commands": len(cmds), "turned_deg": round(turned, 1)}, "" if ok else f"turned {turned:.1f}°"

@@ -41,7 +41,9 @@ class InterpreterShell:
         agent.subscribe(keys.sleeve_imu(sleeve), ImuSample, self.on_message)
         if any(s.grasp is not None for s in cfg.sets.values()):
             # the gesture message carries no EMG; seed 001's grasp reads the raw stream
-            agent.subscribe(keys.sleeve_emg(sleeve), EmgBlock, self.on_message)
+            # decoded only while a grasp set is selected: 200 blocks/s otherwise cost the decisions
+            agent.subscribe(keys.sleeve_emg(sleeve), EmgBlock, self.on_message,
+                            wanted=lambda: self.core.grasp is not None)
         for rid in cfg.robots:
             for key, typ in ((keys.robot_perception(rid), Perception), (keys.robot_event(rid), RobotEvent),
                              (keys.robot_state(rid), RobotState)):

@@ -16,6 +16,7 @@ stepped from one thread at a time.
 
 from __future__ import annotations
 
+import gc
 import json
 import logging
 import os
@@ -129,6 +130,10 @@ class Agent:
     def run_forever(self) -> int:
         """Block until SIGINT / SIGTERM or stop(), then close. Returns the exit code."""
         self.install_signal_handlers()
+        # what was built at start-up (worlds, models, configs) lives as long as the agent: keep it
+        # out of the collector's scans so a collection cannot pause a message callback for long
+        gc.collect()
+        gc.freeze()
         self.state = "running" if self.state == "starting" else self.state
         while not self._stop.wait(0.2):
             pass
@@ -166,12 +171,19 @@ class Agent:
         self.messages_out[key] += 1
 
     def subscribe(self, key: str, msg_type: type[Message] | None,
-                  handler: Callable[[Message, str], None]) -> None:
-        """Decode each sample as ``msg_type`` (any known type when None) and call handler(msg, key)."""
+                  handler: Callable[[Message, str], None],
+                  wanted: Callable[[], bool] | None = None) -> None:
+        """Decode each sample as ``msg_type`` (any known type when None) and call handler(msg, key).
+
+        ``wanted``: when it returns False the sample is counted and dropped undecoded (a bulk
+        stream the service only needs in some modes costs nothing in the others).
+        """
 
         def on_sample(sample: zenoh.Sample) -> None:
             k = str(sample.key_expr)
             self.messages_in[k] += 1
+            if wanted is not None and not wanted():
+                return
             try:
                 msg = decode(sample.payload.to_bytes(), msg_type)
             except ProtocolError as e:

@@ -167,6 +167,9 @@ class RobotCore(ABC):
     def state_fields(self) -> dict[str, Any]:
         """RobotState fields this robot fills: pose, joints, velocity, mode, guard, extra."""
 
+    # whether the core wants other robots' states (set_peer); the shell subscribes only then
+    mirrors_peers: bool = False
+
     def set_peer(self, peer_id: str, kind: str, pose: tuple) -> None:
         """Another robot's published pose (the shell mirrors peers); default: ignore."""
 

@@ -376,6 +376,8 @@ class RoverCore(RobotCore):
                 "odom_distance_m": round(self.odom.distance, 3)}
 
     # -- peers and perception ---------------------------------------------------
+    mirrors_peers = True
+
     def set_peer(self, peer_id: str, kind: str, pose: tuple) -> None:
         """Mirror another rover's deck as a kinematic box at its published pose."""
         if kind != "rover":

@@ -144,7 +144,8 @@ class RobotShell:
         a, k = self.agent, self.agent.keys
         a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd)
         a.subscribe(k.estop(), Estop, self.on_estop)
-        a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
+        if self.core.mirrors_peers:  # every robot's state at 30 Hz: only for a core that uses it
+            a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
         a.status_extra = self.status
         a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state")
         a.every(0.5, self.publish_perception, name="perception")

@@ -151,7 +151,7 @@ class SleeveShell:
                 due = (block.t_ns - first_rec_t) / 1e9
                 t_first = block.t_ns
             else:
-                due = (k + n) / fs  # the block's last sample exists at this time
+                due = (k + n - 1) / fs  # the block's last sample is taken at this time
                 t_first = None
             if speed > 0:
                 wait = t_start / 1e9 + due / speed - time.time()

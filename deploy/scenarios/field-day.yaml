@@ -58,7 +58,7 @@ operator:
     - {gesture: rest, duration_s: 0.5}
     - {step: VJ back and left, gesture: open_hand, duration_s: 0.8, force: 0.5}
     - {gesture: rest, duration_s: 0.3}
-    - {gesture: wrist_flexion, duration_s: 1.2, forearm: [0, -20, 0]}
+    - {gesture: wrist_flexion, duration_s: 1.5, forearm: [0, -20, 0]}
     - {gesture: rest, duration_s: 0.5, forearm: [0, 0, 0]}
     - {step: point to a navigation goal, gesture: rest, duration_s: 0.5, forearm: [0, -7.4, 2.65]}
     - {gesture: point, duration_s: 1.0}
