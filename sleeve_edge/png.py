@@ -1,12 +1,12 @@
-"""A tiny PNG writer (zlib + the PNG chunk format) for the calibration's confusion matrix."""
+"""The calibration's confusion matrix as a PNG picture (counts drawn in 3x5 digits)."""
 
 from __future__ import annotations
 
-import struct
-import zlib
 from pathlib import Path
 
 import numpy as np
+
+from protocol.png import write_png
 
 # 3x5 digits, for the counts in each cell
 _DIGITS = {
@@ -14,19 +14,6 @@ _DIGITS = {
     "4": "101101111001001", "5": "111100111001111", "6": "111100111101111", "7": "111001010010010",
     "8": "111101111101111", "9": "111101111001111",
 }
-
-
-def write_png(path: Path, rgb: np.ndarray) -> None:
-    """rgb: (height, width, 3) uint8."""
-    h, w, _ = rgb.shape
-    raw = b"".join(b"\x00" + rgb[y].astype(np.uint8).tobytes() for y in range(h))  # filter type 0 per row
-
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
-
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) + \
-        chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
-    Path(path).write_bytes(png)
 
 
 def _text(img: np.ndarray, x: int, y: int, s: str, scale: int, color) -> None:
