@@ -1,0 +1,44 @@
+"""The accuracy bars on the real myo-readings recordings, with the reference split of their SOURCE.md.
+
+Runs where the recordings are: $SLEEVELINK_MYO_DATA, or ../shared/data/myo-readings beside
+the checkout (CI sets the variable when that folder is there); skipped elsewhere.
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT, SLEEVELINK
+
+DATA = Path(os.environ.get("SLEEVELINK_MYO_DATA") or ROOT.parent / "shared" / "data" / "myo-readings")
+pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"no myo-readings recordings at {DATA}")
+
+
+def evaluate(tmp_path, protocol: str) -> dict:
+    out = tmp_path / f"{protocol}.json"
+    done = subprocess.run([*SLEEVELINK, "dataset", "eval", str(DATA), "--protocol", protocol, "--json", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(out.read_text())
+
+
+def test_within_session_at_the_default_settings(tmp_path):
+    r = evaluate(tmp_path, "within-session")
+    assert len(r["sessions"]) >= 29
+    assert r["controller_delay_ms"] <= 125.0
+    assert r["mean_accuracy"] >= 0.96, r["mean_accuracy"]
+    # the ragged file is named with its line, and the rest of the data is still used
+    assert any("19999-2/2.txt:" in w for w in r["warnings"])
+
+
+def test_one_shot(tmp_path):
+    r = evaluate(tmp_path, "one-shot")
+    assert r["mean_accuracy"] >= 0.85, r["mean_accuracy"]
+
+
+def test_cross_session_is_reported(tmp_path):
+    r = evaluate(tmp_path, "cross-session")
+    assert 0.5 < r["mean_accuracy"] <= 1.0 and r["min_accuracy"] <= r["mean_accuracy"]
