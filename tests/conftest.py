@@ -70,7 +70,7 @@ def procs():
     ps.cleanup()
 
 
-def wait_for(pred, timeout: float = 10.0, interval: float = 0.1, what: str = "condition"):
+def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: float = 0.05):
     deadline = time.monotonic() + timeout
     last = None
     while time.monotonic() < deadline:

@@ -16,6 +16,7 @@ import zenoh
 
 from protocol.runtime import Agent
 from protocol.session import ZenohSettings
+from tests.conftest import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 RERUN = str(Path(sys.executable).parent / "rerun")
@@ -25,16 +26,6 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def wait_until(pred, timeout: float = 10.0, step: float = 0.05):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        v = pred()
-        if v:
-            return v
-        time.sleep(step)
-    raise AssertionError(f"timed out after {timeout} s waiting for {pred}")
 
 
 class Proc:
@@ -110,12 +101,12 @@ def wait_status(agent: Agent, kind: str, aid: str, pred, timeout: float = 15.0) 
     def check():
         st = query_status(agent, kind, aid, timeout=1.0)
         return st if st is not None and pred(st) else None
-    return wait_until(check, timeout, step=0.1)
+    return wait_for(check, timeout, interval=0.1)
 
 
 def blocking_publisher(agent: Agent, key: str):
     pub = agent.session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
-    wait_until(lambda: pub.matching_status.matching, 10.0)
+    wait_for(lambda: pub.matching_status.matching, 10.0)
     return pub
 
 

@@ -110,7 +110,8 @@ def test_a_live_interpreter_fed_by_replay_gives_the_recorded_commands(procs, net
     from fleet.mcap_read import Recording
     from fleet.replay_check import compare
     from protocol.messages import decode
-    from tests.fleet.conftest import sleevelink, wait_status, wait_until
+    from tests.conftest import wait_for
+    from tests.fleet.conftest import sleevelink, wait_status
     from tests.fleet.test_replay import Collector
     ns = net["ns"]
     probe = test_agent(listen=True)
@@ -123,7 +124,7 @@ def test_a_live_interpreter_fed_by_replay_gives_the_recorded_commands(procs, net
     with Recording(GOLDEN) as rec:
         recorded = [decode(m.data) for _c, m in rec.messages(["golden/robot/rover1/cmd"])]
     live = lambda: [decode(d) for k, d, _t in sink.got if k == f"{ns}/robot/rover1/cmd"]  # noqa: E731
-    wait_until(lambda: len(live()) >= len(recorded), 10)
+    wait_for(lambda: len(live()) >= len(recorded), 10)
     got = live()
     assert len(got) == len(recorded)
     for i, (a, b) in enumerate(zip(recorded, got)):

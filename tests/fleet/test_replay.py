@@ -12,7 +12,8 @@ import zenoh
 from fleet.replay import Remap, parse_speed
 from protocol.messages import EmgBlock, GestureDecision, encode
 
-from tests.fleet.conftest import sleevelink, wait_until
+from tests.conftest import wait_for
+from tests.fleet.conftest import sleevelink
 from tests.fleet.recordings import write_recording
 
 T0 = 1_800_000_000_000_000_000
@@ -54,7 +55,7 @@ def test_replay_max_delivers_every_payload_in_order(net, test_agent, tmp_path):
     sink = Collector(probe, net["ns"])
     r = replay(net, path, "--speed", "max")
     assert r.returncode == 0, r.stderr
-    wait_until(lambda: len(sink.got) == len(recorded), 10)
+    wait_for(lambda: len(sink.got) == len(recorded), 10)
     # the recorded namespace is replaced by the replay's
     assert [(k, d) for k, d, _ in sink.got] == [(k.replace("sleevelink/", net["ns"] + "/", 1), d)
                                                for k, d, _ in recorded]
@@ -71,7 +72,7 @@ def test_remap_plays_one_sleeve_as_another_with_recorded_timing(net, test_agent,
     r = replay(net, path, "--remap", "s1=s9", "--keys", f"{ns}/sleeve/*/gesture")
     assert r.returncode == 0, r.stderr
     gestures = [(k, d) for k, d, _ in recorded if k.endswith("gesture")]
-    wait_until(lambda: len(sink.got) == len(gestures), 10)
+    wait_for(lambda: len(sink.got) == len(gestures), 10)
     assert [k for k, _d, _t in sink.got] == [f"{ns}/sleeve/s9/gesture"] * len(gestures)
     assert [d for _k, d, _t in sink.got] == [d for _k, d in gestures]
     spread = sink.got[-1][2] - sink.got[0][2]
@@ -120,7 +121,7 @@ def test_loop_starts_again_until_stopped(procs, net, test_agent, tmp_path):
     probe = test_agent(listen=True)
     sink = Collector(probe, ns)
     rp = procs("replay", path, "--id", "rp", "--namespace", ns, "--connect", net["ep"], "--loop", "--speed", "4")
-    wait_until(lambda: len(sink.got) >= 3 * len(recorded), 20)
+    wait_for(lambda: len(sink.got) >= 3 * len(recorded), 20)
     rp.signal(signal.SIGTERM)
     rc, _out, err = rp.wait()
     assert rc == 0, err

@@ -13,10 +13,9 @@ import time
 import pytest
 import zenoh
 
-from protocol.keys import Keys
 from protocol.messages import Perception, RobotCommand, RobotState, decode, encode
+from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
 
-KEYS = Keys()
 
 
 def free_port() -> int:
@@ -41,25 +40,6 @@ def stop(proc: subprocess.Popen) -> None:
         proc.wait(5)
 
 
-def session(port: int) -> zenoh.Session:
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
-    conf.insert_json5("listen/endpoints", '["tcp/127.0.0.1:0"]')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    return zenoh.open(conf)
-
-
-def status(s: zenoh.Session, rid: str, timeout: float = 10.0) -> dict:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        for r in s.get(KEYS.status("robot", rid), timeout=1.0):
-            if r.ok is not None:
-                return json.loads(r.ok.payload.to_bytes())
-        time.sleep(0.2)
-    raise AssertionError(f"no status from {rid}")
-
-
 def command(s: zenoh.Session, rid: str, seq: int, ctype: str, name: str, **args) -> None:
     now = time.time_ns()
     s.put(KEYS.robot_cmd(rid), encode(RobotCommand(seq=seq, t_ns=now, ctype=ctype, name=name, args=args,
@@ -75,7 +55,7 @@ def arm_agent():
 
 
 def test_arm_scan_over_zenoh_publishes_perception_and_status(arm_agent):
-    s = session(arm_agent)
+    s = open_session(arm_agent)
     got: list[Perception] = []
     seen = threading.Event()
 
@@ -107,7 +87,7 @@ def hand_agent():
 
 
 def test_hand_over_zenoh_closes_fingers_and_status_reads_with_zenoh_cli(hand_agent):
-    s = session(hand_agent)
+    s = open_session(hand_agent)
     states: list[RobotState] = []
     sub = s.declare_subscriber(KEYS.robot_state("hand-z"),
                                lambda smp: states.append(decode(smp.payload.to_bytes(), RobotState)))

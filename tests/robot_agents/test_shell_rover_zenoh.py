@@ -17,10 +17,10 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from protocol.keys import Keys
 from protocol.messages import Estop, RobotCommand, decode, encode
+from tests.conftest import wait_for
+from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
 
-KEYS = Keys()
 ROOT = Path(__file__).resolve().parents[2]
 ZENOH_CLI = Path(sys.executable).with_name("zenoh")
 
@@ -46,25 +46,6 @@ def stop(proc: subprocess.Popen) -> None:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(5)
-
-
-def open_session(*ports: int) -> zenoh.Session:
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"peer"')
-    conf.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{p}" for p in ports]))
-    conf.insert_json5("listen/endpoints", '["tcp/127.0.0.1:0"]')
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    return zenoh.open(conf)
-
-
-def status(s: zenoh.Session, rid: str, timeout: float = 15.0) -> dict:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        for r in s.get(KEYS.status("robot", rid), timeout=1.0):
-            if r.ok is not None:
-                return json.loads(r.ok.payload.to_bytes())
-        time.sleep(0.2)
-    raise AssertionError(f"no status from {rid}")
 
 
 class Listener:
@@ -94,16 +75,6 @@ class Listener:
     def event_time(self, name):
         with self.lock:
             return next((t for t, m in self.events if m.event == name), None)
-
-
-def wait_for(pred, timeout=5.0, what="condition"):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        v = pred()
-        if v:
-            return v
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture
