@@ -144,3 +144,12 @@ def test_manifest_errors_name_the_field(procs, tmp_path):
     p = subprocess.run([*SLEEVELINK, "up", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=20)
     assert p.returncode == 2
     assert "agents[0].service 'toaster'" in p.stderr
+
+
+def test_shipped_manifests_parse_and_start_every_service():
+    for path in sorted((ROOT / "deploy" / "manifests").glob("*.yaml")):
+        p = subprocess.run([*SLEEVELINK, "up", str(path), "--dry-run"], cwd=ROOT, capture_output=True,
+                           text=True, timeout=20)
+        assert p.returncode == 0, p.stderr
+        lines = p.stdout.splitlines()
+        assert lines and all("--id" in line and "--namespace" in line for line in lines)
