@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+from protocol.yamlfile import YamlFileError, read_yaml
 
 
 class ScenarioError(ValueError):
@@ -65,12 +65,9 @@ def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
     path = Path(path)
     where = f"scenario {path}"
     try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ScenarioError(f"{where}: cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        raise ScenarioError(f"{where}: not valid YAML{f' at line {mark.line + 1}' if mark else ''}") from None
+        doc = read_yaml(path, "scenario")
+    except YamlFileError as e:
+        raise ScenarioError(str(e)) from None
     if not isinstance(doc, dict):
         raise ScenarioError(f"{where}: expected a map with operator and steps")
     op = doc.get("operator")

@@ -26,10 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .keys import check_id
 from .session import MODES, SessionError, check_endpoint
+from .yamlfile import YamlFileError, read_yaml
 
 SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")
@@ -98,13 +97,9 @@ def _endpoints(path: Path, where: str, v: Any) -> list[str]:
 def load_manifest(path: str | Path) -> Manifest:
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ManifestError(_where(path, f"cannot read ({e.strerror})")) from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f" line {mark.line + 1}" if mark else ""
-        raise ManifestError(_where(path, f"not valid YAML{line}: {getattr(e, 'problem', e)}")) from None
+        doc = read_yaml(path, "manifest")
+    except YamlFileError as e:
+        raise ManifestError(str(e)) from None
     if not isinstance(doc, dict):
         raise ManifestError(_where(path, "expected a map with 'agents'"))
     z = doc.get("zenoh") or {}

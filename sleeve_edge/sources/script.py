@@ -11,10 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from protocol.messages import PITCH, ROLL_YAW
 from protocol.vocabulary import Vocabulary, load_vocabulary
+from protocol.yamlfile import YamlFileError, read_yaml
 
 
 class ScriptError(ValueError):
@@ -139,13 +138,9 @@ def parse(doc: Any, where: str = "script") -> Script:
 def load(path: str | Path) -> Script:
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ScriptError(f"{path}: cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f":{mark.line + 1}" if mark else ""
-        raise ScriptError(f"{path}{line}: not YAML ({getattr(e, 'problem', e)})") from None
+        doc = read_yaml(path, "operator script")
+    except YamlFileError as e:
+        raise ScriptError(str(e)) from None
     return parse(doc, str(path))
 
 

@@ -95,4 +95,4 @@ def test_render_cli_reports_a_bad_manifest_in_one_line(tmp_path, capsys):
     f.write_text("agents: [\n")
     assert render.main([str(f), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("render: manifest") and "not valid YAML line" in err and len(err.splitlines()) == 1
+    assert err.startswith("render: manifest") and "not valid YAML" in err and len(err.splitlines()) == 1

@@ -82,7 +82,7 @@ def test_script_errors_name_the_field(tmp_path):
     with pytest.raises(scripts.ScriptError, match="'wave' is not in vocabulary"):
         scripts.load(bad)
     bad.write_text("timeline: [\n")
-    with pytest.raises(scripts.ScriptError, match="not YAML"):
+    with pytest.raises(scripts.ScriptError, match="not valid YAML"):
         scripts.load(bad)
 
 
