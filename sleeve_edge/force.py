@@ -17,8 +17,14 @@ import numpy as np
 
 def rho(window: np.ndarray) -> np.ndarray:
     """||x|| with x the per-channel std of each window (seed 000 §III, §IV-B); window(s): (..., n, ch)."""
-    w = np.asarray(window)
-    return np.linalg.norm((w[None] if w.ndim == 2 else w).std(axis=-2), axis=-1)
+    w = np.asarray(window, dtype=np.float64)
+    w = w[None] if w.ndim == 2 else w
+    # ||std||^2 = sum over channels of the variance = mean of ||x_t||^2 - ||mean||^2: two
+    # contractions, no centred copy of the window (this runs once per decision)
+    n = w.shape[-2]
+    mean = w.sum(axis=-2) / n
+    power = np.einsum("...ij,...ij->...", w, w) / n - np.einsum("...j,...j->...", mean, mean)
+    return np.sqrt(np.maximum(power, 0.0))
 
 
 class ForceRange:
