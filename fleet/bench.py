@@ -23,7 +23,6 @@ import tempfile
 import time
 
 import msgpack
-from tqdm import tqdm
 
 BENCH_KEY = "bench/recorder/feedback"
 _PLACEHOLDER = 1 << 40  # packs as a fixed 8-byte uint64 that can be patched in place

@@ -11,7 +11,6 @@ import argparse
 import signal
 import threading
 
-import zenoh
 
 from protocol.session import ZenohSettings, add_zenoh_args
 

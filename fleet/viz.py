@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 from protocol.keys import Keys
 from protocol.messages import (
-    EmgBlock, Estop, Feedback, GestureDecision, ImuSample, InterpreterState, Message, Perception,
+    EmgBlock, Estop, Feedback, GestureDecision, ImuSample, InterpreterState, Perception,
     RobotCommand, RobotEvent, RobotState, decode,
 )
 from protocol.schema import ProtocolError

@@ -5,7 +5,7 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.session import SessionError, ZenohSettings, add_zenoh_args
-from tests.conftest import SLEEVELINK, endpoint, free_port
+from tests.conftest import endpoint
 
 
 def parse(*argv):

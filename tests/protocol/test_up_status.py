@@ -8,7 +8,6 @@ import sys
 import time
 
 import pytest
-import zenoh
 
 from protocol.messages import RobotCommand, encode
 from protocol.session import ZenohSettings
