@@ -23,11 +23,12 @@ def short_run(tmp_path_factory):
 
 def test_every_step_passes(short_run):
     done, report, out = short_run
+    log = (out / "agents.log").read_text()
     failed = [s for s in report["steps"] if not s["ok"]]
-    assert not failed, f"{failed}\n{done.stdout[-3000:]}\n{(out / 'agents.log').read_text()[-3000:]}"
+    assert not failed, f"{failed}\n{done.stdout[-3000:]}\n{log[-3000:]}"
     assert len(report["steps"]) == 11
-    assert report["ok"] and done.returncode == 0
-    assert not report["crashed_agents"]
+    assert not report["crashed_agents"], f"{report['crashed_agents']}\n{log[-3000:]}"
+    assert report["ok"] and done.returncode == 0, done.stdout[-2000:]
 
 
 def test_report_has_classification_and_latency(short_run):
