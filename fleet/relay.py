@@ -27,8 +27,16 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     with ZenohSettings.from_args(args).open() as session:
         pub = session.declare_publisher(args.to_key, express=True)
-        session.declare_subscriber(args.from_key, lambda s: pub.put(s.payload))
+
+        def relay(sample: zenoh.Sample) -> None:
+            if not stop.is_set():
+                pub.put(sample.payload)
+
+        sub = session.declare_subscriber(args.from_key, relay)
         stop.wait()
+        # the subscriber first: a callback still putting while the session closes can stall the close
+        sub.undeclare()
+        pub.undeclare()
     return 0
 
 
