@@ -12,6 +12,8 @@ from typing import Any
 
 import yaml
 
+from protocol.yamlfile import YamlFileError, read_yaml
+
 
 class ConfigError(ValueError):
     """A command-set file that cannot be used; the message names file, line and field."""
@@ -159,15 +161,7 @@ def _kind(v: Any) -> str:
 def load_yaml(path: str | Path) -> Node:
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read ({e.strerror})") from None
-    try:
-        raw = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        line = mark.line + 1 if mark else 0
-        raise ConfigError(f"{path}:{line}: not valid YAML ({e.problem or e.context})") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML ({e})") from None
+        raw = read_yaml(path, "command sets", loader=_LineLoader)
+    except YamlFileError as e:
+        raise ConfigError(str(e)) from None
     return Node(raw, str(path), 1, "")

@@ -12,16 +12,19 @@ class YamlFileError(ValueError):
     """The file cannot be read or is not YAML; the message names the file (and line)."""
 
 
-def read_yaml(path: str | Path, what: str) -> Any:
-    """The parsed document; errors read ``<what> PATH:LINE: not valid YAML (problem)``."""
+def read_yaml(path: str | Path, what: str, loader: type = yaml.SafeLoader) -> Any:
+    """The parsed document; errors read ``<what> PATH:LINE: not valid YAML (problem)``.
+
+    ``loader``: a SafeLoader subclass (e.g. one that keeps line numbers)."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as e:
         raise YamlFileError(f"{what} {path}: cannot read ({e.strerror})") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=loader)  # noqa: S506 - callers pass SafeLoader subclasses
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
         line = f":{mark.line + 1}" if mark else ""
-        raise YamlFileError(f"{what} {path}{line}: not valid YAML ({getattr(e, 'problem', e)})") from None
+        problem = getattr(e, "problem", None) or getattr(e, "context", None) or e
+        raise YamlFileError(f"{what} {path}{line}: not valid YAML ({problem})") from None

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
+from ..yamlfile import read_yaml
 
 HERE = Path(__file__).parent
 
@@ -36,12 +36,7 @@ def load_vocabulary(name_or_path: str) -> Vocabulary:
     path = Path(name_or_path)
     if not path.suffix:
         path = HERE / f"{name_or_path}.yaml"
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise ValueError(f"vocabulary {path}: cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        raise ValueError(f"vocabulary {path}: not YAML ({e})") from None
+    doc = read_yaml(path, "vocabulary")  # YamlFileError is a ValueError naming the file
     try:
         gestures = doc["gestures"]
         names = tuple(str(g["name"]) for g in gestures)
