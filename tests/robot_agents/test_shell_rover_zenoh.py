@@ -163,8 +163,7 @@ def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
     proc2 = start_rover("rover2", port2, "--connect", f"tcp/127.0.0.1:{port1}")
     try:
         wait_for(lambda: "rover2" in status(s, "rover1")["peers"], 15.0, "rover1 mirroring rover2")
-        if not ZENOH_CLI.exists():
-            pytest.skip("zenoh-cli is not installed")
+        assert ZENOH_CLI.exists(), f"zenoh-cli (a test dependency in pyproject.toml) is missing at {ZENOH_CLI}"
         out = subprocess.run([str(ZENOH_CLI), "--mode", "peer", "--connect", f"tcp/127.0.0.1:{port1}",
                               "--cfg", "scouting/multicast/enabled:false",
                               "get", "-s", KEYS.status("robot", "rover1"), "--decoder", "text"],
