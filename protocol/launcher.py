@@ -24,6 +24,10 @@ GRACE_S = 3.0
 RESTART_BACKOFF_S = 1.0
 
 
+class LaunchError(RuntimeError):
+    """An agent's program could not be started; the message names it."""
+
+
 @dataclass
 class Child:
     spec: AgentSpec
@@ -52,8 +56,13 @@ class Launcher:
             self.out.flush()
 
     def start(self) -> None:
+        """Start every agent; if one cannot be started, stop those already running and say why."""
         for c in self.children:
-            self._spawn(c)
+            try:
+                self._spawn(c)
+            except OSError as e:
+                self.stop()
+                raise LaunchError(f"cannot start {c.label} ({' '.join(c.argv[:2])}): {e.strerror}") from None
 
     def _spawn(self, c: Child) -> None:
         env = {**self.env, **c.spec.env, "PYTHONUNBUFFERED": "1"}
@@ -113,7 +122,11 @@ class Launcher:
             self._stopping.set()
         signal.signal(signal.SIGINT, _handler)
         signal.signal(signal.SIGTERM, _handler)
-        self.start()
+        try:
+            self.start()
+        except LaunchError as e:
+            self.say("up", str(e))
+            return 2
         while not self._stopping.is_set():
             self.poll()
             if not self.running() and all(c.proc is None for c in self.children):

@@ -152,3 +152,24 @@ def test_shipped_manifests_parse_and_start_every_service():
         assert p.returncode == 0, p.stderr
         lines = p.stdout.splitlines()
         assert lines and all("--id" in line and "--namespace" in line for line in lines)
+
+
+def test_an_agent_that_cannot_start_stops_the_others(tmp_path):
+    port = free_port()
+    path = tmp_path / "broken.yaml"
+    path.write_text(f"""
+zenoh: {{mode: peer, connect: [{endpoint(port)}]}}
+agents:
+  - command: {json.dumps(ECHO)}
+    id: e1
+    listen: [{endpoint(port)}]
+  - command: [/nonexistent/agent-binary]
+    id: ghost
+""")
+    p = subprocess.run([*SLEEVELINK, "up", str(path)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2
+    assert "cannot start custom:ghost (/nonexistent/agent-binary" in p.stdout
+    started = [line.split()[-1] for line in p.stdout.splitlines() if "started custom:e1 pid" in line]
+    assert len(started) == 1
+    status = f"/proc/{started[0]}/status"
+    assert not os.path.exists(status) or "zombie" in open(status).read().lower()  # e1 was stopped
