@@ -28,7 +28,7 @@ import yaml
 import zenoh
 
 from protocol.keys import Keys
-from protocol.launcher import Launcher
+from protocol.launcher import LaunchError, Launcher
 from protocol.logs import setup_logging
 from protocol.manifest import load_manifest
 from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
@@ -42,6 +42,10 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
 PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
+
+
+class DemoError(RuntimeError):
+    """The deployment did not come up; the message says which part, agents.log says why."""
 
 
 def free_port() -> int:
@@ -99,7 +103,6 @@ class Observer:
         self.keys = keys
         self.records: list[Record] = []
         self.first_emg_t_ns: int | None = None
-        self.emg_blocks = 0
         self.bad = Counter()
         self.hop_ms: list[float] = []
         self._lock = threading.Lock()
@@ -112,8 +115,7 @@ class Observer:
             return
         recv = time.time_ns()
         if self.first_emg_t_ns is not None and key.endswith("/emg"):
-            self.emg_blocks += 1  # only the first block's time is needed; the rest stay undecoded
-            return
+            return  # only the first block's time is needed; the rest stay undecoded
         try:
             msg = decode(sample.payload.to_bytes())
         except ProtocolError:
@@ -121,7 +123,6 @@ class Observer:
             return
         with self._lock:
             if isinstance(msg, EmgBlock):
-                self.emg_blocks += 1
                 if self.first_emg_t_ns is None:
                     self.first_emg_t_ns = msg.t_ns
                 return
@@ -183,7 +184,7 @@ def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]
         if not missing:
             return
         time.sleep(0.5)
-    raise RuntimeError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
+    raise DemoError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
 
 
 def judge(scenario: Scenario, records: list[Record], keys: Keys, t0_ns: int) -> list[dict[str, Any]]:
@@ -270,7 +271,7 @@ def _wait_timeline_start(observer: Observer, launcher: Launcher, timeout: float 
     while observer.first_emg_t_ns is None:
         launcher.poll()
         if time.monotonic() > deadline:
-            raise RuntimeError("the sleeve published no EMG: calibration did not finish")
+            raise DemoError("the sleeve published no EMG: calibration did not finish")
         time.sleep(0.05)
     return observer.first_emg_t_ns
 
@@ -346,7 +347,11 @@ def main(argv: list[str]) -> int:
     except ScenarioError as e:
         print(f"sleevelink demo: {e}", file=sys.stderr)
         return 2
-    report = run(scenario, Path(args.out), args.spawn_viewer)
+    try:
+        report = run(scenario, Path(args.out), args.spawn_viewer)
+    except (DemoError, LaunchError) as e:
+        print(f"sleevelink demo: {e} (agent logs: {Path(args.out) / 'agents.log'})", file=sys.stderr)
+        return 1
     print_report(report)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,7 @@ def test_every_step_passes(short_run):
     log = (out / "agents.log").read_text()
     failed = [s for s in report["steps"] if not s["ok"]]
     assert not failed, f"{failed}\n{done.stdout[-3000:]}\n{log[-3000:]}"
-    assert len(report["steps"]) == 11
+    assert len(report["steps"]) == 12
     assert not report["crashed_agents"], f"{report['crashed_agents']}\n{log[-3000:]}"
     assert report["ok"] and done.returncode == 0, done.stdout[-2000:]
 

@@ -53,8 +53,9 @@ operator:
     - {gesture: point, duration_s: 1.2}
     - {gesture: rest, duration_s: 0.5}
     - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
-    - {step: rover A crosses the bridge by VJ, gesture: fist, duration_s: 5.5, force: 0.5}
-    - {step: VJ faster with force until the guard stops it, gesture: fist, duration_s: 4.0, force: [0.5, 0.9]}
+    - {step: rover A crosses the bridge by VJ, gesture: fist, duration_s: 6.0, force: 0.5}
+    - {step: VJ speed rises with force, gesture: fist, duration_s: 2.0, force: [0.4, 0.9]}
+    - {step: the guard stops it before the obstacle, gesture: fist, duration_s: 3.0, force: 0.9}
     - {gesture: rest, duration_s: 0.5}
     - {step: VJ back and left, gesture: open_hand, duration_s: 0.8, force: 0.5}
     - {gesture: rest, duration_s: 0.3}
@@ -99,7 +100,8 @@ steps:
   - {name: rover B drives into the gap, check: position, robot: rover2, x: [3.05, 3.37], y: [1.7, 2.3]}
   - {name: select rover 1, check: selected, robot: rover1}
   - {name: rover A crosses the bridge by VJ, check: position, robot: rover1, x: [3.5, 10.0], z_min: 0.2}
-  - {name: VJ faster with force until the guard stops it, check: guard_stop, robot: rover1, reason: obstacle_front}
+  - {name: VJ speed rises with force, check: vj_drive, robot: rover1, min_distance_m: 0.5, force_scaled: true}
+  - {name: the guard stops it before the obstacle, check: guard_stop, robot: rover1, reason: obstacle_front}
   - {name: VJ back and left, check: vj_turn, robot: rover1, min_deg: 15}
   - {name: point to a navigation goal, check: goal, robot: rover1, tolerance_m: 0.3}
   - {name: U-turn by SP, check: turn, robot: rover1, degrees: 180, tolerance_deg: 5, procedure: u_turn}
