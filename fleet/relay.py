@@ -8,11 +8,14 @@ share the machine's load and can be compared as a ratio.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import threading
 
 
 from protocol.session import ZenohSettings, add_zenoh_args
+
+CLOSE_LIMIT_S = 1.5
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,7 +36,13 @@ def main(argv: list[str] | None = None) -> int:
                 pub.put(sample.payload)
 
         sub = session.declare_subscriber(args.from_key, relay)
-        stop.wait()
+        while not stop.wait(0.2):  # a timed wait lets the signal handler run promptly
+            pass
+        # A relay holds no data, so its shutdown must never outlast the launcher's grace period:
+        # if closing the session stalls in a busy mesh, leave without it.
+        watchdog = threading.Timer(CLOSE_LIMIT_S, os._exit, args=(0,))
+        watchdog.daemon = True
+        watchdog.start()
         # the subscriber first: a callback still putting while the session closes can stall the close
         sub.undeclare()
         pub.undeclare()

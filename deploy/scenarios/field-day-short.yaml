@@ -31,7 +31,7 @@ operator:
     - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
     - {step: rover A crosses the bridge by VJ, gesture: fist, duration_s: 6.0, force: 0.5}
     - {step: VJ speed rises with force, gesture: fist, duration_s: 2.0, force: [0.4, 0.9]}
-    - {step: the guard stops it before the obstacle, gesture: fist, duration_s: 3.0, force: 0.9}
+    - {step: the guard stops it before the obstacle, gesture: fist, duration_s: 4.5, force: 0.9}
     - {gesture: rest, duration_s: 0.5}
     - {step: U-turn by SP, gesture: supination, duration_s: 1.0}
     - {gesture: rest, duration_s: 3.5}
