@@ -67,8 +67,8 @@ class ManifestError(ValueError):
 
 
 def load_manifest(path: str | Path) -> dict:
-    """The launcher checks the agent list (protocol.manifest); this adds the host sections."""
-    from protocol.manifest import ManifestError as LaunchError, load_manifest as load_launch
+    """The launcher checks the agent list (sleevelink.manifest); this adds the host sections."""
+    from sleevelink.manifest import ManifestError as LaunchError, load_manifest as load_launch
 
     path = Path(path)
     try:

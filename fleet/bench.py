@@ -49,7 +49,7 @@ def free_port() -> int:
 def publish(endpoint: str, namespace: str, seconds: float, size: int) -> dict:
     """Publisher side (runs in its own process): put as fast as congestion control allows."""
     import zenoh
-    from protocol.session import ZenohSettings
+    from runtime.session import ZenohSettings
     session = ZenohSettings(connect=[endpoint]).validate().open()
     pub = session.declare_publisher(f"{namespace}/{BENCH_KEY}",
                                     congestion_control=zenoh.CongestionControl.BLOCK, express=False)
@@ -127,7 +127,7 @@ def main_recorder(argv: list[str]) -> int:
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
     with tempfile.TemporaryDirectory(prefix="sleevelink-bench-") as out:
-        rec = subprocess.Popen([sys.executable, "-m", "protocol.cli", "record", "--id", "bench",
+        rec = subprocess.Popen([sys.executable, "-m", "fleet.record_cli", "--id", "bench",
                                 "--namespace", ns, "--listen", ep, "--out", out, "--status-timeout", "0.2"],
                                stderr=subprocess.PIPE, text=True)
         try:

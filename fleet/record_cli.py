@@ -16,8 +16,8 @@ from pathlib import Path
 
 import zenoh
 
-from protocol.runtime import Agent
-from protocol.service import open_agent, service_parser
+from runtime.agent import Agent
+from runtime.service import open_agent, service_parser
 
 from .keyexprs import key_expr
 from .recorder import Recorder, RecorderConfig
@@ -177,3 +177,9 @@ def main(argv: list[str]) -> int:
         rec.finish()
         agent.close()
     return 1 if rec.error else 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main(sys.argv[1:]))

@@ -17,8 +17,8 @@ import zenoh
 from tqdm import tqdm
 
 from protocol.keys import Keys, check_id
-from protocol.runtime import Agent
-from protocol.service import open_agent, service_parser
+from runtime.agent import Agent
+from runtime.service import open_agent, service_parser
 
 from .mcap_read import Recording, RecordingError
 

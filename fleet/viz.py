@@ -186,7 +186,7 @@ def from_file(path: str, stream: rr.RecordingStream) -> Visualizer:
 def live(args, stream: rr.RecordingStream) -> Visualizer:
     """Subscribe to the namespace and log what arrives until Ctrl-C / SIGTERM."""
     import zenoh
-    from protocol.service import open_agent
+    from runtime.service import open_agent
     agent = open_agent("viz", args)
     viz = Visualizer(stream, agent.keys)
     sub = agent.session.declare_subscriber(agent.keys.all(), zenoh.handlers.FifoChannel(1 << 16))
@@ -216,7 +216,7 @@ def open_sink(stream: rr.RecordingStream, out: str | None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from protocol.session import add_zenoh_args
+    from runtime.session import add_zenoh_args
     p = argparse.ArgumentParser(prog="sleevelink viz", description=__doc__.splitlines()[0])
     p.add_argument("file", nargs="?", help="a finished .mcap recording (not with --live)")
     out = p.add_mutually_exclusive_group(required=True)

@@ -18,8 +18,8 @@ import numpy as np
 
 from protocol.keys import check_id
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
-from protocol.runtime import Agent
-from protocol.service import open_agent, service_parser
+from runtime.agent import Agent
+from runtime.service import open_agent, service_parser
 
 from .config import DEFAULT_FILE, InterpreterConfig, load_config
 from .core import Interpreter

@@ -1,3 +1,4 @@
-"""The contract every sleevelink service speaks: keys, messages, codec, session, runtime."""
+"""The contract every sleevelink service speaks: keys, messages and their codec,
+the schema layer for messages and YAML files, gesture vocabularies."""
 
 __version__ = "0.1.0"

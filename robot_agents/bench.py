@@ -27,7 +27,7 @@ from tqdm import tqdm
 
 from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
-from protocol.session import ZenohSettings
+from runtime.session import ZenohSettings
 
 from .registry import KINDS, core_class
 from .shell import build_parser
@@ -79,7 +79,7 @@ def _free_port() -> int:
 def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
     """The real agent at real time: CPU share of one core over ``seconds`` after ``warmup``."""
     port = _free_port()
-    argv = [sys.executable, "-m", "protocol.cli", "robot", kind, "--id", rid,
+    argv = [sys.executable, "-m", "robot_agents.cli", kind, "--id", rid,
             "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING"]
     proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:

@@ -21,3 +21,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from .shell import run
     return run(kind, argv[1:])
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -25,7 +25,7 @@ import threading
 import time
 
 from protocol.messages import Estop, RobotCommand, RobotState
-from protocol.service import open_agent, service_parser
+from runtime.service import open_agent, service_parser
 
 from .base import DEFAULT_DEADMAN_MS, RobotCore
 from .registry import core_class

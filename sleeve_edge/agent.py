@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from protocol.messages import EmgBlock, Feedback, ImuSample
-from protocol.service import open_agent, service_parser
+from runtime.service import open_agent, service_parser
 
 from . import model_store
 from .calibration import calibrate

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from protocol.logs import setup_logging
+from runtime.logs import setup_logging
 from protocol.keys import Keys
-from protocol.session import ZenohSettings, add_zenoh_args
+from runtime.session import ZenohSettings, add_zenoh_args
 
 from .calibration import report_text
 from .png import confusion_png

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SLEEVELINK = [sys.executable, "-m", "protocol.cli"]
+SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
 
 
 def free_port() -> int:
@@ -83,7 +83,7 @@ def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: flo
 
 def open_client(port: int, timeout: float = 15.0):
     """A Zenoh client session to a local agent, retried while the agent starts up."""
-    from protocol.session import SessionError, ZenohSettings
+    from runtime.session import SessionError, ZenohSettings
 
     settings = ZenohSettings(mode="client", connect=[endpoint(port)])
 

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from protocol.runtime import Agent
-from protocol.session import ZenohSettings
+from runtime.agent import Agent
+from runtime.session import ZenohSettings
 from tests.conftest import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,7 +32,7 @@ class Proc:
 
     def __init__(self, args: list[str], cwd: str | None = None):
         self.args = args
-        self.p = subprocess.Popen([sys.executable, "-m", "protocol.cli", *args], cwd=cwd or str(ROOT),
+        self.p = subprocess.Popen([sys.executable, "-m", "sleevelink.cli", *args], cwd=cwd or str(ROOT),
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def signal(self, sig: int) -> None:
@@ -111,7 +111,7 @@ def blocking_publisher(agent: Agent, key: str):
 
 def sleevelink(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     """Run one `sleevelink` command to completion."""
-    return subprocess.run([sys.executable, "-m", "protocol.cli", *args], cwd=str(ROOT),
+    return subprocess.run([sys.executable, "-m", "sleevelink.cli", *args], cwd=str(ROOT),
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -1,6 +1,6 @@
 """The fleet view of `sleevelink status`, as a pure function."""
 
-from protocol.fleet_view import fleet_lines, fleet_view
+from sleevelink.fleet_view import fleet_lines, fleet_view
 
 
 def statuses():

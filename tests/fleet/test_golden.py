@@ -1,6 +1,6 @@
 """Replay-based tests: the real sleeve and interpreter cores over the golden recording, offline.
 
-tests/data/golden_s1.mcap was made by `python -m fleet.golden` (the project's
+tests/data/golden_s1.mcap was made by `python -m sleevelink.golden` (the project's
 own recorder over a scripted run of the real agents); re-record it when the
 protocol or a core's intended behaviour changes.
 """

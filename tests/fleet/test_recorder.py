@@ -193,8 +193,8 @@ def test_disk_full_stops_cleanly_and_keeps_what_it_wrote(procs, net, test_agent,
 
 
 def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_agent, tmp_path):
-    from protocol.runtime import Agent
-    from protocol.session import ZenohSettings
+    from runtime.agent import Agent
+    from runtime.session import ZenohSettings
     rec = start_recorder(procs, net, tmp_path / "rec", "--chunk-s", "0.2")
     probe = test_agent()
     ready(probe)

@@ -74,7 +74,7 @@ def test_yaml_syntax_error_names_the_line(tmp_path):
 def test_cli_rejects_a_bad_file_without_a_traceback(tmp_path):
     path, _ = broken(tmp_path, "{gesture: supination, type: SP, command: u_turn}",
                      "{gesture: supination, type: SP, command: moonwalk}")
-    r = subprocess.run([sys.executable, "-m", "protocol.cli", "interpreter", "--command-sets", str(path)],
+    r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "interpreter", "--command-sets", str(path)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "sets.rover1.rules[7].command: 'moonwalk' is not one of u_turn" in r.stderr
@@ -87,7 +87,7 @@ def test_a_nan_angle_on_the_wire_is_refused_by_name():
 
 
 def test_cli_check_prints_the_sets():
-    r = subprocess.run([sys.executable, "-m", "protocol.cli", "interpreter", "--check", "--robot", "arm1=arm7"],
+    r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "interpreter", "--check", "--robot", "arm1=arm7"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert "  arm1_fsm: robot arm7 (arm), fsm, selected by pitch > 60 + tripod" in r.stdout

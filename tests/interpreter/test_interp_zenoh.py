@@ -12,7 +12,7 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, InterpreterState, decode, encode
-from protocol.session import ZenohSettings
+from runtime.session import ZenohSettings
 
 NS = f"itest{os.getpid()}"
 
@@ -27,7 +27,7 @@ def free_port() -> int:
 def interpreter():
     ep = f"tcp/127.0.0.1:{free_port()}"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "protocol.cli", "interpreter", "--id", "i1", "--sleeve", "s1",
+        [sys.executable, "-m", "sleevelink.cli", "interpreter", "--id", "i1", "--sleeve", "s1",
          "--listen", ep, "--namespace", NS, "--log-level", "WARNING"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -19,9 +19,9 @@ import time
 from protocol.keys import Keys
 from protocol.messages import Estop, RobotCommand, RobotState, decode, encode
 from protocol.schema import ProtocolError
-from protocol.runtime import now_ns
-from protocol.service import open_agent, service_parser
-from protocol.session import ZenohSettings
+from runtime.agent import now_ns
+from runtime.service import open_agent, service_parser
+from runtime.session import ZenohSettings
 
 
 def run_driver(argv: list[str]) -> int:

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from deployment import render  # noqa: E402
 from netns import Network, Proc, have_netns, sweep_stale  # noqa: E402
-from protocol import bench_fleet  # noqa: E402
+from sleevelink import bench_fleet  # noqa: E402
 
 ROUTER_PORT = 7447
 
@@ -54,7 +54,7 @@ def run(sleeves: int, robots: int, seconds: float, baseline_s: float, startup_s:
         router_conf, client_conf = logdir / "router.json5", logdir / "client.json5"
         router_conf.write_text(json.dumps(render.router_config(m)))
         client_conf.write_text(json.dumps(render.client_config(m, "bench")))
-        router = net.start("router", "router", [sys.executable, "-m", "protocol.cli", "router",
+        router = net.start("router", "router", [sys.executable, "-m", "sleevelink.cli", "router",
                                                 "--zenoh-config", str(router_conf),
                                                 *sum((["--listen", e] for e in render.router_listen(m)), [])])
         zargs = ["--zenoh-config", str(client_conf)]

@@ -11,7 +11,7 @@ import yaml
 import zenoh
 
 from deployment import ROOT, render
-from protocol.manifest import load_manifest as load_launch_manifest
+from sleevelink.manifest import load_manifest as load_launch_manifest
 
 MANIFEST = ROOT / "deploy" / "hosts" / "three-hosts.yaml"
 

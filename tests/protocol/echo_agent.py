@@ -6,7 +6,7 @@ It stands in for a real service until one exists; it uses the same runtime.
 import sys
 
 from protocol.messages import RobotCommand, RobotEvent
-from protocol.service import open_agent, service_parser
+from runtime.service import open_agent, service_parser
 
 
 def main(argv):

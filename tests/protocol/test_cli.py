@@ -2,7 +2,7 @@ import subprocess
 
 import pytest
 
-from protocol.cli import SUBCOMMANDS
+from sleevelink.cli import SUBCOMMANDS
 from tests.conftest import ROOT, SLEEVELINK
 
 

@@ -1,6 +1,6 @@
 import logging
 
-from protocol.logs import RateLimitedLog
+from runtime.logs import RateLimitedLog
 
 
 def test_repeated_errors_are_rate_limited(caplog):

@@ -4,7 +4,7 @@ import socket
 import pytest
 
 from protocol.keys import Keys
-from protocol.session import SessionError, ZenohSettings, add_zenoh_args
+from runtime.session import SessionError, ZenohSettings, add_zenoh_args
 from tests.conftest import endpoint
 
 

@@ -10,7 +10,7 @@ import time
 import pytest
 
 from protocol.messages import RobotCommand, encode
-from protocol.session import ZenohSettings
+from runtime.session import ZenohSettings
 from tests.conftest import ROOT, SLEEVELINK, endpoint, free_port, open_client, wait_for
 
 ECHO = [sys.executable, str(ROOT / "tests" / "protocol" / "echo_agent.py")]

@@ -25,7 +25,7 @@ def free_port() -> int:
 
 
 def start_agent(kind: str, rid: str, port: int, *extra: str) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "protocol.cli", "robot", kind, "--id", rid,
+    cmd = [sys.executable, "-m", "sleevelink.cli", "robot", kind, "--id", rid,
            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})

@@ -32,7 +32,7 @@ def free_port() -> int:
 
 
 def start_rover(rid: str, port: int, *extra: str) -> subprocess.Popen:
-    argv = [sys.executable, "-m", "protocol.cli", "robot", "rover", "--id", rid,
+    argv = [sys.executable, "-m", "sleevelink.cli", "robot", "rover", "--id", rid,
             "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
     return subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             start_new_session=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
@@ -178,7 +178,7 @@ def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
 def test_a_bad_world_file_is_a_clear_error(tmp_path):
     bad = tmp_path / "w.yaml"
     bad.write_text("boxes:\n  - {id: a, center: [1, 2], size: [1, 1, 1]}\n")
-    out = subprocess.run([sys.executable, "-m", "protocol.cli", "robot", "rover", "--id", "r",
+    out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "robot", "rover", "--id", "r",
                           "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
     assert "w.yaml: boxes[0].center" in out.stderr and "Traceback" not in out.stderr
@@ -208,7 +208,7 @@ def test_one_estop_stops_every_robot_kind():
         first = None
         for kind, port in ports.items():
             extra = ["--connect", f"tcp/127.0.0.1:{first}"] if first else []
-            argv = [sys.executable, "-m", "protocol.cli", "robot", kind, "--id", f"{kind}-x",
+            argv = [sys.executable, "-m", "sleevelink.cli", "robot", kind, "--id", f"{kind}-x",
                     "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
             procs.append(subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                           start_new_session=True))

@@ -28,12 +28,12 @@ import yaml
 import zenoh
 
 from protocol.keys import Keys
-from protocol.launcher import LaunchError, Launcher
-from protocol.logs import setup_logging
-from protocol.manifest import load_manifest
+from sleevelink.launcher import LaunchError, Launcher
+from runtime.logs import setup_logging
+from sleevelink.manifest import load_manifest
 from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
 from protocol.schema import ProtocolError
-from protocol.session import SessionError, ZenohSettings
+from runtime.session import SessionError, ZenohSettings
 
 from .demo_checks import CHECKS, Evidence, Record
 from .scenario import Scenario, ScenarioError, load_scenario
@@ -85,7 +85,7 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
         agent("sleeve", "s1", "--source", "sim", "--script", str(operator),
               "--model-dir", str(out / "models")),
     ]
-    relay = [sys.executable, "-m", "fleet.relay"]
+    relay = [sys.executable, "-m", "sleevelink.relay"]
     for i in (1, 2):  # the bare three-hop path: demo -> relay1 -> relay2 -> demo
         agents.append({"command": relay, "id": f"relay{i}",
                        "args": ["--from-key", f"{namespace}/bench/hop{i - 1}", "--to-key",
@@ -301,13 +301,13 @@ def _to_rrd(mcaps: list[str], out: Path, spawn: bool) -> str | None:
     if not mcaps:
         return None
     rrd = out / "field-day.rrd"
-    cmd = [sys.executable, "-m", "protocol.cli", "viz", mcaps[0], "-o", str(rrd)]
+    cmd = [sys.executable, "-m", "sleevelink.cli", "viz", mcaps[0], "-o", str(rrd)]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     if done.returncode != 0:
         print(f"viz failed: {done.stderr.strip()[-500:]}", file=sys.stderr)
         return None
     if spawn:
-        subprocess.Popen([sys.executable, "-m", "protocol.cli", "viz", mcaps[0], "--spawn"])
+        subprocess.Popen([sys.executable, "-m", "sleevelink.cli", "viz", mcaps[0], "--spawn"])
     return str(rrd)
 
 

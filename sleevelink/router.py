@@ -6,7 +6,7 @@ other (liveliness token, status queryable), so `sleevelink status` lists it.
 
 from __future__ import annotations
 
-from .service import open_agent, service_parser
+from runtime.service import open_agent, service_parser
 
 DEFAULT_LISTEN = "tcp/0.0.0.0:7447"
 

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .keys import check_id
-from .session import MODES, SessionError, check_endpoint
-from .yamlfile import YamlFileError, read_yaml
+from protocol.keys import check_id
+from runtime.session import MODES, SessionError, check_endpoint
+from protocol.yamlfile import YamlFileError, read_yaml
 
 SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")

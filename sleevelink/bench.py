@@ -9,7 +9,7 @@ BENCHES = {
     "edge": ("sleeve_edge.bench", "main", "per-window latency and real-time factor of the sleeve pipeline"),
     "robots": ("robot_agents.bench", "main", "real-time factor and CPU share of each robot world"),
     "recorder": ("fleet.bench", "main_recorder", "recorder throughput against the bare MCAP writer"),
-    "fleet": ("protocol.bench_fleet", "main", "8 sleeves and 12 robots: latency, loss, memory"),
+    "fleet": ("sleevelink.bench_fleet", "main", "8 sleeves and 12 robots: latency, loss, memory"),
 }
 
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import zenoh
 
-from .keys import Keys
+from protocol.keys import Keys
 
 
 def alive_agents(session: zenoh.Session, keys: Keys, timeout: float = 1.0) -> list[tuple[str, str]]:

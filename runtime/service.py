@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .logs import setup_logging
-from .runtime import Agent
+from .agent import Agent
 from .session import ZenohSettings, add_zenoh_args
 
 

@@ -13,13 +13,13 @@ import signal
 import threading
 
 
-from protocol.session import ZenohSettings, add_zenoh_args
+from runtime.session import ZenohSettings, add_zenoh_args
 
 CLOSE_LIMIT_S = 1.5
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fleet.relay", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m sleevelink.relay", description=__doc__.splitlines()[0])
     p.add_argument("--id", required=True)
     p.add_argument("--from-key", required=True)
     p.add_argument("--to-key", required=True)

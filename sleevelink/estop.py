@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from .keys import Keys
-from .messages import Estop, encode
-from .session import ZenohSettings, add_zenoh_args
-from .status_cli import DEFAULT_CONNECT
+from protocol.keys import Keys
+from protocol.messages import Estop, encode
+from runtime.session import ZenohSettings, add_zenoh_args
+from .status import DEFAULT_CONNECT
 
 
 def main(argv: list[str]) -> int:

@@ -11,9 +11,9 @@ import argparse
 import importlib
 import sys
 
-from . import __version__
-from .session import SessionError
-from .schema import ProtocolError
+from protocol import __version__
+from runtime.session import SessionError
+from protocol.schema import ProtocolError
 
 # subcommand -> (module with main(argv), one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -24,13 +24,13 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "record": ("fleet.record_cli", "record Zenoh traffic to MCAP (and `record repair`)"),
     "replay": ("fleet.replay", "republish an MCAP recording as live data"),
     "viz": ("fleet.viz", "turn a recording (or live traffic) into a rerun recording"),
-    "status": ("protocol.status_cli", "show every live agent and its status"),
-    "router": ("protocol.router", "run an embedded Zenoh router"),
-    "up": ("protocol.launcher", "start a deployment manifest as separate processes"),
-    "estop": ("protocol.estop_cli", "engage or clear the fleet-wide emergency stop"),
-    "demo": ("fleet.demo", "run the three-robot field day end to end"),
+    "status": ("sleevelink.status", "show every live agent and its status"),
+    "router": ("sleevelink.router", "run an embedded Zenoh router"),
+    "up": ("sleevelink.launcher", "start a deployment manifest as separate processes"),
+    "estop": ("sleevelink.estop", "engage or clear the fleet-wide emergency stop"),
+    "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
     "dataset": ("sleeve_edge.dataset_cli", "offline evaluation on recorded EMG datasets"),
-    "bench": ("protocol.bench_cli", "benchmarks: edge, robots, recorder, fleet"),
+    "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
 }
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 from .manifest import AgentSpec, Manifest, ManifestError, load_manifest
 
-EXECUTABLE = [sys.executable, "-m", "protocol.cli"]
+EXECUTABLE = [sys.executable, "-m", "sleevelink.cli"]
 GRACE_S = 3.0
 RESTART_BACKOFF_S = 1.0
 

@@ -30,10 +30,10 @@ from typing import Any, Callable
 
 import zenoh
 
-from . import __version__
-from .keys import Keys, check_id
-from .messages import Message, decode, encode
-from .schema import ProtocolError
+from protocol import __version__
+from protocol.keys import Keys, check_id
+from protocol.messages import Message, decode, encode
+from protocol.schema import ProtocolError
 from .logs import RateLimitedLog
 from .session import ZenohSettings
 

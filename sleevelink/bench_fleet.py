@@ -39,9 +39,9 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from .messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
-from .runtime import now_ns
-from .service import open_agent, service_parser
+from protocol.messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
+from runtime.agent import now_ns
+from runtime.service import open_agent, service_parser
 
 EMG_BLOCK_S = 0.010  # the sleeve agent's default --block-ms
 EMG_CHANNELS = 16
@@ -247,7 +247,7 @@ class Handle(Protocol):
 
 
 def role_argv(a: AgentPlan, start: float, seconds: float, zenoh_args: list[str]) -> list[str]:
-    return [sys.executable, "-m", "protocol.bench_fleet", "--role", a.role, "--id", a.id,
+    return [sys.executable, "-m", "sleevelink.bench_fleet", "--role", a.role, "--id", a.id,
             "--start", f"{start:.3f}", "--seconds", str(seconds), *a.extra, *zenoh_args]
 
 
@@ -410,7 +410,7 @@ def main(argv: list[str]) -> int:
     logs = Path(args.logs)
     logs.mkdir(parents=True, exist_ok=True)
     router_args, zargs = deployment_configs(_free_port(), logs)
-    router = subprocess.Popen([sys.executable, "-m", "protocol.cli", "router", *router_args],
+    router = subprocess.Popen([sys.executable, "-m", "sleevelink.cli", "router", *router_args],
                               stdout=open(logs / "router.log", "wb"), stderr=subprocess.STDOUT)
     try:
         time.sleep(1.5)

@@ -1,4 +1,4 @@
-"""Re-record the golden recording: `python -m fleet.golden [--out tests/data]`.
+"""Re-record the golden recording: `python -m sleevelink.golden [--out tests/data]`.
 
 A scripted run of the real agents as separate processes over Zenoh on
 loopback: the recorder (this project's own), an interpreter, then a simulated
@@ -23,9 +23,9 @@ from pathlib import Path
 import yaml
 
 from protocol.keys import Keys
-from protocol.session import ZenohSettings
+from runtime.session import ZenohSettings
 
-from .bench import free_port
+from fleet.bench import free_port
 
 NAMESPACE = "golden"
 SLEEVE, INTERPRETER = "s1", "i1"
@@ -43,7 +43,7 @@ RECORDED = [f"{NAMESPACE}/sleeve/**", f"{NAMESPACE}/interpreter/**", f"{NAMESPAC
 
 
 def _start(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "protocol.cli", *args], stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-m", "sleevelink.cli", *args], stderr=subprocess.PIPE, text=True)
 
 
 def _status(session, keys: Keys, kind: str, aid: str) -> dict | None:
@@ -100,7 +100,7 @@ def record(out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m fleet.golden", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m sleevelink.golden", description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("tests/data"))
     args = p.parse_args(argv)
     dst = record(args.out)
