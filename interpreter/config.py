@@ -24,6 +24,15 @@ VJ_COMMANDS = ("forward", "backward", "left", "right")
 MM_COMMANDS = ("ee", "fingers", "gripper")
 FSM_ROLES = tuple(f"G{i}" for i in range(1, 13))
 END_EFFECTORS = ("gripper", "dexterous_hand")
+# seed 002 §3.3's methods: name -> (translation frame, rotation frame) among {C} camera,
+# {B} base, {T} tool; "hybrid" rotation is {C} for a gripper and {T} for a dexterous hand
+FSM_METHODS = {
+    "Hybrid_All": ("C", "hybrid"),        # the FSM with the hybrid reference frame
+    "Hybrid_Discrete": ("C", "hybrid"),   # the hybrid frame, one DOF while held
+    "Camera": ("C", "C"),
+    "Base": ("B", "B"),
+    "Tool": ("T", "T"),
+}
 ROBOT_KINDS = ("rover", "arm", "hand")
 
 
@@ -94,6 +103,7 @@ class FsmConfig:
     roles: dict                           # gesture name -> G1..G12
     R_BC: np.ndarray = field(default_factory=lambda: np.eye(3))  # base {B} -> camera {C}
     end_effector: str = "gripper"         # rotation in {C} for a gripper, {T} for a dexterous hand
+    method: str = "Hybrid_All"            # seed 002 §3.3: Hybrid_All, Hybrid_Discrete, Camera, Base, Tool
     dp0_m: float = 0.0004                 # seed 002 §3.1: 0.02 m/s x 0.02 s
     theta0_rad: float = 0.0016            # seed 002 §3.1: 0.08 rad/s x 0.02 s
     rate_hz: float = 50.0                 # the step sizes are per control tick at this rate
@@ -370,7 +380,8 @@ def _check_overlaps(rules: tuple, n: Node) -> None:
 
 
 def _fsm(n: Node, vocab: Vocabulary, robot: RobotConfig) -> FsmConfig:
-    n.mapping(("gestures", "R_BC", "end_effector", "dp0_m", "theta0_rad", "rate_hz", "max_steps", "cue_s"))
+    n.mapping(("gestures", "R_BC", "end_effector", "method", "dp0_m", "theta0_rad", "rate_hz", "max_steps",
+               "cue_s"))
     if robot.kind != "arm":
         raise n.error(f"the FSM teleoperates an arm; robot {robot.id} is a {robot.kind}")
     g = n.req("gestures").mapping(FSM_ROLES)
@@ -390,8 +401,9 @@ def _fsm(n: Node, vocab: Vocabulary, robot: RobotConfig) -> FsmConfig:
         if not np.allclose(R_BC @ R_BC.T, np.eye(3), atol=1e-6) or np.linalg.det(R_BC) < 0:
             raise n.child("R_BC").error("not a rotation matrix (R R^T = I, det = +1)")
     end = n.child("end_effector").string(END_EFFECTORS) if n.opt("end_effector") is not None else d.end_effector
+    method = n.child("method").string(tuple(FSM_METHODS)) if n.opt("method") is not None else d.method
     return FsmConfig(
-        roles=roles, R_BC=R_BC, end_effector=end,
+        roles=roles, R_BC=R_BC, end_effector=end, method=method,
         dp0_m=_num(n, "dp0_m", d.dp0_m, 1e-7, 0.1), theta0_rad=_num(n, "theta0_rad", d.theta0_rad, 1e-7, 0.5),
         rate_hz=_num(n, "rate_hz", d.rate_hz, 1.0, 1000.0), max_steps=_int(n, "max_steps", d.max_steps, 1, 100),
         cue_s=_num(n, "cue_s", d.cue_s, 0.0, 10.0),

@@ -103,7 +103,8 @@ class Interpreter:
         return {"command_set": self.set_name, "selected_robot": self.active.robot,
                 "fsm_state": self.fsm_label(), "counts": dict(self.counts),
                 "commands_by_robot": dict(self.cmd_seq), "last_command": dict(self.last_command),
-                "interpreter_error": self.last_error}
+                "interpreter_error": self.last_error,
+                **({"fsm": self.fsm.report()} if self.fsm else {})}
 
     # -- inputs -------------------------------------------------------------
     def _reject(self, what: str, why: str) -> None:
@@ -319,6 +320,8 @@ class Interpreter:
         inc = fsm.increment(role, dt, R_TB)
         if inc is not None:
             out.append(self._cmd(robot, "FSM", "delta", {"dp": inc[0].tolist(), "drot": inc[1].tolist()}, d.t_ns))
+            m = fsm.misalignment_deg[fsm.mode.motion]  # seed 002 eqs. 1-2 for this step
+            self.last_command["misalignment_deg"] = round(m, 3)
 
     # -- seed 001 grasp -------------------------------------------------------
     def _on_emg(self, b: EmgBlock, out: Output) -> None:

@@ -3,12 +3,17 @@
 Commands (what ``apply`` accepts; everything else is refused with a reason):
 - MM ee {position}: grasp point target through IK, gripper down (continuous, deadman)
 - MM gripper {closure} / FSM gripper {closure}: 0 open .. 1 closed
-- FSM delta {dp, drot}: move the target by dp (m, base frame) and turn the wrist by drot[2]
+- FSM delta {dp, drot}: move the tool frame {T} by dp (m, base frame) and turn it by the
+  base-frame rotation vector drot (R_TB <- exp(drot) R_TB, seed 002 §2.2.3): all three axes
 - SP scan: a segmented depth image of the table -> a Perception message
 - SP grasp_a / grasp_b: finger configuration A (closing across y) or B (across x, wrist turned)
 - SP open / close / home / stop; SP put_down {position (optional)}: default the pick spot
 - PG pick {object_id}: approach, grasp, lift, hold 2 s, one retry (arm_pick.py)
 - PG goal {position}: a guarded Cartesian move of the grasp point there
+
+The end effector is the world's: the Panda's gripper (table.yaml) or the
+five-fingered hand on its flange (table_hand.yaml), which the FSM teleoperates
+and opens / closes but which has no grasp procedures (pick, put_down, grasp_a/b).
 
 Guards: the workspace box and the table top (targets refused with cmd_rejected),
 joint limits (IK solutions clamped), joint speed (rate-limited targets, and a
@@ -26,13 +31,15 @@ from typing import Any, Callable
 import numpy as np
 import pybullet as p
 
+from scipy.spatial.transform import Rotation
+
 from protocol.messages import Perception, RobotCommand, RobotEvent
 from protocol.schema import ProtocolError, Vec
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
-from .arm_sim import FINGER_JOINTS, ArmSim
+from .arm_sim import ArmSim, down_orientation
 from .arm_world import ArmWorld, arm_world
 from .base import Rejected, RobotCore
 from .world import World
@@ -41,6 +48,7 @@ GRASP_YAW = {"grasp_a": 0.0, "grasp_b": math.pi / 2}
 TABLE_CLEARANCE = 0.01  # m: the grasp point may not be commanded closer than this to the table top
 OVERSPEED = 1.6  # a joint faster than this times the limit is being pushed, not driven
 ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close", "stop")
+GRIPPER_ONLY = ("put_down", "grasp_a", "grasp_b", "pick")  # grasp procedures made for the gripper
 
 
 class ArmCore(RobotCore):
@@ -59,8 +67,8 @@ class ArmCore(RobotCore):
         self.classes = {o.id: o.cls for o in self.world.objects}
         self.perceived: dict[str, dict] = {}
         self.grasp_type = "grasp_a"
-        self._yaw_offset = 0.0  # FSM delta turns of the wrist on top of the grasp type's yaw
         self.ee_target: np.ndarray | None = None
+        self.ee_orn: Rotation | None = None  # FSM-turned tool orientation; None: pointing down at the grasp yaw
         self.held: Grasp | None = None
         self._picking = ""
         self.last_pick_spot: np.ndarray | None = None
@@ -87,9 +95,10 @@ class ArmCore(RobotCore):
             self.sim.set_gripper(cmd.args["closure"])
             return []
         if key == ("FSM", "delta"):
-            base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
-            self._yaw_offset += cmd.args["drot"][2]  # gripper stays down: only the yaw turns
-            return self._mm_ee(base + np.array(cmd.args["dp"]))
+            return self._fsm_delta(np.array(cmd.args["dp"]), np.array(cmd.args["drot"]))
+        if self.sim.hand and cmd.name in GRIPPER_ONLY:
+            raise Rejected(f"{cmd.name}: the dexterous hand on this arm has no grasp procedures; "
+                           "teleoperate it (FSM) and open / close it")
         if cmd.ctype == "SP":
             return self._procedure(cmd)
         if key == ("PG", "pick"):
@@ -100,7 +109,21 @@ class ArmCore(RobotCore):
         raise Rejected(f"the arm takes no {cmd.ctype} {cmd.name} command")
 
     def _yaw(self) -> float:
-        return GRASP_YAW[self.grasp_type] + self._yaw_offset
+        return GRASP_YAW[self.grasp_type]
+
+    def _orientation(self) -> tuple[float, ...]:
+        """The tool frame's commanded orientation (quaternion x, y, z, w)."""
+        return tuple(self.ee_orn.as_quat()) if self.ee_orn is not None else down_orientation(self._yaw())
+
+    def _fsm_delta(self, dp: np.ndarray, drot: np.ndarray) -> list[RobotEvent]:
+        """Seed 002 §2.2.3: q_B <- q_B + dp_B and R_TB <- exp(drot_B) R_TB, from the last target
+        (not the measured pose, so small steps do not drift with the tracking error)."""
+        base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
+        target = self._checked_target(base + dp)
+        turned = Rotation.from_rotvec(drot) * Rotation.from_quat(self._orientation())
+        events = self._mm_ee(target, turned)
+        self.mode = "fsm"
+        return events
 
     def _checked_target(self, target: np.ndarray) -> np.ndarray:
         lo, hi = np.array(self.world.workspace_min), np.array(self.world.workspace_max)
@@ -116,11 +139,13 @@ class ArmCore(RobotCore):
         c, s = self.world.table_box.center, self.world.table_box.size
         return abs(xy[0] - c[0]) <= s[0] / 2 + 0.05 and abs(xy[1] - c[1]) <= s[1] / 2 + 0.05
 
-    def _mm_ee(self, target: np.ndarray) -> list[RobotEvent]:
+    def _mm_ee(self, target: np.ndarray, orientation: Rotation | None = None) -> list[RobotEvent]:
         target = self._checked_target(target)
         events = self._preempt("MM")
         self.ee_target = target
-        self.sim.set_goal(self.sim.ik(target, self._yaw()))
+        if orientation is not None:
+            self.ee_orn = orientation
+        self.sim.set_goal(self.sim.ik(target, self._orientation()))
         self.mode = "mm"
         return events
 
@@ -134,7 +159,7 @@ class ArmCore(RobotCore):
         if name == "scan":
             return self._scan()
         if name in GRASP_YAW:
-            self.grasp_type, self._yaw_offset = name, 0.0
+            self.grasp_type = name
             here = sim.ee_pose()[0]
             return self._start(name, move_ee(sim, here, self._yaw()), lambda _r: [])
         if name in ("open", "close"):
@@ -222,6 +247,7 @@ class ArmCore(RobotCore):
     def _start(self, name: str, gen: Motion, on_done: Callable[[Any], list[RobotEvent]],
                **data: Any) -> list[RobotEvent]:
         events = self._preempt(name)
+        self.ee_target, self.ee_orn = None, None  # a procedure moves the arm: FSM steps start afresh
         self.procedure, self.procedure_name, self._on_done = gen, name, on_done
         self.mode = name
         return events + [self.event("procedure_started", name, procedure=name, **data)]
@@ -274,7 +300,7 @@ class ArmCore(RobotCore):
     def _guards(self) -> None:
         may_touch = self._may_touch()
         unexpected = frozenset((link, other) for link, other, _f in self.sim.contacts()
-                               if link not in FINGER_JOINTS or other not in may_touch)
+                               if link not in self.sim.finger_joints or other not in may_touch)
         new = unexpected - self._contacts
         self._contacts = unexpected
         if new:
@@ -326,6 +352,7 @@ class ArmCore(RobotCore):
             "guard": self.guard,
             "extra": {
                 "gripper_closure": round(self.sim.gripper_closure(), 4),
+                "end_effector": "dexterous_hand" if self.sim.hand else "gripper",
                 "grasp_type": self.grasp_type,
                 "grasp_force_n": round(self.grasp_force(), 3),
                 "held": self.held.object_id if self.held else "",

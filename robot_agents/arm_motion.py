@@ -46,7 +46,7 @@ def move_ee(sim: ArmSim, target, yaw: float, speed: float = 0.3, timeout_s: floa
     for k in range(steps(timeout_s)):
         frac = min(1.0, (k + 1) / n_line)
         if k % IK_PERIOD_STEPS == 0 or k + 1 == n_line:
-            sim.set_goal(sim.ik(start + frac * (target - start), yaw))
+            sim.set_goal(sim.ik(start + frac * (target - start), down_orientation(yaw)))
         yield
         if frac >= 1.0 and _settled(sim, target, yaw):
             return

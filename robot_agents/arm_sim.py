@@ -5,6 +5,10 @@ The controller holds two joint vectors: ``q_goal`` (what IK asked for) and
 most ``max_joint_speed * dt`` per step, so every motion, whoever asked for it,
 respects the joint speed limit. IK is solved only when a target changes (or at
 ``IK_PERIOD_STEPS`` while a Cartesian move is in progress), never per step.
+
+The end effector is the world's choice: the Panda's parallel gripper, or the
+five-fingered hand mounted on its flange (arm_hand_urdf.py). Either way
+``ee_pose`` is the tool frame {T} (seed 002) and ``set_gripper`` closes it 0..1.
 """
 
 from __future__ import annotations
@@ -14,13 +18,18 @@ import math
 import numpy as np
 import pybullet as p
 
-from .arm_world import ArmWorld
+from .arm_hand_urdf import HAND_PREFIX, TOOL_LINK, hand_on_arm
+from .arm_world import DEXTEROUS_HAND, ArmWorld
 
 DT = 1.0 / 240.0
 ARM_JOINTS = tuple(range(7))
-FINGER_JOINTS = (9, 10)
-EE_LINK = 11  # panda_grasptarget: between the finger pads
+GRIPPER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+GRIPPER_EE_LINK = "panda_grasptarget"  # between the finger pads
+HAND_JOINTS = tuple(HAND_PREFIX + n for n in ("f1_index_joint", "f2_middle_joint", "f3_thumb_joint",
+                                              "f4_ring_joint", "f5_little_joint"))
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
+HAND_CLOSED_RAD = 1.6  # hand.urdf: each finger curls 0 .. 1.6 rad
+HAND_FINGER_FORCE = 2.0  # N m per hand finger (hand.urdf's effort limit)
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
 MAX_JOINT_ACC = 6.0  # rad/s^2
@@ -39,8 +48,16 @@ class ArmSim:
         self.client = world.world.p._client
         p.setTimeStep(DT, physicsClientId=self.client)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
-        self.robot = p.loadURDF(world.urdf, world.base, useFixedBase=True,
+        self.hand = world.end_effector == DEXTEROUS_HAND
+        urdf = hand_on_arm(world.urdf) if self.hand else world.urdf
+        self.robot = p.loadURDF(urdf, world.base, useFixedBase=True,
                                 flags=p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT, physicsClientId=self.client)
+        n = p.getNumJoints(self.robot, physicsClientId=self.client)
+        joint_info = [p.getJointInfo(self.robot, j, physicsClientId=self.client) for j in range(n)]
+        joint_of = {i[1].decode(): i[0] for i in joint_info}
+        link_of = {i[12].decode(): i[0] for i in joint_info}
+        self.ee_link = link_of[TOOL_LINK if self.hand else GRIPPER_EE_LINK]
+        self.finger_joints = tuple(joint_of[j] for j in (HAND_JOINTS if self.hand else GRIPPER_JOINTS))
         bodies = world.world.body
         self.objects = {o.id: bodies[o.id] for o in world.objects}
         self.body_names = dict(world.world.names)
@@ -49,23 +66,24 @@ class ArmSim:
         info = [p.getJointInfo(self.robot, j, physicsClientId=self.client) for j in ARM_JOINTS]
         self.q_lo = np.array([i[8] for i in info])
         self.q_hi = np.array([i[9] for i in info])
-        for f in FINGER_JOINTS:
+        for f in self.finger_joints:
             p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
                              physicsClientId=self.client)
-        # The Panda's fingers are coupled: a gear constraint keeps them symmetric, so a
-        # squeezed object stays centred instead of the pair drifting to one side.
-        gear = p.createConstraint(self.robot, FINGER_JOINTS[0], self.robot, FINGER_JOINTS[1],
-                                  p.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
-        p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=self.client)
+        if not self.hand:
+            # The Panda's fingers are coupled: a gear constraint keeps them symmetric, so a
+            # squeezed object stays centred instead of the pair drifting to one side.
+            gear = p.createConstraint(self.robot, self.finger_joints[0], self.robot, self.finger_joints[1],
+                                      p.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+            p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=self.client)
         home = np.array(world.home)
         for j, q in zip(ARM_JOINTS, home):
             p.resetJointState(self.robot, j, q, physicsClientId=self.client)
-        for f in FINGER_JOINTS:
-            p.resetJointState(self.robot, f, FINGER_TRAVEL, physicsClientId=self.client)
         self.q_goal = home.copy()
         self.q_cmd = home.copy()
         self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
-        self.finger_goal = FINGER_TRAVEL
+        self.set_gripper(0.0)
+        for f, q in zip(self.finger_joints, self.finger_goal):
+            p.resetJointState(self.robot, f, q, physicsClientId=self.client)
         self.steps = 0
         self._apply_motors()
 
@@ -78,15 +96,18 @@ class ArmSim:
         s = p.getJointStates(self.robot, ARM_JOINTS, physicsClientId=self.client)
         return np.array([x[1] for x in s])
 
-    def fingers(self) -> tuple[float, float]:
-        s = p.getJointStates(self.robot, FINGER_JOINTS, physicsClientId=self.client)
-        return s[0][0], s[1][0]
+    def fingers(self) -> tuple[float, ...]:
+        s = p.getJointStates(self.robot, self.finger_joints, physicsClientId=self.client)
+        return tuple(x[0] for x in s)
 
     def gripper_closure(self) -> float:
+        if self.hand:
+            return float(np.mean(self.fingers())) / HAND_CLOSED_RAD
         return 1.0 - sum(self.fingers()) / (2 * FINGER_TRAVEL)
 
     def ee_pose(self) -> tuple[np.ndarray, tuple[float, ...]]:
-        s = p.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
+        """The tool frame {T}: position and quaternion (x, y, z, w) in the world."""
+        s = p.getLinkState(self.robot, self.ee_link, computeForwardKinematics=True, physicsClientId=self.client)
         return np.array(s[4]), s[5]
 
     def object_position(self, oid: str) -> np.ndarray:
@@ -102,19 +123,20 @@ class ArmSim:
             out.append((c[3], self.body_names.get(c[2], str(c[2])), c[9]))
         return out
 
-    def finger_contacts(self, oid: str) -> tuple[float, float]:
+    def finger_contacts(self, oid: str) -> tuple[float, ...]:
         """Normal force (N) each finger presses on object ``oid``."""
         body = self.objects[oid]
         forces = []
-        for f in FINGER_JOINTS:
+        for f in self.finger_joints:
             cps = p.getContactPoints(bodyA=self.robot, bodyB=body, linkIndexA=f, physicsClientId=self.client)
             forces.append(sum(c[9] for c in cps))
-        return forces[0], forces[1]
+        return tuple(forces)
 
     # -- commanding ------------------------------------------------------------
-    def ik(self, position, yaw: float) -> np.ndarray:
+    def ik(self, position, orientation) -> np.ndarray:
+        """Joint angles putting the tool frame at ``position`` with quaternion ``orientation``."""
         sol = p.calculateInverseKinematics(
-            self.robot, EE_LINK, list(position), down_orientation(yaw),
+            self.robot, self.ee_link, list(position), list(orientation),
             lowerLimits=list(self.q_lo), upperLimits=list(self.q_hi),
             jointRanges=list(self.q_hi - self.q_lo), restPoses=list(self.world.home),
             maxNumIterations=60, residualThreshold=1e-5, physicsClientId=self.client)
@@ -124,7 +146,10 @@ class ArmSim:
         self.q_goal = np.clip(np.asarray(q, float), self.q_lo, self.q_hi)
 
     def set_gripper(self, closure: float) -> None:
-        self.finger_goal = FINGER_TRAVEL * (1.0 - min(1.0, max(0.0, closure)))
+        """0 open .. 1 closed: the gripper's pads, or every finger of the hand alike."""
+        c = min(1.0, max(0.0, closure))
+        goal = HAND_CLOSED_RAD * c if self.hand else FINGER_TRAVEL * (1.0 - c)
+        self.finger_goal = [goal] * len(self.finger_joints)
 
     def halt_motion(self) -> None:
         """Stop at once: the rate-limited command stops where it is (no sag: the
@@ -149,9 +174,10 @@ class ArmSim:
                                     targetPositions=list(self.q_cmd), targetVelocities=list(self.qd_cmd),
                                     forces=ARM_FORCES,
                                     physicsClientId=self.client)
-        p.setJointMotorControlArray(self.robot, FINGER_JOINTS, p.POSITION_CONTROL,
-                                    targetPositions=[self.finger_goal] * 2,
-                                    forces=[FINGER_FORCE] * 2, physicsClientId=self.client)
+        force = HAND_FINGER_FORCE if self.hand else FINGER_FORCE
+        p.setJointMotorControlArray(self.robot, self.finger_joints, p.POSITION_CONTROL,
+                                    targetPositions=self.finger_goal,
+                                    forces=[force] * len(self.finger_joints), physicsClientId=self.client)
 
     def close(self) -> None:
         self.world.world.close()

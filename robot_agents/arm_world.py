@@ -15,6 +15,8 @@ from typing import Any
 from .world import World, WorldError, WorldSpec
 
 DEFAULT_URDF = "franka_panda/panda.urdf"
+GRIPPER, DEXTEROUS_HAND = "gripper", "dexterous_hand"
+END_EFFECTORS = (GRIPPER, DEXTEROUS_HAND)  # seed 002 §3.1: the two end effectors
 
 
 @dataclass(frozen=True)
@@ -41,6 +43,7 @@ class ArmWorld:
     workspace_min: tuple[float, float, float]
     workspace_max: tuple[float, float, float]
     camera: CameraSpec
+    end_effector: str = GRIPPER
 
     @property
     def table_box(self):
@@ -98,7 +101,7 @@ class _Sections:
 def arm_world(world: World) -> ArmWorld:
     s = _Sections(world.spec)
     robot = s.section("robot")
-    s.only("robot", robot, {"urdf", "base", "home"})
+    s.only("robot", robot, {"urdf", "base", "home", "end_effector"})
     ws = s.section("workspace")
     s.only("workspace", ws, {"min", "max"})
     lo = s.vec("workspace.min", s.get("workspace", ws, "min"), 3)
@@ -111,6 +114,9 @@ def arm_world(world: World) -> ArmWorld:
     urdf = robot.get("urdf", DEFAULT_URDF)
     if not isinstance(urdf, str) or not urdf:
         raise s.fail("robot.urdf", f"expected a file name, got {urdf!r}")
+    end = robot.get("end_effector", GRIPPER)
+    if end not in END_EFFECTORS:
+        raise s.fail("robot.end_effector", f"{end!r} is not one of {', '.join(END_EFFECTORS)}")
     return ArmWorld(
         world=world,
         urdf=urdf,
@@ -120,6 +126,7 @@ def arm_world(world: World) -> ArmWorld:
         workspace_min=lo,
         workspace_max=hi,
         camera=_camera(s),
+        end_effector=end,
     )
 
 

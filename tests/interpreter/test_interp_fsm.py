@@ -1,11 +1,15 @@
 """Seed 002's FSM: the full transition table, progressive steps, fine motion, frames, cues."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from interpreter.config import FsmConfig, load_config
 from interpreter.core import Interpreter
-from interpreter.fsm import FsmTeleop, Mode, transition
+from interpreter.fsm import FsmTeleop, Mode, misalignment_deg, transition
+from interpreter.yamlnode import ConfigError
 from tests.interpreter.interp_stream import commands, feedback, run, seg, stream
 
 ROLES = [f"G{i}" for i in range(1, 13)]
@@ -138,3 +142,67 @@ def test_fsm_set_through_the_core_cues_every_mode_switch():
     assert cmds[-1] == ("arm1", "FSM", "gripper", {"closure": 1.0})   # pinch = G12 closes
     states = [m.fsm_state for (k, _t), m in outs if k == "state"]
     assert states == ["Idle/fine-translation", "Idle/coarse-translation", "Translate/coarse-translation", "Idle/coarse-translation"]
+
+
+def test_discrete_methods_switch_only_motion_and_move_only_while_held():
+    """Seed 002 §3.3 Hybrid_Discrete / Camera / Base / Tool: G10 switches the motion mode,
+    G1-G6 (or G1-G4, G7, G8) move one DOF at the base step while held, nothing is sustained."""
+    for method in ("Hybrid_Discrete", "Camera", "Base", "Tool"):
+        f = _fsm(method=method)
+        assert f.mode == Mode("Discrete", T, F) and f.mode.label() == "Discrete/translation"
+        for role in ("G9", "G11"):
+            assert not f.onset(role)                     # no pause or coarse mode without the FSM
+        f.onset("G1")
+        assert f.increment(None, 0.02, np.eye(3)) is None   # released: no motion
+        assert f.onset("G10") and f.mode.motion == R
+        _, w = f.increment("G7", 0.02, np.eye(3))
+        assert np.linalg.norm(w) == pytest.approx(0.0016, abs=1e-12)
+
+
+def test_method_frames_translate_in_camera_base_or_tool():
+    dp = np.array([0.0004, -0.0008, 0.0012])
+    expected = {"Camera": R_BC.T @ dp, "Hybrid_Discrete": R_BC.T @ dp, "Base": dp, "Tool": R_TB @ dp}
+    for method, want in expected.items():
+        np.testing.assert_allclose(_fsm(R_BC=R_BC, method=method).translation_base(dp, R_TB), want, atol=1e-15)
+    w = _fsm(R_BC=R_BC, method="Base").rotation_base(np.array([0.0, 0.0, 0.0016]), R_TB)
+    np.testing.assert_allclose(w, [0.0, 0.0, 0.0016], atol=1e-15)           # R_TB' = dR_B R_TB
+    w = _fsm(R_BC=R_BC, method="Tool", end_effector="gripper").rotation_base(np.array([0.0016, 0, 0]), R_TB)
+    np.testing.assert_allclose(w, R_TB[:, 0] * 0.0016, atol=1e-15)          # about the tool's own x
+
+
+def test_misalignment_metric_matches_seed_002_worked_examples():
+    """Seed 002 §2.2.2: camera turned by theta about y_B: {B} gives M = theta for G2's x
+    translation, {T} M = acos((R_BC R_TB)_11), {C} M = 0; rotation about z: {B} M = acos((R_BC)_33)."""
+    theta = np.radians(35.0)
+    R_y = Rotation.from_rotvec([0.0, theta, 0.0]).as_matrix()
+    x = np.array([1, 0, 0])
+    for method, want in (("Base", 35.0), ("Tool", np.degrees(np.arccos((R_y @ R_TB)[0, 0]))), ("Camera", 0.0),
+                         ("Hybrid_Discrete", 0.0)):
+        f = _fsm(R_BC=R_y, method=method)
+        f.increment("G1", 0.02, R_TB)                    # +x_C, one fine step
+        assert f.misalignment_deg["translation"] == pytest.approx(want, abs=1e-9), method
+    f = _fsm(R_BC=R_y, method="Base")
+    f.onset("G10")
+    f.increment("G7", 0.02, R_TB)                        # roll: about z
+    assert f.misalignment_deg["rotation"] == pytest.approx(np.degrees(np.arccos(R_y[2, 2])), abs=1e-9)
+    # a dexterous hand's operator expects the tool's own axis: {C} misaligns, {T} does not
+    for method, want in (("Camera", np.degrees(np.arccos((R_y @ R_TB @ [0, 0, 1]) @ [0, 0, 1]))), ("Tool", 0.0),
+                         ("Hybrid_Discrete", 0.0)):
+        f = _fsm(R_BC=R_y, method=method, end_effector="dexterous_hand")
+        f.onset("G10")
+        f.increment("G7", 0.02, R_TB)
+        assert f.misalignment_deg["rotation"] == pytest.approx(want, abs=1e-6), method
+    report = f.report()
+    assert report["rotation_frame"] == "T" and report["misalignment_mean_deg"]["rotation"] == 0.0
+    assert misalignment_deg(x, x) == 0.0
+
+
+def test_fsm_method_is_read_from_the_command_set(tmp_path):
+    src = (Path(load_config().path)).read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(src.replace("      end_effector: gripper\n", "      end_effector: gripper\n      method: Joystick\n"))
+    with pytest.raises(ConfigError, match=r"bad.yaml:\d+: .*'Joystick' is not one of Hybrid_All, Hybrid_Discrete"):
+        load_config(bad)
+    good = tmp_path / "good.yaml"
+    good.write_text(src.replace("      end_effector: gripper\n", "      end_effector: gripper\n      method: Tool\n"))
+    assert load_config(good).sets["arm1_fsm"].fsm.method == "Tool"
