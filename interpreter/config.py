@@ -79,13 +79,16 @@ class Rule:
     command: str                          # VJ direction, SP procedure, PG goal/pick, MM ee/fingers/gripper
     pitch_above: float | None = None      # forearm pitch condition (seed 000 §IV-C), degrees
     pitch_at_or_below: float | None = None
+    pitch_bin: int | None = None          # the sleeve's pitch bin (seed 000 §III), index into PitchBinsConfig
     speed: tuple = (0.0, 0.0)             # VJ v_min, v_max (m/s or rad/s)
     closure: tuple = ()                   # MM fingers (4) or gripper (1)
     args: dict = field(default_factory=dict)
     line: int = 0
 
-    def matches(self, gesture: str, pitch: float | None) -> bool:
+    def matches(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> bool:
         if gesture != self.gesture:
+            return False
+        if self.pitch_bin is not None and pitch_bin != self.pitch_bin:
             return False
         if self.pitch_above is None and self.pitch_at_or_below is None:
             return True
@@ -141,11 +144,23 @@ class CommandSet:
     grasp: GraspConfig | None = None
     line: int = 0
 
-    def rule_for(self, gesture: str, pitch: float | None) -> tuple[int, Rule] | None:
+    def rule_for(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> tuple[int, Rule] | None:
         for i, r in enumerate(self.rules):
-            if r.matches(gesture, pitch):
+            if r.matches(gesture, pitch, pitch_bin):
                 return i, r
         return None
+
+
+@dataclass(frozen=True)
+class PitchBinsConfig:
+    """Seed 000 §III: the sleeve's forearm pitch bins (its --pitch-edges), named for the rules.
+    Bin k holds edges[k-1] < pitch <= edges[k]."""
+
+    edges: tuple = ()
+    names: tuple = ()
+
+    def bin_of(self, pitch: float) -> int:
+        return int(np.searchsorted(np.asarray(self.edges, float), pitch, side="left"))
 
 
 @dataclass(frozen=True)
@@ -165,6 +180,7 @@ class InterpreterConfig:
     sets: dict                            # name -> CommandSet
     initial_set: str
     feedback: Feedback
+    pitch_bins: PitchBinsConfig = field(default_factory=PitchBinsConfig)
 
     def with_robot_ids(self, renames: dict[str, str]) -> "InterpreterConfig":
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
@@ -187,7 +203,7 @@ class InterpreterConfig:
 
 def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     root = load_yaml(path).mapping(("vocabulary", "safety", "robots", "select", "initial_set",
-                                    "sets", "feedback", "note"))
+                                    "sets", "feedback", "pitch_bins", "note"))
     vnode = root.req("vocabulary")
     try:
         vocab = load_vocabulary(vnode.string())
@@ -196,10 +212,11 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     robots = {k: _robot(k, n) for k, n in root.req("robots").items()}
     if not robots:
         raise root.child("robots").error("at least one robot is needed")
+    bins = _pitch_bins(root.opt("pitch_bins"))
     sets: dict[str, CommandSet] = {}
     snode = root.req("sets").mapping()
     for name, n in snode.items():
-        sets[name] = _command_set(name, n, vocab, robots, sets)
+        sets[name] = _command_set(name, n, vocab, robots, sets, bins)
     if not sets:
         raise snode.error("at least one command set is needed")
     sel = root.req("select").mapping(("min_pitch_deg", "gestures"))
@@ -216,7 +233,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     return InterpreterConfig(
         path=str(path), vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
         select_min_pitch_deg=_num(sel, "min_pitch_deg", 60.0, -90.0, 90.0), select=select,
-        sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")),
+        sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")), pitch_bins=bins,
     )
 
 
@@ -265,6 +282,21 @@ def _feedback(n: Node | None) -> Feedback:
                     force_full_scale_n=_num(n, "force_full_scale_n", d.force_full_scale_n, 1e-6, 1e6))
 
 
+def _pitch_bins(n: Node | None) -> PitchBinsConfig:
+    if n is None:
+        return PitchBinsConfig()
+    n.mapping(("edges", "names", "note"))
+    en = n.req("edges")
+    edges = tuple(c.number(-90.0, 90.0) for c in en.seq())
+    if not edges or any(b <= a for a, b in zip(edges, edges[1:])) or edges[0] <= -90.0 or edges[-1] >= 90.0:
+        raise en.error("expected increasing degrees inside (-90, 90), as the sleeve's --pitch-edges")
+    nn = n.req("names")
+    names = tuple(c.string() for c in nn.seq())
+    if len(names) != len(edges) + 1 or len(set(names)) != len(names):
+        raise nn.error(f"expected {len(edges) + 1} different names, one a bin (edges {list(edges)})")
+    return PitchBinsConfig(edges, names)
+
+
 def _robot(rid: str, n: Node) -> RobotConfig:
     n.mapping(("kind", "shoulder", "yaw_offset_deg", "ground_z", "max_range_m", "gamma_deg", "mimic", "note"))
     try:
@@ -304,7 +336,8 @@ def _mimic(n: Node | None) -> MimicConfig:
     return m
 
 
-def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: dict) -> CommandSet:
+def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: dict,
+                 bins: PitchBinsConfig) -> CommandSet:
     n.mapping(("robot", "rules", "like", "fsm", "grasp", "note"))
     rnode = n.req("robot")
     rid = rnode.string()
@@ -321,7 +354,7 @@ def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: d
             raise like.error(f"set {like.raw!r} is for a {robots[base.robot].kind}, robot {rid} is a {robot.kind}")
         rules = base.rules
     if n.opt("rules") is not None:
-        rules = tuple(_rule(r, vocab, robot) for r in n.child("rules").seq())
+        rules = tuple(_rule(r, vocab, robot, bins) for r in n.child("rules").seq())
     _check_overlaps(rules, n)
     fsm = _fsm(n.child("fsm"), vocab, robot) if n.opt("fsm") is not None else None
     grasp = _grasp(n.child("grasp"), robot) if n.opt("grasp") is not None else None
@@ -330,9 +363,19 @@ def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: d
     return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=n.line)
 
 
-def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
-    n.mapping(("gesture", "type", "command", "pitch_above", "pitch_at_or_below", "speed",
+def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig, bins: PitchBinsConfig) -> Rule:
+    n.mapping(("gesture", "type", "command", "pitch_above", "pitch_at_or_below", "pitch_bin", "speed",
                "closure", "args", "note"))
+    rule = _rule_body(n, vocab, robot)
+    if n.opt("pitch_bin") is None:
+        return rule
+    bn = n.child("pitch_bin")
+    if not bins.names:
+        raise bn.error("no pitch_bins section names the sleeve's bins")
+    return replace(rule, pitch_bin=bins.names.index(bn.string(bins.names)))
+
+
+def _rule_body(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
     gesture = _gesture(n.req("gesture"), n.req("gesture").raw, vocab)
     if gesture == vocab.rest:
         raise n.child("gesture").error(f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
@@ -372,7 +415,7 @@ def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
 def _check_overlaps(rules: tuple, n: Node) -> None:
     seen: dict[tuple, Rule] = {}
     for r in rules:
-        key = (r.gesture, r.pitch_above, r.pitch_at_or_below)
+        key = (r.gesture, r.pitch_above, r.pitch_at_or_below, r.pitch_bin)
         if key in seen:
             raise n.error(f"rules on lines {seen[key].line} and {r.line} map {r.gesture!r} "
                           "under the same pitch condition")

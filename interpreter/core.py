@@ -33,6 +33,7 @@ VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
 FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
 FORCE_CUE_S = 0.5                     # each force cue lasts this long ...
 FORCE_RENEW_NS = 400_000_000          # ... and is renewed this often while the grip holds
+PITCH_BIN_MARGIN_DEG = 5.0            # sleeve and interpreter bins are compared this far from an edge
 
 
 class Interpreter:
@@ -170,7 +171,8 @@ class Interpreter:
             dt = (d.t_ns - prev_t) / 1e9 if prev_t >= 0 else 1.0 / cs.fsm.rate_hz
             self._fsm_decision(gesture, d, min(max(dt, 0.0), 0.1), out)
             return
-        match = cs.rule_for(gesture, pitch)
+        self._check_pitch_bin(gesture, d, pitch)
+        match = cs.rule_for(gesture, pitch, d.pitch_bin)
         count = self._hold(("rule", gesture, match[0] if match else None))
         rule = match[1] if match else None
         follow = cs.grasp is not None and cs.grasp.follow_arm  # seed 001: the arm follows throughout
@@ -188,6 +190,25 @@ class Interpreter:
                 self._pg(d, angles, out)
         if follow:
             self._follow(d, angles, out)
+
+    def _check_pitch_bin(self, gesture: str, d: GestureDecision, pitch: float | None) -> None:
+        """Seed 000 §III bins come from the sleeve: say so when they are missing, or when they
+        disagree with this command set's edges (a sleeve run with other --pitch-edges)."""
+        bins = self.cfg.pitch_bins
+        if d.pitch_bin < 0:
+            if any(r.pitch_bin is not None and r.gesture == gesture for r in self.active.rules):
+                self._reject("no_pitch_bin", f"decision at {d.t_ns}: {gesture} has rules by pitch bin but the "
+                                             f"sleeve sends none (run it with --pitch-edges "
+                                             f"{','.join(f'{e:g}' for e in bins.edges)})")
+            return
+        if d.pitch_bin >= len(bins.names) > 0:
+            self._reject("pitch_bin_mismatch", f"decision at {d.t_ns}: pitch bin {d.pitch_bin}, the command set "
+                                               f"names {len(bins.names)} ({', '.join(bins.names)})")
+        elif pitch is not None and bins.edges and min(abs(pitch - e) for e in bins.edges) > PITCH_BIN_MARGIN_DEG \
+                and bins.bin_of(pitch) != d.pitch_bin:
+            self._reject("pitch_bin_mismatch", f"decision at {d.t_ns}: sleeve pitch bin {d.pitch_bin}, but pitch "
+                                               f"{pitch:.0f} deg is in bin {bins.bin_of(pitch)} "
+                                               f"({bins.names[bins.bin_of(pitch)]})")
 
     # -- CS, seed 000 eq. 6 -----------------------------------------------
     def _select_pose(self, gesture: str, d: GestureDecision, out: Output) -> None:

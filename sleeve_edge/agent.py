@@ -8,6 +8,7 @@ calibrates itself from its operator script when no compatible model is stored.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import threading
@@ -23,6 +24,7 @@ from runtime.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
+from .pitch import parse_edges
 from .evaluation import myo_split, reps_split
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
@@ -48,11 +50,20 @@ def build_parser():
     p.add_argument("--no-nuisances", action="store_true", help="sim: no noise, hum, artefacts, fatigue, shift or drift")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
+    p.add_argument("--pitch-edges", type=pitch_edges, default=(), metavar="DEG[,DEG...]",
+                   help="pitch bins at these edges instead, e.g. -60 (seed 000's c15 split)")
     # 5 ms divides the default window (240 ms) and step (25 ms), so every window ends exactly at
     # a block's last sample and its decision goes out as that block arrives, not up to a block later
     p.add_argument("--block-ms", type=float, default=5.0, help="sim / dataset block length")
     p.add_argument("--once", action="store_true", help="dataset / mcap: play once instead of looping")
     return p
+
+
+def pitch_edges(text: str) -> tuple[float, ...]:
+    try:
+        return parse_edges(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def make_source(args):
@@ -129,7 +140,7 @@ class SleeveShell:
         self.use(model, how)
 
     def use(self, model, how: str) -> None:
-        self.core = EdgeCore(model, self.args.pitch_bins)
+        self.core = EdgeCore(model, self.args.pitch_bins, pitch_edges=self.args.pitch_edges)
         self.names = self.names or model.class_names
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))

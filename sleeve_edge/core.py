@@ -23,7 +23,7 @@ from .windows import Windower, to_samples
 
 
 class EdgeCore:
-    def __init__(self, model: EdgeModel, pitch_bins: int = 0, rest: str = "rest"):
+    def __init__(self, model: EdgeModel, pitch_bins: int = 0, rest: str = "rest", pitch_edges: tuple = ()):
         self.model = model
         s = model.settings
         self.filter = StreamingFilter(model.fs, model.n_channels, s.filter)
@@ -31,7 +31,7 @@ class EdgeCore:
         self.windower = Windower(to_samples(s.window_ms, model.fs), to_samples(s.step_ms, model.fs),
                                  model.n_channels)
         self.vote = MajorityVote(s.vote)
-        self.pitch = PitchBins(pitch_bins)
+        self.pitch = PitchBins(pitch_bins, pitch_edges)
         self.rest_index = model.class_names.index(rest) if rest in model.class_names else 0
         self.forearm_pitch: float | None = None
         self.first_t_ns: int | None = None

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from scipy.spatial.transform import Rotation
+
 from protocol.messages import (
     InterpreterState, Message, Perception, RobotCommand, RobotEvent, RobotState,
 )
@@ -244,7 +246,30 @@ def position(ev: Evidence, robot: str, x: list[float] | None = None, y: list[flo
     return ok, {"position": [round(v, 3) for v in p[:3]]}, "" if ok else f"ended at {p[:3]}"
 
 
+def fsm_pose(ev: Evidence, robot: str, position: list[float], rpy_deg: list[float],
+             tolerance_m: float = 0.01, tolerance_deg: float = 3.0) -> Result:
+    """Seed 002 FSM teleoperation: FSM deltas both moved and turned the tool frame, and it ended
+    at the target pose (position within tolerance_m, orientation within tolerance_deg)."""
+    deltas = [c for c in ev.commands(robot) if c.ctype == "FSM" and c.name == "delta"]
+    moved = sum(math.hypot(*c.args["dp"]) for c in deltas)
+    turned = sum(math.hypot(*c.args["drot"]) for c in deltas)
+    st = ev.last_state_before_end(robot)
+    if st is None or not deltas:
+        return False, {"fsm_deltas": len(deltas)}, "no FSM delta commands or no arm state"
+    pos_err = math.dist(st.pose[:3], position)
+    got = Rotation.from_euler("ZYX", st.pose[3:6][::-1])  # the pose's roll, pitch, yaw (PyBullet's order)
+    want = Rotation.from_euler("ZYX", [math.radians(a) for a in rpy_deg[::-1]])
+    ang_err = math.degrees((want * got.inv()).magnitude())
+    m = {"fsm_deltas": len(deltas), "commanded_path_m": round(moved, 4), "commanded_turn_deg": round(math.degrees(turned), 2),
+         "position": [round(v, 4) for v in st.pose[:3]], "position_error_m": round(pos_err, 4),
+         "orientation_error_deg": round(ang_err, 2)}
+    if moved == 0.0 or turned == 0.0:
+        return False, m, "the FSM did not both translate and rotate"
+    ok = pos_err <= tolerance_m and ang_err <= tolerance_deg
+    return ok, m, "" if ok else f"ended {pos_err * 100:.1f} cm and {ang_err:.1f}° from the target pose"
+
+
 CHECKS: dict[str, Callable[..., Result]] = {
     f.__name__: f for f in (selected, vj_drive, guard_stop, goal, turn, procedure, scan, pick, put_down,
-                            gripper, mm_move, fingers, position, vj_turn, pointed)
+                            gripper, mm_move, fingers, position, vj_turn, pointed, fsm_pose)
 }

@@ -18,7 +18,7 @@ tls:
 config_dir: /etc/sleevelink/zenoh
 operators: [station]         # people at the station: status, e-stop
 agents:
-  - {service: sleeve, id: sleeve-1, host: sleeve-host, args: [--source, sim]}
+  - {service: sleeve, id: sleeve-1, host: sleeve-host, args: [--source, sim, --pitch-edges, "-60"]}
   - {service: interpreter, id: interp-1, host: station, args: [--sleeve, sleeve-1]}
   - {service: record, id: recorder, host: station, args: [--out, /var/lib/sleevelink/field-day.mcap]}
   - {service: robot, id: rover1, host: robot-host, args: [rover]}

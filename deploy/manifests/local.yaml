@@ -13,4 +13,4 @@ agents:
   - {service: robot, id: arm1, args: [arm]}
   - {service: robot, id: hand1, args: [hand]}
   - {service: interpreter, id: i1, args: [--sleeve, s1]}
-  - {service: sleeve, id: s1, args: [--source, sim]}
+  - {service: sleeve, id: s1, args: [--source, sim, --pitch-edges, "-60"]}  # the bins biosleeve16 names

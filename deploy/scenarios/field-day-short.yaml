@@ -5,11 +5,13 @@ settle_s: 1.0
 agents:
   rover1: [--world, field_day.yaml]
   rover2: [--world, field_day.yaml]
+  s1: [--pitch-edges, "-60"]   # the pitch bins the command sets name (seed 000 §III)
 operator:
   vocabulary: biosleeve16
   calibration:
     seconds_per_gesture: 4
-    gestures: [rest, fist, open_hand, pinch, point, pronation, supination, index_flex]
+    gestures: [rest, fist, open_hand, pinch, point, pronation, supination, index_flex,
+               tripod, thumb_flex, middle_flex]
     force: [0.3, 1.0]
   timeline:
     - {gesture: rest, duration_s: 1.5, force: 0.5, forearm: [0, 0, 0], upper_arm: [0, 0, 0]}
@@ -19,6 +21,17 @@ operator:
     - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
     - {step: scan the table, gesture: supination, duration_s: 1.0}
     - {gesture: rest, duration_s: 3.5}
+    # seed 002 FSM (Hybrid_All, gripper): fine translation is Idle's default; fist = G5
+    # (+z_C = forward, +x_B), thumb_flex = G9 back to Idle, middle_flex = G10 rotation,
+    # pronation = G7 (roll about z_C = +x_B)
+    - {step: move and turn the gripper by the FSM, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: tripod, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {gesture: fist, duration_s: 2.5}
+    - {gesture: thumb_flex, duration_s: 0.6}
+    - {gesture: middle_flex, duration_s: 0.6}
+    - {gesture: pronation, duration_s: 3.0}
+    - {gesture: rest, duration_s: 1.0}
     - {step: select rover 2, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
     - {gesture: pinch, duration_s: 1.2}
     - {gesture: rest, duration_s: 0.5}
@@ -46,6 +59,7 @@ operator:
 steps:
   - {name: select the arm, check: selected, robot: arm1}
   - {name: scan the table, check: scan, robot: arm1, objects: 3}
+  - {name: move and turn the gripper by the FSM, check: fsm_pose, robot: arm1, position: [0.421, 0.0, 0.421], rpy_deg: [-166.3, 0.0, 0.0], tolerance_m: 0.015, tolerance_deg: 4.0}
   - {name: select rover 2, check: selected, robot: rover2}
   - {name: rover B drives into the gap, check: position, robot: rover2, x: [3.05, 3.37], y: [1.7, 2.3]}
   - {name: select rover 1, check: selected, robot: rover1}

@@ -12,12 +12,13 @@ settle_s: 1.0
 agents:
   rover1: [--world, field_day.yaml]
   rover2: [--world, field_day.yaml]
+  s1: [--pitch-edges, "-60"]   # the pitch bins the command sets name (seed 000 §III)
 operator:
   vocabulary: biosleeve16
   calibration:
     seconds_per_gesture: 6
     gestures: [rest, fist, open_hand, pinch, index_flex, middle_flex, point,
-               wrist_extension, pronation, supination, wrist_flexion]
+               wrist_extension, pronation, supination, wrist_flexion, tripod, thumb_flex]
     force: [0.3, 1.0]
   timeline:
     - {gesture: rest, duration_s: 1.5, force: 0.5, forearm: [0, 0, 0], upper_arm: [0, 0, 0]}
@@ -41,6 +42,17 @@ operator:
     - {step: move the end effector by MM, gesture: pinch, duration_s: 1.0, forearm: [0, -20, 0]}
     - {gesture: pinch, duration_s: 2.5, forearm: [0, 10, 15]}
     - {gesture: rest, duration_s: 0.5}
+    # seed 002 FSM (Hybrid_All, gripper): fine translation is Idle's default; fist = G5
+    # (+z_C = forward, +x_B), thumb_flex = G9 back to Idle, middle_flex = G10 rotation,
+    # pronation = G7 (roll about z_C = +x_B)
+    - {step: move and turn the gripper by the FSM, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    - {gesture: tripod, duration_s: 1.2}
+    - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    - {gesture: fist, duration_s: 2.5}
+    - {gesture: thumb_flex, duration_s: 0.6}
+    - {gesture: middle_flex, duration_s: 0.6}
+    - {gesture: pronation, duration_s: 3.0}
+    - {gesture: rest, duration_s: 1.0}
 
     # --- the rovers: bridge, guarded VJ through the course, PG, stored procedures
     - {step: select rover 2, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
@@ -96,6 +108,7 @@ steps:
   - {name: close the gripper by MM, check: gripper, robot: arm1, closure: 1.0}
   - {name: open the gripper by MM, check: gripper, robot: arm1, closure: 0.0}
   - {name: move the end effector by MM, check: mm_move, robot: arm1, min_distance_m: 0.05}
+  - {name: move and turn the gripper by the FSM, check: fsm_pose, robot: arm1, position: [0.421, 0.0, 0.421], rpy_deg: [-166.3, 0.0, 0.0], tolerance_m: 0.015, tolerance_deg: 4.0}
   - {name: select rover 2, check: selected, robot: rover2}
   - {name: rover B drives into the gap, check: position, robot: rover2, x: [3.05, 3.37], y: [1.7, 2.3]}
   - {name: select rover 1, check: selected, robot: rover1}

@@ -63,16 +63,24 @@ select:
 
 initial_set: rover1
 
+# seed 000 §III: forearm pitch bins computed on the sleeve (run it with --pitch-edges -60);
+# a rule naming a bin matches only decisions in it, so one gesture gives one command per bin.
+# Bin k holds edges[k-1] < pitch <= edges[k]: "down" is pitch <= -60 deg, "level" above.
+pitch_bins:
+  edges: [-60]
+  names: [down, level]
+
 sets:
   rover1:
     robot: rover1
     rules:
       - {gesture: fist, type: VJ, command: forward, speed: [0.1, 1.0]}
       - {gesture: open_hand, type: VJ, command: backward, speed: [0.1, 0.5]}
-      - {gesture: wrist_flexion, pitch_above: -60, type: VJ, command: left, speed: [0.2, 1.2]}
-      - {gesture: wrist_flexion, pitch_at_or_below: -60, type: SP, command: turn_left_90}
-      - {gesture: wrist_extension, pitch_above: -60, type: VJ, command: right, speed: [0.2, 1.2]}
-      - {gesture: wrist_extension, pitch_at_or_below: -60, type: SP, command: turn_right_90}
+      # seed 000 §IV-C, c15: {wrist flexion, pitch > -60} -> VJ left, {pitch <= -60} -> 90 deg SP
+      - {gesture: wrist_flexion, pitch_bin: level, type: VJ, command: left, speed: [0.2, 1.2]}
+      - {gesture: wrist_flexion, pitch_bin: down, type: SP, command: turn_left_90}
+      - {gesture: wrist_extension, pitch_bin: level, type: VJ, command: right, speed: [0.2, 1.2]}
+      - {gesture: wrist_extension, pitch_bin: down, type: SP, command: turn_right_90}
       - {gesture: point, type: PG}
       - {gesture: supination, type: SP, command: u_turn}
       - {gesture: pronation, type: SP, command: straight}

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from protocol.messages import GestureDecision, ImuSample
+from sleeve_edge.pitch import PitchBins
 
 T0 = 1_000_000_000_000  # an arbitrary epoch, ns
 STEP_MS = 50            # one decision per window step
 IMU_MS = 10             # 100 Hz arm angles
+SLEEVE_BINS = PitchBins(edges=(-60.0,))  # the sleeve as the shipped command sets expect (--pitch-edges -60)
 
 
 def seg(gesture: str, ms: int, forearm=(0.0, 0.0, 0.0), upper_arm=(0.0, -90.0, 0.0), rho=(0.0, 0.0),
@@ -33,7 +35,7 @@ def stream(segments: list[dict], t0: int = T0) -> list:
             out.append((t, 1, GestureDecision(
                 t_ns=t, class_name=s["gesture"], rho=rho, rho_min=s["rho_range"][0],
                 rho_max=s["rho_range"][1], confidence=s.get("confidence", 1.0),
-                rejected=s.get("rejected", False))))
+                rejected=s.get("rejected", False), pitch_bin=s.get("pitch_bin", SLEEVE_BINS(s["forearm"][1])))))
             t += STEP_MS * 1_000_000
         start = end
     out.sort(key=lambda x: (x[0], x[1]))  # at one instant the arm angles come first

@@ -48,8 +48,14 @@ def test_rover_table(cfg):
     assert len(rows) == len(rules)
     for (gesture, code, pitch, command), rule in zip(rows, rules):
         assert (gesture, cfg.vocabulary.by_code(code)) == (rule.gesture, rule.gesture)
-        want = {"any": (None, None), "> -60": (-60.0, None), "<= -60": (None, -60.0)}
-        assert want[pitch.split(" (")[0]] == (rule.pitch_above, rule.pitch_at_or_below)
+        want = {"any": (None, None, None), "> -60": (-60.0, None, None), "<= -60": (None, -60.0, None)}
+        bins = cfg.pitch_bins.names
+        want.update({f"bin {name}": (None, None, bins.index(name)) for name in bins})
+        assert want[pitch.split(" (")[0]] == (rule.pitch_above, rule.pitch_at_or_below, rule.pitch_bin)
+        if rule.pitch_bin is not None:  # the bin's edges as the doc says them
+            k, edges = rule.pitch_bin, cfg.pitch_bins.edges
+            said = f"> {edges[k - 1]:g}" if k == len(edges) else f"<= {edges[k]:g}" if k == 0 else None
+            assert pitch.endswith(f"({said})")
         assert command.startswith(describe(rule))
         if rule.ctype == "VJ":
             lo, hi = re.search(r"([\d.]+)-([\d.]+)", command).groups()
