@@ -164,6 +164,16 @@ class PitchBinsConfig:
 
 
 @dataclass(frozen=True)
+class HeadingConfig:
+    """Heading re-zero: the IMU's yaw drifts (seed 000 §V traced wrong picks to it). Holding
+    ``gesture`` for ``hold_windows`` windows while pointing at the selected robot sets the yaw
+    bias so that the forearm's yaw points at the robot's reported position."""
+
+    gesture: str | None = None
+    hold_windows: int = 6
+
+
+@dataclass(frozen=True)
 class Feedback:
     switch_cue_s: float = 0.2             # vibration when the command set changes
     force_full_scale_n: float = 20.0      # grasp force giving full vibration intensity
@@ -181,6 +191,7 @@ class InterpreterConfig:
     initial_set: str
     feedback: Feedback
     pitch_bins: PitchBinsConfig = field(default_factory=PitchBinsConfig)
+    heading: HeadingConfig = field(default_factory=HeadingConfig)
 
     def with_robot_ids(self, renames: dict[str, str]) -> "InterpreterConfig":
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
@@ -203,7 +214,7 @@ class InterpreterConfig:
 
 def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     root = load_yaml(path).mapping(("vocabulary", "safety", "robots", "select", "initial_set",
-                                    "sets", "feedback", "pitch_bins", "note"))
+                                    "sets", "feedback", "pitch_bins", "heading", "note"))
     vnode = root.req("vocabulary")
     try:
         vocab = load_vocabulary(vnode.string())
@@ -234,6 +245,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
         path=str(path), vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
         select_min_pitch_deg=_num(sel, "min_pitch_deg", 60.0, -90.0, 90.0), select=select,
         sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")), pitch_bins=bins,
+        heading=_heading(root.opt("heading"), vocab),
     )
 
 
@@ -280,6 +292,16 @@ def _feedback(n: Node | None) -> Feedback:
     d = Feedback()
     return Feedback(switch_cue_s=_num(n, "switch_cue_s", d.switch_cue_s, 0.0, 60.0),
                     force_full_scale_n=_num(n, "force_full_scale_n", d.force_full_scale_n, 1e-6, 1e6))
+
+
+def _heading(n: Node | None, vocab: Vocabulary) -> HeadingConfig:
+    if n is None:
+        return HeadingConfig()
+    n.mapping(("gesture", "hold_windows", "note"))
+    gesture = _gesture(n.req("gesture"), n.req("gesture").raw, vocab)
+    if gesture == vocab.rest:
+        raise n.child("gesture").error(f"{gesture!r} is rest, which maps to nothing")
+    return HeadingConfig(gesture, _int(n, "hold_windows", HeadingConfig.hold_windows, 1, 100))
 
 
 def _pitch_bins(n: Node | None) -> PitchBinsConfig:

@@ -56,6 +56,8 @@ class Interpreter:
         self.last_error = ""
         self.mm_ref: tuple | None = None         # (hand position, end-effector position) at MM entry
         self.force_cue: tuple = (0.0, 0)         # (intensity, t_ns) of the last grasp-force cue
+        self.yaw_bias_deg = 0.0                  # the IMU's yaw drift as the last heading re-zero measured it
+        self.rezeros: list[dict] = []            # every re-zero: when, on which robot, what it measured
         self._emitted_state: tuple | None = None
         self._enter_set()
 
@@ -104,7 +106,7 @@ class Interpreter:
         return {"command_set": self.set_name, "selected_robot": self.active.robot,
                 "fsm_state": self.fsm_label(), "counts": dict(self.counts),
                 "commands_by_robot": dict(self.cmd_seq), "last_command": dict(self.last_command),
-                "interpreter_error": self.last_error,
+                "interpreter_error": self.last_error, "heading": self._heading_status(),
                 **({"fsm": self.fsm.report()} if self.fsm else {})}
 
     # -- inputs -------------------------------------------------------------
@@ -167,6 +169,12 @@ class Interpreter:
             self._select_pose(gesture, d, out)
             return
         cs = self.active
+        if self._heading_gesture(gesture):
+            if self.continuous:
+                self._end_continuous(d, out)
+            if self._hold(("heading", gesture, None)) == self.cfg.heading.hold_windows:
+                self._rezero(d, angles, out)
+            return
         if cs.fsm is not None:
             dt = (d.t_ns - prev_t) / 1e9 if prev_t >= 0 else 1.0 / cs.fsm.rate_hz
             self._fsm_decision(gesture, d, min(max(dt, 0.0), 0.1), out)
@@ -287,9 +295,47 @@ class Interpreter:
             out.append(self._cmd(self.active.robot, "MM", "ee", {"position": ee.tolist()}, d.t_ns))
 
     def _yawed(self, rpy: tuple) -> tuple:
-        """Arm angles with yaw measured from this robot's world +x."""
-        yaw = (rpy[2] - self.robot.yaw_offset_deg + 180.0) % 360.0 - 180.0
-        return (rpy[0], rpy[1], yaw)
+        """Arm angles with yaw measured from this robot's world +x, the IMU's drift removed."""
+        return (rpy[0], rpy[1], _wrap(rpy[2] - self.robot.yaw_offset_deg - self.yaw_bias_deg))
+
+    # -- heading re-zero --------------------------------------------------------
+    def _heading_gesture(self, gesture: str) -> bool:
+        """The re-zero gesture, where the active set does not map it to anything else."""
+        cs = self.active
+        return (gesture == self.cfg.heading.gesture and self.robot.kind in ("rover", "arm")
+                and not any(r.gesture == gesture for r in cs.rules)
+                and not (cs.fsm is not None and gesture in cs.fsm.roles))
+
+    def _rezero(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        """The operator points at the selected robot: the bearing from the shoulder to the robot's
+        reported position is what the yaw should read; the difference is the IMU's drift."""
+        robot, pose = self.robot, self.poses.get(self.active.robot)
+        if angles is None or pose is None:
+            why = "no arm angles" if angles is None else f"no pose from {robot.id} yet"
+            self.counts["rezero_refused"] += 1
+            out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"heading re-zero refused: {why}"))
+            return
+        dx, dy = pose[0] - robot.shoulder[0], pose[1] - robot.shoulder[1]
+        expected = float(np.degrees(np.arctan2(dy, dx)))
+        measured = float(angles.forearm[2])
+        bias = _wrap(measured - robot.yaw_offset_deg - expected)
+        prev_t = self.rezeros[-1]["t_ns"] if self.rezeros else None
+        change = _wrap(bias - self.yaw_bias_deg)
+        self.yaw_bias_deg = bias
+        rec = {"t_ns": d.t_ns, "robot": robot.id, "measured_yaw_deg": round(measured, 3),
+               "expected_yaw_deg": round(expected, 3), "bias_deg": round(bias, 3), "correction_deg": round(change, 3),
+               "drift_deg_per_min": round(change / ((d.t_ns - prev_t) / 60e9), 3) if prev_t else None}
+        self.rezeros.append(rec)
+        self.counts["rezeros"] += 1
+        self.last_command = {"robot": robot.id, "ctype": "CS", "name": "rezero_heading", **rec}
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s,
+                                  f"heading re-zeroed on {robot.id}: yaw bias {bias:+.1f} deg "
+                                  f"({change:+.1f} since the last)"))
+
+    def _heading_status(self) -> dict[str, Any]:
+        """The drift as re-zeros measured it: bias now, and each correction with its rate."""
+        return {"gesture": self.cfg.heading.gesture or "", "yaw_bias_deg": round(self.yaw_bias_deg, 3),
+                "rezeros": len(self.rezeros), "last": dict(self.rezeros[-1]) if self.rezeros else {}}
 
     # -- SP -------------------------------------------------------------------
     def _sp(self, rule, d: GestureDecision, out: Output) -> None:
@@ -398,10 +444,14 @@ class Interpreter:
                                                      duration_s=duration_s, text=text))
 
     def _state_if_changed(self, t_ns: int, out: Output) -> None:
-        key = (self.set_name, self.active.robot, self.fsm_label())
+        key = (self.set_name, self.active.robot, self.fsm_label(), len(self.rezeros))
         if key != self._emitted_state:
             self._emitted_state = key
             out.append((("state", self.iid), self.state_message(t_ns)))
+
+
+def _wrap(deg: float) -> float:
+    return (deg + 180.0) % 360.0 - 180.0
 
 
 def _continuous_kind(rule) -> str | None:

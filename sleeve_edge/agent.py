@@ -24,6 +24,7 @@ from runtime.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
+from .haptics import HapticOut
 from .pitch import parse_edges
 from .evaluation import myo_split, reps_split
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
@@ -49,6 +50,9 @@ def build_parser():
     p.add_argument("--channels", type=int, default=16, help="sim EMG channels")
     p.add_argument("--no-nuisances", action="store_true", help="sim: no noise, hum, artefacts, fatigue, shift or drift")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--haptic-out", metavar="PATH", default=None,
+                   help="vibration cues as 'VIB <pwm> <ms> <seq>' lines to a motor driver: - (stdout), a file "
+                        "or a serial device (docs/sleeve_edge.md)")
     p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
     p.add_argument("--pitch-edges", type=pitch_edges, default=(), metavar="DEG[,DEG...]",
                    help="pitch bins at these edges instead, e.g. -60 (seed 000's c15 split)")
@@ -103,6 +107,7 @@ class SleeveShell:
         self.names = tuple(source.class_names)
         self.feedback = Counter()
         self.last_feedback = ""
+        self.haptic: HapticOut | None = None  # main() opens --haptic-out
         self.warnings_seen = 0
 
     # -- model -------------------------------------------------------------
@@ -186,9 +191,11 @@ class SleeveShell:
             self.warnings_seen += 1
 
     def on_feedback(self, msg, _key) -> None:
-        """Cues from the interpreter: a hardware sleeve would vibrate; here they are counted."""
+        """Cues from the interpreter: counted, and vibrations out to the motor driver (--haptic-out)."""
         self.feedback[msg.cue] += 1
         self.last_feedback = msg.text
+        if self.haptic is not None:
+            self.haptic.send(msg)
 
     def _guard(self, fn, *a) -> None:
         try:
@@ -301,6 +308,7 @@ class SleeveShell:
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
             "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
+            "haptic": self.haptic.status() if self.haptic else None,
         }
 
 
@@ -311,8 +319,14 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, LoadError, scripts.ScriptError) as e:
         print(f"sleevelink sleeve: {e}", file=sys.stderr)
         return 2
+    try:
+        haptic = HapticOut.open(args.haptic_out) if args.haptic_out else None
+    except OSError as e:
+        print(f"sleevelink sleeve: --haptic-out {args.haptic_out}: {e.strerror}", file=sys.stderr)
+        return 2
     agent = open_agent("sleeve", args)
     shell = SleeveShell(agent, source, args)
+    shell.haptic = haptic
     agent.status_extra = shell.status
     shell.load_or_calibrate()
     agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)

@@ -269,7 +269,27 @@ def fsm_pose(ev: Evidence, robot: str, position: list[float], rpy_deg: list[floa
     return ok, m, "" if ok else f"ended {pos_err * 100:.1f} cm and {ang_err:.1f}° from the target pose"
 
 
+def heading_rezero(ev: Evidence, robot: str, correction_deg: list[float], bearing_deg: float,
+                   tolerance_deg: float = 1.0) -> Result:
+    """The interpreter re-zeroed the IMU heading on ``robot``: the bearing it computed from the
+    robot's reported position is the one the operator pointed along (within tolerance_deg), and
+    the drift it removed lies in ``correction_deg`` (what the sleeve's yaw drift amounts to by then)."""
+    done = [s.last_command for s in ev.interpreter() if s.last_command.get("name") == "rezero_heading"]
+    if not done:
+        return False, {}, "no heading re-zero in the interpreter's state"
+    r = done[-1]
+    m = {k: r.get(k) for k in ("robot", "measured_yaw_deg", "expected_yaw_deg", "bias_deg", "correction_deg")}
+    if r.get("robot") != robot:
+        return False, m, f"re-zeroed on {r.get('robot')!r}, not {robot!r}"
+    aim = abs(wrap_deg(float(r["expected_yaw_deg"]) - bearing_deg))
+    if aim > tolerance_deg:
+        return False, m, f"bearing to the robot {r['expected_yaw_deg']:.1f}° is {aim:.1f}° off {bearing_deg}°"
+    ok = correction_deg[0] <= float(r["correction_deg"]) <= correction_deg[1]
+    return ok, m, "" if ok else f"correction {r['correction_deg']:.1f}° outside {correction_deg}"
+
+
 CHECKS: dict[str, Callable[..., Result]] = {
     f.__name__: f for f in (selected, vj_drive, guard_stop, goal, turn, procedure, scan, pick, put_down,
-                            gripper, mm_move, fingers, position, vj_turn, pointed, fsm_pose)
+                            gripper, mm_move, fingers, position, vj_turn, pointed, fsm_pose,
+                            heading_rezero)
 }

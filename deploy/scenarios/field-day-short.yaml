@@ -42,6 +42,12 @@ operator:
     - {gesture: point, duration_s: 1.2}
     - {gesture: rest, duration_s: 0.5}
     - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
+    # heading re-zero: point at rover A where it stands, (2.0, 1.95, 0.16), from the shoulder
+    # (-2, 0, 1.4): bearing 26.0°, pitch -15.6°; hold index_flex. The simulated IMU's yaw has
+    # drifted 0.05°/s since the sleeve started (calibration included): that is the correction.
+    - {step: re-zero the heading on rover A, gesture: rest, duration_s: 0.5, forearm: [0, -15.6, 26.0]}
+    - {gesture: index_flex, duration_s: 1.0}
+    - {gesture: rest, duration_s: 0.5, forearm: [0, 0, 0]}
     - {step: rover A crosses the bridge by VJ, gesture: fist, duration_s: 6.0, force: 0.5}
     - {step: VJ speed rises with force, gesture: fist, duration_s: 2.0, force: [0.4, 0.9]}
     - {step: the guard stops it before the obstacle, gesture: fist, duration_s: 4.5, force: 0.9}
@@ -63,6 +69,7 @@ steps:
   - {name: select rover 2, check: selected, robot: rover2}
   - {name: rover B drives into the gap, check: position, robot: rover2, x: [3.05, 3.37], y: [1.7, 2.3]}
   - {name: select rover 1, check: selected, robot: rover1}
+  - {name: re-zero the heading on rover A, check: heading_rezero, robot: rover1, bearing_deg: 26.0, correction_deg: [2.5, 6.0]}
   - {name: rover A crosses the bridge by VJ, check: position, robot: rover1, x: [3.5, 10.0], z_min: 0.2}
   - {name: VJ speed rises with force, check: vj_drive, robot: rover1, min_distance_m: 0.5, force_scaled: true}
   - {name: the guard stops it before the obstacle, check: guard_stop, robot: rover1, reason: obstacle_front}

@@ -63,6 +63,14 @@ select:
 
 initial_set: rover1
 
+# Heading re-zero: the IMU's yaw drifts. Point the forearm at the selected rover (or at the
+# arm's gripper) and hold index_flex for 6 windows: the bearing from the shoulder to the robot's
+# reported position becomes the yaw the forearm reads, for every robot. Not in sets that map
+# index_flex (the hand's), nor in the hand's sets.
+heading:
+  gesture: index_flex
+  hold_windows: 6
+
 # seed 000 §III: forearm pitch bins computed on the sleeve (run it with --pitch-edges -60);
 # a rule naming a bin matches only decisions in it, so one gesture gives one command per bin.
 # Bin k holds edges[k-1] < pitch <= edges[k]: "down" is pitch <= -60 deg, "level" above.

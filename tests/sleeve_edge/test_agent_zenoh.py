@@ -188,3 +188,35 @@ def test_dataset_source_calibrates_on_its_training_split(procs, tmp_path):
     assert got and {d.class_name for d in got} <= {"rest", "wrist_flexion", "fist"}
     assert p.poll() is None
     session.close()
+
+
+def test_vibration_cues_reach_a_motor_driver_as_lines(procs, tmp_path):
+    """Feedback on sleeve/<id>/feedback -> 'VIB <pwm> <ms> <seq>' lines on --haptic-out (here a
+    file standing in for the driver's serial port); text cues give no line."""
+    from protocol.messages import Feedback
+
+    script = tmp_path / "op.yaml"
+    script.write_text(SCRIPT)
+    out = tmp_path / "motor.txt"
+    port = free_port()
+    p = procs.sleevelink("sleeve", "--id", "s1", "--source", "sim", "--script", str(script),
+                         "--model-dir", str(tmp_path / "models"), "--listen", endpoint(port),
+                         "--emg-every", "0", "--haptic-out", str(out))
+    session = open_client(port, timeout=120)  # startup only: generous for a loaded machine
+    wait_for(lambda: p.poll() is not None or
+             status(session, "sleeve", "s1").get("calibration") == "from script", timeout=120, what="calibrated")
+    cues = [Feedback(t_ns=1, cue="vibration", intensity=1.0, duration_s=0.5, text="FSM Idle/coarse-translation"),
+            Feedback(t_ns=2, cue="text", intensity=0.0, duration_s=0.0, text="PG rejected: no arm angles"),
+            Feedback(t_ns=3, cue="vibration", intensity=0.3, duration_s=0.5, text="arm1: grasp force 6.0 N")]
+    for c in cues:
+        session.put(K.sleeve_feedback("s1"), encode(c))
+    st = wait_for(lambda: (s := status(session, "sleeve", "s1"))["haptic"]["lines"] >= 2 and s, what="haptic lines")
+    assert out.read_text().splitlines() == ["VIB 255 500 1", "VIB 76 500 2"]
+    assert st["feedback"] == {"vibration": 2, "text": 1} and st["haptic"]["last"] == "VIB 76 500 2"
+    session.close()
+
+
+def test_a_haptic_output_that_cannot_open_is_one_line(procs, tmp_path):
+    p = procs.sleevelink("sleeve", "--id", "s1", "--source", "sim", "--haptic-out", str(tmp_path / "no" / "tty"))
+    out, _ = p.communicate(timeout=180)  # startup only, but the machine may be loaded
+    assert p.returncode == 2 and "--haptic-out" in out and "No such file or directory" in out
