@@ -10,7 +10,7 @@ import re
 from dataclasses import dataclass
 
 DEFAULT_NAMESPACE = "sleevelink"
-AGENT_KINDS = ("sleeve", "interpreter", "robot", "recorder", "router", "replay", "viz", "test")
+AGENT_KINDS = ("sleeve", "interpreter", "robot", "camera", "recorder", "router", "replay", "viz", "test")
 _ID_RE = re.compile(r"^[A-Za-z0-9_\-\.]+$")
 
 

@@ -189,6 +189,7 @@ COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
     ("MM", "ee"): {"position": Vec(3, -10.0, 10.0)},
     ("MM", "fingers"): {"closure": Vec(4, 0.0, 1.0)},  # fingers 1, 2, 3, 4-5 grouped
     ("MM", "gripper"): {"closure": Float(0.0, 1.0)},
+    ("MM", "joints"): {"servo_deg": Vec(6, 0.0, 180.0)},  # seed 004: servos 0-4 of the arm + the gripper
     ("PG", "goal"): {"position": Vec(3, -1000.0, 1000.0)},
     ("PG", "pick"): {"object_id": Str(max_len=64)},
     ("FSM", "delta"): {"dp": Vec(3, -1.0, 1.0), "drot": Vec(3, -3.2, 3.2)},

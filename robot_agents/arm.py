@@ -3,6 +3,9 @@
 Commands (what ``apply`` accepts; everything else is refused with a reason):
 - MM ee {position}: grasp point target through IK, gripper down (continuous, deadman)
 - MM gripper {closure} / FSM gripper {closure}: 0 open .. 1 closed
+- MM joints {servo_deg}: seed 004's six servo angles (90° = home): servo 0 base -> joint 1,
+  1 arm tilt -> joint 2, 2 extension -> joint 4, 3 wrist rotation -> joint 7, 4 wrist
+  pitch -> joint 6, each home + (angle - 90°); servo 5 the gripper, closure = angle / 140°
 - FSM delta {dp, drot}: move the tool frame {T} by dp (m, base frame) and turn it by the
   base-frame rotation vector drot (R_TB <- exp(drot) R_TB, seed 002 §2.2.3): all three axes
 - SP scan: a segmented depth image of the table -> a Perception message
@@ -49,6 +52,9 @@ TABLE_CLEARANCE = 0.01  # m: the grasp point may not be commanded closer than th
 OVERSPEED = 1.6  # a joint faster than this times the limit is being pushed, not driven
 ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close", "stop")
 GRIPPER_ONLY = ("put_down", "grasp_a", "grasp_b", "pick")  # grasp procedures made for the gripper
+# seed 004 §2.4.3 servo -> (Panda joint, sign): the 5R arm's base, tilt, extension, wrist rotation, pitch
+SERVO_JOINTS = ((0, 1.0), (1, -1.0), (3, 1.0), (6, 1.0), (5, 1.0))
+SERVO_GRIPPER_CLOSED_DEG = 140.0  # seed 004's gripper clamp: 0 open .. 140 closed
 
 
 class ArmCore(RobotCore):
@@ -94,6 +100,8 @@ class ArmCore(RobotCore):
         if key in (("MM", "gripper"), ("FSM", "gripper")):
             self.sim.set_gripper(cmd.args["closure"])
             return []
+        if key == ("MM", "joints"):
+            return self._servos(cmd.args["servo_deg"])
         if key == ("FSM", "delta"):
             return self._fsm_delta(np.array(cmd.args["dp"]), np.array(cmd.args["drot"]))
         if self.sim.hand and cmd.name in GRIPPER_ONLY:
@@ -114,6 +122,18 @@ class ArmCore(RobotCore):
     def _orientation(self) -> tuple[float, ...]:
         """The tool frame's commanded orientation (quaternion x, y, z, w)."""
         return tuple(self.ee_orn.as_quat()) if self.ee_orn is not None else down_orientation(self._yaw())
+
+    def _servos(self, servo_deg) -> list[RobotEvent]:
+        """Seed 004's joint-level mapping: each servo angle moves its joint from home."""
+        events = self._preempt("MM")
+        q = np.array(self.world.home, float)
+        for (joint, sign), angle in zip(SERVO_JOINTS, servo_deg[:5]):
+            q[joint] += sign * np.radians(angle - 90.0)
+        self.sim.set_goal(q)  # clamped to the joint limits there
+        self.sim.set_gripper(servo_deg[5] / SERVO_GRIPPER_CLOSED_DEG)
+        self.ee_target, self.ee_orn = None, None
+        self.mode = "mm"
+        return events
 
     def _fsm_delta(self, dp: np.ndarray, drot: np.ndarray) -> list[RobotEvent]:
         """Seed 002 §2.2.3: q_B <- q_B + dp_B and R_TB <- exp(drot_B) R_TB, from the last target

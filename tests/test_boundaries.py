@@ -1,4 +1,4 @@
-"""Packages by role (docs/ARCHITECTURE.md): the contract, the runtime, four services, one composition root.
+"""Packages by role (docs/ARCHITECTURE.md): the contract, the runtime, five services, one composition root.
 
 - ``protocol`` (the contract) imports no other package of ours;
 - ``runtime`` imports only the contract;
@@ -23,7 +23,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTRACT, RUNTIME, COMPOSITION = "protocol", "runtime", "sleevelink"
-SERVICES = ("sleeve_edge", "interpreter", "robot_agents", "fleet")
+SERVICES = ("sleeve_edge", "interpreter", "robot_agents", "fleet", "hand_tracking")
 OURS = (CONTRACT, RUNTIME, COMPOSITION, *SERVICES)
 ALLOWED = {
     CONTRACT: {CONTRACT},
