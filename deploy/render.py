@@ -37,7 +37,7 @@ ROLES_FILE = HERE / "acl" / "roles.yaml"
 UNIT_TEMPLATE = HERE / "systemd" / "sleevelink@.service.in"
 ROUTER_KINDS = ("embedded", "zenohd")
 # service -> the agent kind in key expressions (protocol.keys.AGENT_KINDS)
-SERVICE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot",
+SERVICE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot", "hand-tracking": "camera",
                 "record": "recorder", "replay": "replay", "router": "router"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
 # What every identity may do under the namespace besides its role's puts.

@@ -30,7 +30,7 @@ from protocol.keys import check_id
 from runtime.session import MODES, SessionError, check_endpoint
 from protocol.yamlfile import YamlFileError, read_yaml
 
-SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
+SERVICES = ("sleeve", "interpreter", "robot", "hand-tracking", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")
 
 

@@ -14,6 +14,9 @@ interpreter:
   - "{ns}/sleeve/*/feedback"
   - "{ns}/interpreter/{id}/state"
   - "{ns}/estop"
+# The camera hand tracker (seed 004) commands the arm it drives, as an interpreter does.
+hand-tracking:
+  - "{ns}/robot/*/cmd"
 robot:
   - "{ns}/robot/{id}/state"
   - "{ns}/robot/{id}/event"
