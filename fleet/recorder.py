@@ -32,6 +32,7 @@ from typing import Any
 from mcap.records import Channel
 
 from protocol.keys import Keys
+from runtime.drops import DropCounter
 
 from .envelope import seq_and_time
 from .mcap_out import ChunkBuilder, McapFile
@@ -64,6 +65,7 @@ class Recorder:
         self._lock = threading.Lock()            # flushed_by_key: written by the writer, read by status
         self.received = 0
         self.undecoded = 0                       # publish time fell back to receive time
+        self.gaps = DropCounter(self.keys)       # samples a drop stream lost before they got here
         self.not_recorded = 0                    # arrived after recording stopped
         self.flushed = 0                         # messages in finished chunks on disk
         self.flushed_by_key: dict[str, int] = defaultdict(int)
@@ -121,6 +123,7 @@ class Recorder:
             self.builder.add(cid, 0, recv_ns, recv_ns, data)
         else:
             self.builder.add(cid, st[0], recv_ns, st[1], data)
+            self.gaps.note(key, st[0])
         self.received += 1
         if self.builder.size >= self.cfg.chunk_bytes:
             self._close_chunk()
@@ -261,4 +264,7 @@ class Recorder:
             "attachments": self.attachments,
             "publish_time_fallbacks": self.undecoded,
             "drops": self.not_recorded,
+            # protocol/qos.py: what the recording lacks of the streams that may drop under load
+            "dropped": self.gaps.total(),
+            "dropped_by_key": self.gaps.by_key(),
         }

@@ -144,6 +144,7 @@ class RobotCore(ABC):
         self.gate = CommandGate(deadman_ms=deadman_ms)
         self.latency = LatencyTracker()
         self.now_ns = 0
+        self.last_step_ns = 0   # the core's clock at the last control step
         self.steps = 0
         self.last_cmd_seq = -1
         self.applied_decision_t_ns = 0
@@ -243,6 +244,7 @@ class RobotCore(ABC):
 
     def control_step(self, now_ns: int) -> list[RobotEvent]:
         """Deadman check, then one physics step."""
+        prev_ns, self.last_step_ns = self.last_step_ns, now_ns
         self.now_ns = max(self.now_ns, now_ns)
         events: list[RobotEvent] = []
         if self.gate.deadman_due(now_ns):
@@ -250,8 +252,10 @@ class RobotCore(ABC):
             self.gate.last_continuous_ns = None
             self.gate.counters.deadman_trips += 1
             self.halt("deadman")
+            # step_ms: since the step before, on the core's clock; that step found the command
+            # fresh, so age_ms <= deadman_ms + step_ms at any speed of the host
             events.append(self.event("deadman", f"no fresh continuous command for {age_ms:.0f} ms",
-                                     age_ms=age_ms))
+                                     age_ms=age_ms, step_ms=(now_ns - prev_ns) / 1e6 if prev_ns else 0.0))
         if self.gate.estop_engaged:
             self.halt("estop")  # anything a procedure set since is dropped again
         events += self.physics_step(now_ns)

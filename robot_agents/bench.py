@@ -4,6 +4,10 @@ For every kind in the registry (robot_agents/registry.py):
 - ``realtime_factor``: the pure core stepped flat out in this process, simulated
   seconds per wall second (``realtime_factor_cpu``: per CPU second of the
   stepping thread, which other load on a shared host does not change);
+- ``bare_realtime_factor``: the same world with the same bodies (the core built,
+  then left alone) stepped by ``stepSimulation`` alone, no agent logic; and
+  ``overhead_ratio``: bare over the core per CPU second, what the robot's own
+  control, guards and bookkeeping cost on top of the physics (1 = nothing);
 - ``cpu_share``: the real agent (`sleevelink robot <kind>`, its own process with
   its Zenoh session, state publishing and status) paced at real time; its CPU
   time (user + system, from /proc) over wall time, as a share of one core.
@@ -43,15 +47,20 @@ def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
             for i, (c, n, a) in enumerate(kind_cls.bench_commands)]
 
 
-def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
-    """Simulated seconds per wall second, and per CPU second of this thread, the core
-    alone as fast as it goes (on a shared host the first also counts others' load)."""
+def _built(kind: str, rid: str):
     args = build_parser(kind).parse_args(["--id", rid])
     world = World.load(args.world)
     core = core_class(kind).from_args(world, rid, args)
     core.now_ns = T0
     for cmd in _commands(type(core), T0):
         core.handle(cmd, T0)
+    return world, core
+
+
+def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
+    """Simulated seconds per wall second, and per CPU second of this thread, the core
+    alone as fast as it goes (on a shared host the first also counts others' load)."""
+    world, core = _built(kind, rid)
     step_ns = int(round(core.dt * 1e9))
     n = int(round(seconds / core.dt))
     t, start, cpu = T0, time.perf_counter(), time.thread_time()
@@ -59,6 +68,20 @@ def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
         for _ in range(n):
             t += step_ns
             core.control_step(t)
+    finally:
+        world.close()
+    sim = n * core.dt
+    return sim / (time.perf_counter() - start), sim / (time.thread_time() - cpu)
+
+
+def bare(kind: str, rid: str, seconds: float) -> tuple[float, float]:
+    """The same as flat_out for the same world and bodies stepped with no agent logic."""
+    world, core = _built(kind, rid)
+    n = int(round(seconds / core.dt))
+    start, cpu = time.perf_counter(), time.thread_time()
+    try:
+        for _ in range(n):
+            world.p.stepSimulation()
     finally:
         world.close()
     sim = n * core.dt
@@ -149,16 +172,21 @@ def main(argv: list[str] | None = None) -> int:
     for kind in tqdm(kinds, desc="robots", file=sys.stderr):
         rid = f"bench-{kind}"
         wall_rtf, cpu_rtf = flat_out(kind, rid, args.seconds)
+        bare_rtf, bare_cpu_rtf = bare(kind, rid, args.seconds)
         row = {"kind": kind, "id": rid, "realtime_factor": round(wall_rtf, 2),
-               "realtime_factor_cpu": round(cpu_rtf, 2)}
+               "realtime_factor_cpu": round(cpu_rtf, 2), "bare_realtime_factor": round(bare_rtf, 2),
+               "bare_realtime_factor_cpu": round(bare_cpu_rtf, 2),
+               "overhead_ratio": round(bare_cpu_rtf / cpu_rtf, 3)}
         row.update({k: (round(v, 4) if isinstance(v, float) else v)
                     for k, v in paced(kind, rid, args.paced_seconds, args.warmup).items()})
         rows.append(row)
         print(f"{kind:6s} realtime_factor {row['realtime_factor']:7.2f} (per CPU second "
-              f"{row['realtime_factor_cpu']:.2f})   cpu_share {row['cpu_share']:.3f}"
+              f"{row['realtime_factor_cpu']:.2f}; bare world {row['bare_realtime_factor_cpu']:.2f},"
+              f" overhead_ratio {row['overhead_ratio']:.2f})   cpu_share {row['cpu_share']:.3f}"
               f"   (paced at {row['paced_realtime_factor']}x real time, mode {row['mode']})")
     out = {"robots": rows, "control_hz": 240, "flat_out_sim_s": args.seconds,
-           "paced_wall_s": args.paced_seconds, "cpu_count": os.cpu_count()}
+           "paced_wall_s": args.paced_seconds, "cpu_count": os.cpu_count(),
+           "load_average": [round(x, 2) for x in os.getloadavg()]}
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
     return 0

@@ -6,10 +6,12 @@
 - loads the world file into a PyBullet DIRECT client and builds the kind's core
   (robot_agents/registry.py);
 - steps the core's control loop at 240 Hz paced to real time, or F times
-  faster (``--realtime-factor 0``: flat out);
+  faster (``--realtime-factor 0``: flat out), catching up after a stall with
+  bounded sub-steps and never a backlog (PhysicsLoop);
 - subscribes to ``robot/<id>/cmd`` and APPLIES each command inside the
-  subscriber callback under the agent lock (interfaces.md, LATENCY), stamping
-  applied_t_ns with the wall clock once the targets are set;
+  subscriber callback under the agent lock (interfaces.md, LATENCY), ahead of
+  the physics loop's next step, stamping applied_t_ns with the wall clock once
+  the targets are set;
 - subscribes to ``estop`` and to ``robot/*/state`` (other robots' poses, which
   a core may mirror into its own world, e.g. rovers as kinematic bodies);
 - publishes ``state`` (``--state-hz``, default 30), ``event`` and
@@ -33,6 +35,7 @@ from .world import World, WorldError
 
 PEER_TIMEOUT_S = 2.0          # a peer silent this long is no longer mirrored
 SWITCH_INTERVAL_S = 0.0005    # hand the GIL to a command callback quickly (LATENCY)
+MAX_CATCHUP_STEPS = 4         # steps run back to back after a stall; an older backlog is dropped
 
 
 def build_parser(kind: str) -> argparse.ArgumentParser:
@@ -60,8 +63,16 @@ def build_core(kind: str, args: argparse.Namespace) -> RobotCore:
 
 
 class PhysicsLoop(threading.Thread):
-    """Steps the core at 240 Hz x factor on its own thread, taking the lock per step
-    so command callbacks interleave with physics at step granularity."""
+    """Steps the core at 240 Hz x factor on its own thread.
+
+    The control path goes first (docs/ARCHITECTURE.md, "Quality of service"): the loop
+    takes the agent lock one step at a time and, before each step, lets a command or
+    e-stop callback that is waiting for the lock go ahead, so a command waits for at
+    most the one step in progress. When the host falls behind (busy, or a step took
+    long) the loop catches up with at most MAX_CATCHUP_STEPS steps back to back and
+    drops the rest of the backlog (counted in ``physics_steps_dropped``): the world
+    then runs slower than real time for a moment instead of ever queueing steps.
+    """
 
     def __init__(self, agent, core: RobotCore, factor: float, publish_events):
         super().__init__(name=f"{core.id}-physics", daemon=True)
@@ -69,29 +80,37 @@ class PhysicsLoop(threading.Thread):
         self.publish_events = publish_events
         self.wall_start = 0.0
         self.sim_steps = 0
+        self.dropped_steps = 0
 
     def achieved_factor(self) -> float:
         wall = time.perf_counter() - self.wall_start
         return round(self.sim_steps * self.core.dt / wall, 3) if wall > 0 else 0.0
 
+    def step(self) -> None:
+        self.agent.yield_to_urgent()
+        try:
+            with self.agent.lock:
+                self.publish_events(self.core.control_step(time.time_ns()))
+        except Exception as e:  # a bug in one step must not stop the robot's loop
+            self.agent.handler_errors += 1
+            self.agent.last_error = f"physics: {type(e).__name__}: {e}"
+            self.agent.rlog.warning("physics", f"physics step failed: {self.agent.last_error}")
+        self.sim_steps += 1
+
     def run(self) -> None:
         period = self.core.dt / self.factor if self.factor > 0 else 0.0
         self.wall_start = nxt = time.perf_counter()
         while not self.agent.stopping:
-            try:
-                with self.agent.lock:
-                    self.publish_events(self.core.control_step(time.time_ns()))
-            except Exception as e:  # a bug in one step must not stop the robot's loop
-                self.agent.handler_errors += 1
-                self.agent.last_error = f"physics: {type(e).__name__}: {e}"
-                self.agent.rlog.warning("physics", f"physics step failed: {self.agent.last_error}")
-            self.sim_steps += 1
+            self.step()
+            if period == 0.0:
+                continue
             nxt += period
             delay = nxt - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
-            elif delay < -0.25:  # fell far behind (host busy): do not try to catch up
-                nxt = time.perf_counter()
+            elif delay < -MAX_CATCHUP_STEPS * period:  # behind by more than the catch-up bound
+                self.dropped_steps += int(-delay / period) - MAX_CATCHUP_STEPS
+                nxt = time.perf_counter() - MAX_CATCHUP_STEPS * period
 
 
 class RobotShell:
@@ -99,7 +118,7 @@ class RobotShell:
         self.agent, self.core, self.args = agent, core, args
         k = agent.keys
         self.pub_state = agent.publisher(k.robot_state(core.id))
-        self.pub_event = agent.publisher(k.robot_event(core.id), block=True)
+        self.pub_event = agent.publisher(k.robot_event(core.id))
         self.pub_perception = agent.publisher(k.robot_perception(core.id))
         self.loop = PhysicsLoop(agent, core, args.realtime_factor, self.publish_events)
         self.peer_seen: dict[str, float] = {}
@@ -138,12 +157,13 @@ class RobotShell:
     def status(self) -> dict:
         return {**self.core.status(), "world": self.args.world,
                 "realtime_factor_target": self.args.realtime_factor,
-                "realtime_factor_achieved": self.loop.achieved_factor()}
+                "realtime_factor_achieved": self.loop.achieved_factor(),
+                "physics_steps_dropped": self.loop.dropped_steps}
 
     def start(self) -> None:
         a, k = self.agent, self.agent.keys
-        a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd)
-        a.subscribe(k.estop(), Estop, self.on_estop)
+        a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd, urgent=True)
+        a.subscribe(k.estop(), Estop, self.on_estop, urgent=True)
         if self.core.mirrors_peers:  # every robot's state at 30 Hz: only for a core that uses it
             a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
         a.status_extra = self.status

@@ -7,11 +7,16 @@ An :class:`Agent` owns one Zenoh session and gives a service:
   own fields;
 - subscriptions whose callbacks can never kill the agent: a payload that fails
   to decode is counted and logged (rate-limited) and the agent carries on;
-- publishers that count what they send;
+- publishers that count what they send, each with its stream's priority, congestion
+  control and express flag from the one table in protocol/qos.py;
+- a count, per key, of the samples a ``drop`` stream lost on the way (runtime/drops.py);
 - periodic timers; and clean shutdown on SIGINT / SIGTERM.
 
 Callbacks and timers run under one lock, so a service's pure core is only ever
-stepped from one thread at a time.
+stepped from one thread at a time. A subscription declared ``urgent`` (commands,
+e-stop) goes first: background work that takes the lock over and over (a robot's
+physics loop) calls :meth:`Agent.yield_to_urgent` before each turn, so an urgent
+callback waits for at most the one turn in progress, never behind a backlog.
 """
 
 from __future__ import annotations
@@ -33,7 +38,9 @@ import zenoh
 from protocol import __version__
 from protocol.keys import Keys, check_id
 from protocol.messages import Message, decode, encode
+from protocol.qos import StreamQos, qos_of
 from protocol.schema import ProtocolError
+from .drops import DropCounter
 from .logs import RateLimitedLog
 from .session import ZenohSettings
 
@@ -42,15 +49,21 @@ def now_ns() -> int:
     return time.time_ns()
 
 
+def zenoh_qos(q: StreamQos) -> dict[str, Any]:
+    """A stream's quality of service as declare_publisher / put keyword arguments."""
+    return {"priority": getattr(zenoh.Priority, q.priority.upper()),
+            "congestion_control": zenoh.CongestionControl.BLOCK if q.congestion == "block"
+            else zenoh.CongestionControl.DROP,
+            "express": q.express}
+
+
 class Publisher:
-    def __init__(self, agent: "Agent", key: str, express: bool = True, block: bool = False):
-        # express: send at once rather than batch (commands and decisions are latency-bound);
-        # block: wait rather than drop under congestion (bulk streams that must not lose data).
+    def __init__(self, agent: "Agent", key: str):
         self.agent = agent
         self.key = key
         self._seq = 0
-        cc = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
-        self._pub = agent.session.declare_publisher(key, congestion_control=cc, express=express)
+        self.qos = qos_of(agent.keys.stream_of(key))
+        self._pub = agent.session.declare_publisher(key, **zenoh_qos(self.qos))
 
     def next_seq(self) -> int:
         self._seq += 1
@@ -87,6 +100,7 @@ class Agent:
         self.messages_in: dict[str, int] = defaultdict(int)
         self.messages_out: dict[str, int] = defaultdict(int)
         self.decode_errors: dict[str, int] = defaultdict(int)
+        self.drops = DropCounter(self.keys)
         self.handler_errors = 0
         self.last_error = ""
         self.status_extra: Callable[[], dict[str, Any]] = lambda: {}
@@ -95,6 +109,10 @@ class Agent:
         self._publishers: list[Publisher] = []
         self._timers: list[threading.Thread] = []
         self._stop = threading.Event()
+        self._urgent = 0                         # urgent callbacks waiting for or holding the lock
+        self._urgent_count_lock = threading.Lock()
+        self._no_urgent = threading.Event()
+        self._no_urgent.set()
 
     # -- life cycle ---------------------------------------------------------
     def open(self) -> "Agent":
@@ -162,8 +180,9 @@ class Agent:
         self.log.info("down: %s %s", self.kind, self.id)
 
     # -- messaging ----------------------------------------------------------
-    def publisher(self, key: str, express: bool = True, block: bool = False) -> Publisher:
-        p = Publisher(self, key, express=express, block=block)
+    def publisher(self, key: str) -> Publisher:
+        """A counting publisher with its stream's QoS (protocol/qos.py)."""
+        p = Publisher(self, key)
         self._publishers.append(p)
         return p
 
@@ -172,11 +191,12 @@ class Agent:
 
     def subscribe(self, key: str, msg_type: type[Message] | None,
                   handler: Callable[[Message, str], None],
-                  wanted: Callable[[], bool] | None = None) -> None:
+                  wanted: Callable[[], bool] | None = None, urgent: bool = False) -> None:
         """Decode each sample as ``msg_type`` (any known type when None) and call handler(msg, key).
 
         ``wanted``: when it returns False the sample is counted and dropped undecoded (a bulk
         stream the service only needs in some modes costs nothing in the others).
+        ``urgent``: the handler goes before background work waiting for the lock.
         """
 
         def on_sample(sample: zenoh.Sample) -> None:
@@ -189,7 +209,11 @@ class Agent:
             except ProtocolError as e:
                 self.note_decode_error(k, str(e))
                 return
-            self._guarded(handler, msg, k)
+            self.drops.note(k, msg.seq)
+            if urgent:
+                self._guarded_urgent(handler, msg, k)
+            else:
+                self._guarded(handler, msg, k)
 
         self._decls.append(self.session.declare_subscriber(key, on_sample))
 
@@ -236,6 +260,22 @@ class Agent:
             self.rlog.warning(f"handler:{getattr(fn, '__name__', fn)}:{type(e).__name__}",
                               f"handler error: {self.last_error}\n{traceback.format_exc(limit=3)}")
 
+    def _guarded_urgent(self, fn: Callable, *args: Any) -> None:
+        with self._urgent_count_lock:
+            self._urgent += 1
+            self._no_urgent.clear()
+        try:
+            self._guarded(fn, *args)
+        finally:
+            with self._urgent_count_lock:
+                self._urgent -= 1
+                if self._urgent == 0:
+                    self._no_urgent.set()
+
+    def yield_to_urgent(self, timeout: float = 0.05) -> None:
+        """Background work: wait (at most ``timeout``) until no urgent callback wants the lock."""
+        self._no_urgent.wait(timeout)
+
     def note_decode_error(self, key: str, err: str) -> None:
         self.decode_errors[key] += 1
         self.last_error = f"{key}: {err}"
@@ -255,6 +295,8 @@ class Agent:
             "messages_out": dict(self.messages_out),
             "decode_errors": sum(self.decode_errors.values()),
             "decode_errors_by_key": dict(self.decode_errors),
+            "dropped": self.drops.total(),
+            "dropped_by_key": self.drops.by_key(),
             "handler_errors": self.handler_errors,
             "last_error": self.last_error,
         }

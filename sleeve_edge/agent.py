@@ -77,7 +77,7 @@ class SleeveShell:
     def __init__(self, agent, source, args):
         self.agent, self.source, self.args = agent, source, args
         k = agent.keys
-        self.pub_emg = agent.publisher(k.sleeve_emg(agent.id), express=False)
+        self.pub_emg = agent.publisher(k.sleeve_emg(agent.id))
         self.pub_imu = agent.publisher(k.sleeve_imu(agent.id))
         self.pub_gesture = agent.publisher(k.sleeve_gesture(agent.id))
         self.model_path = (args.model_dir or model_store.default_dir()) / agent.id

@@ -94,8 +94,8 @@ class Meter:
 
 def role_sleeve(agent, args, window: Window, out: dict) -> None:
     k = agent.keys
-    emg = agent.publisher(k.sleeve_emg(agent.id), block=True)
-    imu = agent.publisher(k.sleeve_imu(agent.id), block=True)
+    emg = agent.publisher(k.sleeve_emg(agent.id))
+    imu = agent.publisher(k.sleeve_imu(agent.id))
     gesture = agent.publisher(k.sleeve_gesture(agent.id))
     rng = np.random.default_rng(abs(hash(agent.id)) % 2**32)
     n = int(round(EMG_BLOCK_S * 1000))

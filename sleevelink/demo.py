@@ -7,6 +7,13 @@ loopback. Nothing injects commands: every robot command comes from a gesture
 decision on simulated EMG. The demo only watches, then judges each step on what
 the fleet published, and reports latency against a bare three-hop Zenoh relay
 measured in the same run.
+
+The report's top level carries what says whether the run held on this machine:
+``latency_ratio_p99`` (decision-to-actuation p99 over the bare relay's p99),
+``deadman_stops`` and ``false_deadman_stops`` (stops while the operator held a
+commanding gesture: the control path, not the operator, went quiet),
+``load_average`` and ``yardstick_pybullet_steps_per_s`` (sleevelink/yardstick.py,
+before and after the run).
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import socket
 import struct
 import subprocess
@@ -31,17 +39,22 @@ from protocol.keys import Keys
 from sleevelink.launcher import LaunchError, Launcher
 from runtime.logs import setup_logging
 from sleevelink.manifest import load_manifest
-from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
+from protocol.messages import EmgBlock, GestureDecision, RobotEvent, RobotState, decode
+from protocol.qos import QOS
 from protocol.schema import ProtocolError
+from runtime.agent import zenoh_qos
 from runtime.session import SessionError, ZenohSettings
 
 from .demo_checks import CHECKS, Evidence, Record
 from .scenario import Scenario, ScenarioError, load_scenario
+from .yardstick import pybullet_steps_per_s
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
 PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
+DEADMAN_MS = 300.0   # the robots' default (robot_agents --deadman-ms)
+YARDSTICK_S = 1.0
 
 
 class DemoError(RuntimeError):
@@ -138,7 +151,7 @@ class Observer:
 
 
 def ping_loop(session: zenoh.Session, keys: Keys, stop: threading.Event) -> None:
-    pub = session.declare_publisher(f"{keys.namespace}/bench/hop0", express=True)
+    pub = session.declare_publisher(f"{keys.namespace}/bench/hop0", **zenoh_qos(QOS["robot_cmd"]))
     period = 1.0 / PING_HZ
     while not stop.wait(period):
         pub.put(struct.pack("<q", time.time_ns()) + bytes(56))
@@ -168,6 +181,39 @@ def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> d
             correct += pred == truth
     return {"decisions": n, "accuracy": round(correct / n, 4) if n else None,
             "counts": {t: dict(c) for t, c in sorted(counts.items())}}
+
+
+def deadman_stops(records: list[Record], scenario: Scenario, t0_ns: int, window_ms: float) -> list[dict[str, Any]]:
+    """Every deadman stop, and whether it was false: the operator held commanding (non-rest)
+    gestures over the whole deadman time plus one window before it, so decisions kept
+    asking for motion and only a late control path can have let the deadman expire."""
+    held = [(a, b) for a, b, g in scenario.gesture_spans() if g != "rest"]
+    lookback_s = (DEADMAN_MS + window_ms) / 1e3
+    out = []
+    for r in records:
+        m = r.msg
+        if not (isinstance(m, RobotEvent) and m.event == "deadman"):
+            continue
+        t = (m.t_ns - t0_ns) / 1e9
+        out.append({"robot": r.key.split("/")[-2], "t_s": round(t, 3), "age_ms": m.data.get("age_ms"),
+                    "false": _covered(held, t - lookback_s, t)})
+    return out
+
+
+def _covered(spans: list[tuple[float, float]], lo: float, hi: float) -> bool:
+    """Whether consecutive spans cover [lo, hi] without a gap."""
+    t = lo
+    for a, b in sorted(spans):
+        if a <= t + 1e-9 < b:
+            t = b
+            if t >= hi:
+                return True
+    return False
+
+
+def _window_ms(records: list[Record]) -> float:
+    w = [r.msg.window_ms for r in records if isinstance(r.msg, GestureDecision)]
+    return max(w) if w else 240.0
 
 
 def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
@@ -212,6 +258,7 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     logfile = open(out / "agents.log", "w")
     launcher = Launcher(manifest, out=logfile)
     t_start = time.monotonic()
+    yardstick = [round(pybullet_steps_per_s(YARDSTICK_S))]  # before the fleet starts
     launcher.start()
     stop = threading.Event()
     report: dict[str, Any] = {"scenario": scenario.name, "ok": False}
@@ -238,11 +285,18 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
             report["latency_ms"] = lat
             report["zenoh_3hop_ms"] = hop
             report["latency_ratio_p99"] = round(lat["p99"] / hop["p99"], 2) if lat["p99"] and hop["p99"] else None
+            stops = deadman_stops(records, scenario, t0_ns, _window_ms(records))
+            report["deadman_stops"] = len(stops)
+            report["false_deadman_stops"] = sum(s["false"] for s in stops)
+            report["deadman"] = stops
+            report["load_average"] = [round(x, 2) for x in os.getloadavg()]  # 1, 5, 15 min, as the run ends
             report["bad_payloads"] = dict(observer.bad)
     finally:
         stop.set()
         launcher.stop()
         logfile.close()
+    yardstick.append(round(pybullet_steps_per_s(YARDSTICK_S)))  # and after it stopped
+    report["yardstick_pybullet_steps_per_s"] = yardstick
     crashed = {c.spec.id: c.exit_codes for c in launcher.children
                if any(code not in (0, -15) for code in c.exit_codes)}
     report["crashed_agents"] = crashed
@@ -329,6 +383,10 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
           f"(n={lat.get('n')})", file=out)
     print(f"bare zenoh 3-hop ms:              p50 {hop.get('p50')} p95 {hop.get('p95')} p99 {hop.get('p99')} "
           f"(n={hop.get('n')}); ratio p99 {report.get('latency_ratio_p99')}", file=out)
+    print(f"deadman stops {report.get('deadman_stops')}, false {report.get('false_deadman_stops')};"
+          f" load average {report.get('load_average')};"
+          f" yardstick {report.get('yardstick_pybullet_steps_per_s')} PyBullet steps/s"
+          f" (plane + husky + kuka, before / after)", file=out)
     if report.get("crashed_agents"):
         print(f"crashed agents: {report['crashed_agents']}", file=out)
     print(f"recording: {', '.join(report.get('mcap') or [])}  rerun: {report.get('rrd')}", file=out)

@@ -7,6 +7,8 @@ import time
 
 from protocol.keys import Keys
 from protocol.messages import Estop, encode
+from protocol.qos import QOS
+from runtime.agent import zenoh_qos
 from runtime.session import ZenohSettings, add_zenoh_args
 from .status import DEFAULT_CONNECT
 
@@ -24,7 +26,7 @@ def main(argv: list[str]) -> int:
     with ZenohSettings.from_args(args).open() as session:
         msg = Estop(seq=1, t_ns=time.time_ns(), engaged=not args.clear, source=args.source,
                     reason=args.reason)
-        session.put(keys.estop(), encode(msg))
+        session.put(keys.estop(), encode(msg), **zenoh_qos(QOS["estop"]))
         time.sleep(0.2)  # let the put leave before the session closes
     print(f"e-stop {'cleared' if args.clear else 'engaged'} on {keys.estop()}")
     return 0

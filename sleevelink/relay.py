@@ -2,7 +2,8 @@
 
 The demo chains relays to measure a bare multi-hop Zenoh delivery time in the
 same run as the system's own decision-to-actuation latency, so the two figures
-share the machine's load and can be compared as a ratio.
+share the machine's load and can be compared as a ratio. It sends with the
+robot commands' quality of service (protocol/qos.py), the path it stands beside.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import os
 import signal
 import threading
 
-
+from protocol.qos import QOS
+from runtime.agent import zenoh_qos
 from runtime.session import ZenohSettings, add_zenoh_args
 
 CLOSE_LIMIT_S = 1.5
@@ -29,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     with ZenohSettings.from_args(args).open() as session:
-        pub = session.declare_publisher(args.to_key, express=True)
+        pub = session.declare_publisher(args.to_key, **zenoh_qos(QOS["robot_cmd"]))
 
         def relay(sample: zenoh.Sample) -> None:
             if not stop.is_set():

@@ -55,6 +55,17 @@ class Scenario:
     def duration_s(self) -> float:
         return sum(float(s["duration_s"]) for s in self.operator["timeline"])
 
+    def gesture_spans(self) -> list[tuple[float, float, str]]:
+        """(start_s, end_s, gesture) of every timeline segment; a segment without a
+        gesture holds the one before."""
+        out, t, gesture = [], 0.0, "rest"
+        for seg in self.operator["timeline"]:
+            gesture = str(seg.get("gesture", gesture))
+            d = float(seg["duration_s"])
+            out.append((t, t + d, gesture))
+            t += d
+        return out
+
     def operator_script(self) -> dict[str, Any]:
         """The sleeve's script: the timeline without the demo's step labels."""
         timeline = [{k: v for k, v in seg.items() if k != "step"} for seg in self.operator["timeline"]]
