@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 PYTEST_ARGS ?=
 
-.PHONY: demo test bench clean
+.PHONY: demo test test-under-load bench clean
 $(VENV): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
@@ -16,6 +16,11 @@ demo: $(VENV)
 
 test: $(VENV)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# the whole suite while one CPU-bound process per core runs throughout (started and killed
+# by the script); PYTEST_ARGS selects tests as for `make test`
+test-under-load: $(VENV)
+	$(BIN)/python tests/under_load.py -- $(PYTEST_ARGS)
 
 bench: $(VENV)
 	$(BIN)/sleevelink bench edge --json out/bench/edge.json
