@@ -8,8 +8,10 @@ Every agent is its own OS process speaking the real protocol through one router:
   published inside the subscriber callback with decision_t_ns = the decision's t_ns;
 - robot ``r<j>``: applies each command in its callback and keeps applied_t_ns -
   decision_t_ns (decision-to-actuation latency), publishes RobotState at 30 Hz;
-- recorder: subscribes to <ns>/** and counts every message per key, so loss is
-  what the publishers sent minus what it got.
+- recorder: subscribes to <ns>/** and counts every message per key, and for the
+  streams that may drop (protocol/qos.py) the gaps in their sequence numbers, so
+  loss is what the publishers sent minus what it got, and each drop stream's loss
+  must be what the receiver counted itself.
 
 A run is two phases through the same router: unloaded (1 sleeve, 1 robot) and
 loaded (default 8 sleeves, 12 robots, 60 s). Each agent measures its resident
@@ -40,7 +42,9 @@ from typing import Callable, Protocol
 import numpy as np
 
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
+from protocol.qos import counts_drops
 from runtime.agent import now_ns
+from runtime.drops import DropCounter
 from runtime.service import open_agent, service_parser
 
 EMG_BLOCK_S = 0.010  # the sleeve agent's default --block-ms
@@ -52,6 +56,7 @@ MEMORY_WARMUP_S = 5.0
 DRAIN_S = 3.0
 ROLES = ("sleeve", "interpreter", "robot", "recorder")
 STREAMS = ("/emg", "/imu", "/gesture", "/cmd", "/state")  # what the bench agents publish
+STREAM_OF = {"emg": "emg", "imu": "imu", "gesture": "gesture", "cmd": "robot_cmd", "state": "robot_state"}
 
 
 def rss_mb() -> float:
@@ -161,6 +166,7 @@ def role_robot(agent, args, window: Window, out: dict) -> None:
 def role_recorder(agent, args, window: Window, out: dict) -> None:
     received: dict[str, int] = {}
     late = [0]  # window messages that arrived more than 250 ms after it closed
+    drops = DropCounter(agent.keys)  # a bench publisher's first message in the window is seq 1
 
     def on_sample(sample) -> None:
         key = str(sample.key_expr)
@@ -172,12 +178,15 @@ def role_recorder(agent, args, window: Window, out: dict) -> None:
         t = m.get("t_ns", 0)
         if isinstance(t, int) and window.contains(t) and key.endswith(STREAMS):
             received[key] = received.get(key, 0) + 1
+            drops.last_seq.setdefault(key, 0)
+            drops.note(key, m.get("seq", 0))
             if time.time() > window.end + 0.25:
                 late[0] += 1
 
     agent.subscribe_raw(agent.keys.all(), on_sample)
     out["received"] = received
     out["late"] = late
+    out["dropped"] = drops.dropped
 
 
 ROLE_FUNCS: dict[str, Callable] = {"sleeve": role_sleeve, "interpreter": role_interpreter,
@@ -211,6 +220,7 @@ def run_role(argv: list[str]) -> int:
             else:
                 out["sent"] = dict(live)
         out["received"] = dict(out.get("received", {}))
+        out["dropped"] = {k: n for k, n in out.get("dropped", {}).items() if n}
         out["latency_ms"] = list(out.get("latency_ms", []))
         out["late"] = out.get("late", [0])[0]
         out["rss_mb"] = [round(x, 2) for x in meter.rss]
@@ -273,8 +283,14 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
     sent: dict[str, int] = {}
     for r in results:
         sent.update(r.get("sent", {}))
-    received = next(r["received"] for r in results if r["role"] == "recorder")
+    rec = next(r for r in results if r["role"] == "recorder")
+    received, counted = rec["received"], rec.get("dropped", {})
     lost = {k: n - received.get(k, 0) for k, n in sent.items() if n - received.get(k, 0) != 0}
+    # protocol/qos.py's promises: a lossless stream loses nothing; a drop stream loses only what
+    # the receiver counted (but for a last sample lost, which no later one can reveal)
+    lossless_lost = {k: n for k, n in lost.items() if not counts_drops(STREAM_OF[k.rsplit("/", 1)[1]])}
+    uncounted = {k: n - counted.get(k, 0) for k, n in lost.items() if counts_drops(STREAM_OF[k.rsplit("/", 1)[1]])
+                 and not 0 <= n - counted.get(k, 0) <= 1}
     per_stream: dict[str, list[int]] = {}
     for k, n in sent.items():
         s = per_stream.setdefault(k.rsplit("/", 1)[1], [0, 0])
@@ -291,7 +307,8 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
                      "late": next(r["late"] for r in results if r["role"] == "recorder"),
                      "lost": int(sum(max(0, v) for v in lost.values())),
                      "per_stream": {s: {"sent": v[0], "recorded": v[1]} for s, v in sorted(per_stream.items())},
-                     "lost_by_key": lost},
+                     "lost_by_key": lost, "lossless_lost_by_key": lossless_lost,
+                     "dropped_counted": int(sum(counted.values())), "dropped_uncounted_by_key": uncounted},
         "memory_mb": {"max_growth": round(max(growth), 2), "mean_growth": round(float(np.mean(growth)), 2),
                       "max_growth_second_half": round(max(second_half), 2),
                       "max_rss": round(max(r["rss_mb"][2] for r in results), 1)},
@@ -318,12 +335,16 @@ def phases(sleeves: int, robots: int, seconds: float, baseline_s: float) -> list
 
 
 def compare(results: dict) -> dict:
-    """The issue's three bars: p99 within 2x unloaded, nothing lost, memory flat."""
+    """The bars: p99 within 2x unloaded, the recorder's promises kept (nothing lost of the
+    lossless streams, every drop counted), memory flat."""
     loaded = results["loaded"]
     unloaded_p99 = min(results[k]["latency_ms"]["p99"] for k in ("unloaded", "unloaded_after"))
     ratio = loaded["latency_ms"]["p99"] / max(unloaded_p99, 1e-6)
+    rec = loaded["recorder"]
     return {"unloaded_p99": unloaded_p99, "p99_ratio": round(ratio, 2), "p99_within_2x": ratio <= 2.0,
-            "recorder_lost": loaded["recorder"]["lost"], "nothing_lost": loaded["recorder"]["lost"] == 0,
+            "recorder_lost": rec["lost"], "nothing_lost": rec["lost"] == 0,
+            # protocol/qos.py: lossless streams lose nothing, drop streams lose only what is counted
+            "promises_kept": not rec["lossless_lost_by_key"] and not rec["dropped_uncounted_by_key"],
             "memory_growth_mb": loaded["memory_mb"]["max_growth"],
             "memory_flat": loaded["memory_mb"]["max_growth_second_half"] <= MEMORY_FLAT_MB}
 
@@ -388,7 +409,8 @@ def report(result: dict) -> str:
                      f"  agents' CPU {ph['agents_cpu_cores']:.2f} cores")
     lines.append(f"  p99 loaded / best unloaded ({c['unloaded_p99']:.3f} ms) {c['p99_ratio']:.2f}"
                  f" (<= 2: {c['p99_within_2x']});"
-                 f" nothing lost: {c['nothing_lost']}; memory flat (<= {MEMORY_FLAT_MB} MB per agent in the"
+                 f" nothing lost: {c['nothing_lost']}; QoS promises kept: {c['promises_kept']}"
+                 f" ({lo['recorder']['dropped_counted']} telemetry drops counted); memory flat (<= {MEMORY_FLAT_MB} MB per agent in the"
                  f" second half): {c['memory_flat']}")
     return "\n".join(lines)
 

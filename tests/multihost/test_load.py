@@ -12,8 +12,9 @@ pytestmark = [pytest.mark.multihost, pytest.mark.slow]
 
 
 def test_eight_sleeves_twelve_robots_lose_nothing_and_stay_flat(tmp_path, figures):
-    """What must hold whatever else the machine runs: every command applied, nothing lost, memory
-    flat. The latency ratio under load is a measurement, not a pass/fail: it is written to the
+    """What must hold whatever else the machine runs: every command applied, the recorder's
+    promises of protocol/qos.py kept (docs/ARCHITECTURE.md, "Quality of service": nothing lost
+    of a lossless stream, every drop of a drop stream counted by the receiver), memory flat. The latency ratio under load is a measurement, not a pass/fail: it is written to the
     figures and printed by `sleevelink bench fleet` (a timed bar here would flake on 2 shared cores)."""
     result = load.run(sleeves=8, robots=12, seconds=60, baseline_s=20, startup_s=15, logdir=tmp_path / "logs")
     (tmp_path / "load.json").write_text(json.dumps(result, indent=2))
@@ -24,6 +25,10 @@ def test_eight_sleeves_twelve_robots_lose_nothing_and_stay_flat(tmp_path, figure
     # every robot was commanded through the whole minute: 40 decisions/s per robot
     assert lo["commands_applied"] >= 0.95 * 12 * 40 * 60, lo["commands_applied"]
     assert lo["commands_applied"] == lo["commands_sent"], (lo["commands_applied"], lo["commands_sent"])
-    assert v["nothing_lost"], lo["recorder"]["lost_by_key"]
+    rec = lo["recorder"]
+    assert not rec["lossless_lost_by_key"], rec["lossless_lost_by_key"]
+    assert not rec["dropped_uncounted_by_key"], (rec["dropped_uncounted_by_key"], rec["lost_by_key"])
+    assert v["promises_kept"]
+    figures["load_telemetry_drops_counted"] = rec["dropped_counted"]
     assert v["memory_flat"], lo["memory_mb"]
     assert lo["errors"] == 0
