@@ -7,7 +7,7 @@
 ``driver`` stands in for an interpreter holding a drive gesture: one VJ drive
 per robot every 1/rate s, an agent with a status like any other. ``inject`` is an
 intruder's bare session putting well-formed commands (or an e-stop); ``watch``
-logs a robot's state stream as JSON lines, to time stops and restarts.
+logs a robot's state stream and its events as JSON lines, to time stops and restarts.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import sys
 import time
 
 from protocol.keys import Keys
-from protocol.messages import Estop, RobotCommand, RobotState, decode, encode
+from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState, decode, encode
 from protocol.schema import ProtocolError
 from runtime.agent import now_ns
 from runtime.service import open_agent, service_parser
@@ -73,7 +73,7 @@ def run_inject(argv: list[str]) -> int:
 
 
 def run_watch(argv: list[str]) -> int:
-    """Print one JSON line per RobotState of a robot (receive time, speed) for a while."""
+    """Print one JSON line per RobotState (receive time, speed) and RobotEvent of a robot for a while."""
     p = service_parser("agents.py watch", "log a robot's state stream")
     p.add_argument("--robot", required=True)
     p.add_argument("--seconds", type=float, default=10.0)
@@ -89,9 +89,19 @@ def run_watch(argv: list[str]) -> int:
         print(json.dumps({"recv_ns": now_ns(), "t_ns": st.t_ns, "linear": st.velocity[0],
                           "angular": st.velocity[1], "estop": st.estop}), flush=True)
 
-    sub = session.declare_subscriber(keys.robot_state(args.robot), on_state)
+    def on_event(sample) -> None:
+        try:
+            ev = decode(sample.payload.to_bytes(), RobotEvent)
+        except ProtocolError:
+            return
+        print(json.dumps({"recv_ns": now_ns(), "t_ns": ev.t_ns, "event": ev.event, "data": ev.data},
+                         default=str), flush=True)
+
+    subs = [session.declare_subscriber(keys.robot_state(args.robot), on_state),
+            session.declare_subscriber(keys.robot_event(args.robot), on_event)]
     time.sleep(args.seconds)
-    sub.undeclare()
+    for sub in subs:
+        sub.undeclare()
     session.close()
     return 0
 

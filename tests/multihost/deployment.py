@@ -147,15 +147,17 @@ class Deployment:
         return self.net.start(self.m["router"]["host"], f"watch-{robot}-{len(self.net.procs)}", argv)
 
 
-def watched(proc: Proc) -> list[dict]:
-    """The JSON lines a watch process printed."""
+def watched(proc: Proc, events: bool = False) -> list[dict]:
+    """The robot states a watch process printed (its events with ``events=True``)."""
     out = []
     for line in proc.output().splitlines():
         if line.startswith("{"):
             try:
-                out.append(json.loads(line))
+                rec = json.loads(line)
             except ValueError:
-                pass
+                continue
+            if ("event" in rec) == events:
+                out.append(rec)
     return out
 
 

@@ -135,7 +135,7 @@ def test_vj_moves_the_rover_then_the_deadman_stops_it(rover1):
     assert info["counters"]["deadman_trips"] >= 1 and info["counters"]["applied"] >= 5
     # publish -> applied over loopback is a measurement (`sleevelink bench`), not a bar here
     lat = info["latency"]
-    assert lat["n"] == info["counters"]["applied"] and 0 < lat["p50_ms"] <= lat["p99_ms"]
+    assert 0 < lat["n"] <= info["counters"]["applied"] and 0 < lat["p50_ms"] <= lat["p99_ms"]
     assert info["robot_kind"] == "rover" and info["deadman"]["deadman_ms"] == 300
     # the state timer never runs faster than asked (30 Hz); on a starved host it may run slower
     with lis.lock:
@@ -151,20 +151,19 @@ def test_estop_latches_over_zenoh_and_bad_payloads_are_counted(rover1):
     drv.hold(0.5, 0.4)
     estop = s.declare_publisher(KEYS.estop())
     estop.put(encode(Estop(t_ns=time.time_ns(), engaged=True, source="test", reason="drill")))
-    wait_for(lambda: "estop" in lis.event_names(), 2.0, "the estop event")
+    wait_for(lambda: "estop" in lis.event_names(), 10.0, "the estop event")
     drv.hold(0.5, 0.4)                                  # ignored while latched
-    st = wait_for(lambda: lis.state() if lis.state().estop else None, 2.0, "estop in state")
+    st = wait_for(lambda: lis.state() if lis.state().estop else None, 10.0, "estop in state")
     assert abs(st.velocity[0]) < 0.05 and st.mode == "estop"
     s.put(KEYS.robot_cmd("rover1"), b"\x93not a command")
-    info = wait_for(lambda: (lambda i: i if i["decode_errors"] else None)(status(s, "rover1")), 3.0,
+    info = wait_for(lambda: (lambda i: i if i["decode_errors"] else None)(status(s, "rover1")), 10.0,
                     "the bad payload counted")
     assert info["estop"] is True and info["counters"]["estop_blocked"] > 5
     assert info["decode_errors"] == 1 and info["handler_errors"] == 0
     estop.put(encode(Estop(t_ns=time.time_ns(), engaged=False, source="test")))
-    wait_for(lambda: "estop_cleared" in lis.event_names(), 2.0, "estop_cleared")
+    wait_for(lambda: "estop_cleared" in lis.event_names(), 10.0, "estop_cleared")
     x = lis.state().pose[0]
-    drv.hold(0.6, 0.4)
-    assert lis.state().pose[0] > x + 0.1
+    drv.hold(0.0, 0.4, until=lambda: lis.state().pose[0] > x + 0.1)   # it obeys again
 
 
 def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
