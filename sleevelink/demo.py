@@ -304,7 +304,8 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     report["rrd"] = _to_rrd(report["mcap"], out, spawn_viewer)
     report["agents_log"] = str(out / "agents.log")
     report["duration_s"] = round(time.monotonic() - t_start, 1)
-    report["ok"] = bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
+    report["ok"] = (bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
+                    and report.get("false_deadman_stops") == 0)
     return report
 
 

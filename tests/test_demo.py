@@ -41,6 +41,27 @@ def test_report_has_classification_and_latency(short_run):
         assert 0 < report[k]["p50"] <= report[k]["p95"] <= report[k]["p99"]
 
 
+def test_report_carries_the_deadman_and_the_machine(short_run):
+    """The figures that say whether the run held on this machine, at the report's top level."""
+    _, report, _ = short_run
+    # a deadman stop while the operator holds a commanding gesture is the control path failing
+    assert report["false_deadman_stops"] == 0, report["deadman"]
+    assert report["deadman_stops"] == len(report["deadman"]) >= report["false_deadman_stops"]
+    lat, hop = report["latency_ms"], report["zenoh_3hop_ms"]
+    assert report["latency_ratio_p99"] == round(lat["p99"] / hop["p99"], 2)
+    assert len(report["load_average"]) == 3 and all(x >= 0 for x in report["load_average"])
+    assert len(report["yardstick_pybullet_steps_per_s"]) == 2 and min(report["yardstick_pybullet_steps_per_s"]) > 0
+
+
+def test_a_deadman_stop_is_false_only_inside_held_gestures():
+    from sleevelink.demo import _covered
+    held = [(1.0, 2.0), (2.0, 3.0), (4.0, 5.0)]   # two gestures back to back, then rest, then one more
+    assert _covered(held, 1.2, 2.9)               # across the two held gestures
+    assert not _covered(held, 2.5, 4.2)           # the rest between them: the operator let go
+    assert not _covered(held, 0.5, 1.5)           # before the gesture began
+    assert _covered(held, 4.0, 5.0) and not _covered(held, 4.5, 5.5)
+
+
 def test_recording_holds_the_run(short_run):
     _, report, _ = short_run
     with open(report["mcap"][0], "rb") as f:
