@@ -193,9 +193,7 @@ class SleeveShell:
         emg = EmgBlock(t_ns=t_first, fs=fs, samples=block.samples.astype(np.float32), label=block.label)
         self.samples += len(block.samples)
         self.blocks += 1
-        every = self.args.emg_every
-        if every > 0 and self.blocks % every == 0:
-            self.pub_emg.put(emg)
+        imus = []
         for off, fa, ua in block.imu:
             try:
                 imu = ImuSample(t_ns=t_first + int(off * 1e9 / fs), forearm=fa, upper_arm=ua)
@@ -204,14 +202,20 @@ class SleeveShell:
                 self.drops["imu_out_of_range"] += 1
                 self.agent.rlog.warning("imu", f"imu sample dropped: {e}")
                 continue
-            self.pub_imu.put(imu)
+            imus.append(imu)
             if self.core:
                 self.core.step(imu)
-        if self.recording is not None:
-            self._record(block)
+        # the control path first: the decisions leave before the block's telemetry (protocol/qos.py)
         if self.core:
             for d in self.core.step(emg):
                 self.pub_gesture.put(d)
+        every = self.args.emg_every
+        if every > 0 and self.blocks % every == 0:
+            self.pub_emg.put(emg)
+        for imu in imus:
+            self.pub_imu.put(imu)
+        if self.recording is not None:
+            self._record(block)
 
     # -- calibration over Zenoh --------------------------------------------
     def _record(self, block) -> None:

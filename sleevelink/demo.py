@@ -55,6 +55,7 @@ PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
 DEADMAN_MS = 300.0   # the robots' default (robot_agents --deadman-ms)
 YARDSTICK_S = 1.0
+VIZ_TIMEOUT_S = 300.0
 
 
 class DemoError(RuntimeError):
@@ -357,7 +358,12 @@ def _to_rrd(mcaps: list[str], out: Path, spawn: bool) -> str | None:
         return None
     rrd = out / "field-day.rrd"
     cmd = [sys.executable, "-m", "sleevelink.cli", "viz", mcaps[0], "-o", str(rrd)]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=VIZ_TIMEOUT_S)
+    except subprocess.TimeoutExpired:  # a starved host: the report stands without the .rrd
+        print(f"viz: the .rrd was not written in {VIZ_TIMEOUT_S:.0f} s (make it later with"
+              f" `sleevelink viz {mcaps[0]} -o {rrd}`)", file=sys.stderr)
+        return None
     if done.returncode != 0:
         print(f"viz failed: {done.stderr.strip()[-500:]}", file=sys.stderr)
         return None
