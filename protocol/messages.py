@@ -1,23 +1,26 @@
 """One message type for every stream of DESIGN.md's key table, and their msgpack codec.
 
-Every message is a msgpack map ``{"type", "v", "seq", "t_ns", ...fields}``:
-``v`` is the schema version, ``seq`` the publisher's sequence number and
-``t_ns`` the source's timestamp in nanoseconds. Decoding checks every field's
-type, shape and range and raises :class:`ProtocolError` naming the field.
+Every message is a msgpack map ``{"type", "v", "seq", "t_ns", ...fields}`` with
+field names as keys, so any msgpack library reads it: ``v`` is the schema
+version, ``seq`` the publisher's sequence number and ``t_ns`` the source's
+timestamp in nanoseconds. Each message is a msgspec Struct whose field types
+(protocol.schema) carry their ranges; decoding checks every field's type, shape
+and range in msgspec's C decoder and raises :class:`ProtocolError` naming the
+field. A field missing on the wire takes its default. Numpy arrays travel as
+typed binary ``{dtype, shape, data}``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass
-from typing import Any, ClassVar
+import math
+from typing import Annotated, Any, ClassVar, Union
 
-import msgpack
+import msgspec
 import numpy as np
+from msgspec import Meta
 
 from .schema import (
-    Array, Bool, Float, FloatList, Int, Map, Optional, ProtocolError, Str, Struct, Vec,
-    encode_array, spec,
+    Float, FloatList, Int, Map, OneOf, ProtocolError, Str, Vec, check, dotted, explain,
 )
 
 SCHEMA_VERSION = 1
@@ -38,121 +41,91 @@ EVENTS = (
 # Degrees, as the papers state arm angles (seed 000 §III, §IV-C).
 ROLL_YAW = (-180.0, 180.0)
 PITCH = (-90.0, 90.0)
-_RPY_LO = (ROLL_YAW[0], PITCH[0], ROLL_YAW[0])
-_RPY_HI = (ROLL_YAW[1], PITCH[1], ROLL_YAW[1])
+RPY = Vec(3, (ROLL_YAW[0], PITCH[0], ROLL_YAW[0]), (ROLL_YAW[1], PITCH[1], ROLL_YAW[1]))
+ARRAY_DTYPES = {name: np.dtype(name) for name in ("<f4", "<f8", "|i1", "<i2", "<i4", "|u1", "<u2")}
+MAX_ARRAY_ELEMS = 1 << 22
 
 
-@dataclass(kw_only=True)
-class Message:
+class Message(msgspec.Struct, kw_only=True, tag_field="type"):
     TYPE: ClassVar[str] = ""
-    seq: int = spec(Int(0), 0)
-    t_ns: int = spec(Int(0), 0)
+    v: Int(SCHEMA_VERSION, SCHEMA_VERSION) = SCHEMA_VERSION
+    seq: Int(0) = 0
+    t_ns: Int(0) = 0
+
+    def validate(self) -> None:
+        """Cross-field checks; single fields are checked by their types."""
 
     def to_wire(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"type": self.TYPE, "v": SCHEMA_VERSION}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = encode_array(v) if isinstance(v, np.ndarray) else _plain(v)
-        return out
+        """The map any msgpack reader gets for this message."""
+        return msgspec.msgpack.decode(encode(self))
 
     @classmethod
     def from_wire(cls, m: dict[str, Any]) -> "Message":
-        kw = {}
-        for f in dataclasses.fields(cls):
-            s = f.metadata["spec"]
-            name = f"{cls.TYPE}.{f.name}"
-            if f.name not in m:
-                if isinstance(s, Optional):
-                    kw[f.name] = s.default
-                    continue
-                raise ProtocolError(f"{name}: missing")
-            kw[f.name] = s.check(name, m[f.name])
-        msg = cls(**kw)
-        msg.validate()
-        return msg
-
-    def validate(self) -> None:
-        """Cross-field checks; single fields are checked by their specs."""
+        """A wire map checked as :func:`decode` checks bytes."""
+        return decode(_ENCODER.encode(m), cls)
 
 
-def _plain(v: Any) -> Any:
-    if isinstance(v, tuple):
-        return [_plain(x) for x in v]
-    if isinstance(v, list):
-        return [_plain(x) for x in v]
-    if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
+def _zeros() -> np.ndarray:
+    return np.zeros((0, 1), np.float32)
 
 
-@dataclass(kw_only=True)
-class EmgBlock(Message):
+class EmgBlock(Message, tag="emg", kw_only=True):
     """Raw EMG: ``samples`` is (n_samples, n_channels); t_ns is the first sample's time."""
 
-    TYPE: ClassVar[str] = "emg"
-    fs: float = spec(Float(1.0, 100_000.0), 1000.0)
-    samples: np.ndarray = spec(Array(ndim=2), default_factory=lambda: np.zeros((0, 1), np.float32))
-    label: int = spec(Optional(Int(-1, 1000), -1), -1)  # ground truth when a dataset or script knows it
+    fs: Float(1.0, 100_000.0) = 1000.0
+    samples: np.ndarray = msgspec.field(default_factory=_zeros)
+    label: Int(-1, 1000) = -1  # ground truth when a dataset or script knows it
 
     def validate(self) -> None:
+        if self.samples.ndim != 2:
+            raise ProtocolError(f"emg.samples.shape: expected 2 dimensions, got {self.samples.ndim}")
         if self.samples.shape[1] < 1 or self.samples.shape[1] > 256:
             raise ProtocolError(f"emg.samples: {self.samples.shape[1]} channels, expected 1..256")
 
 
-@dataclass(kw_only=True)
-class ImuSample(Message):
+class ImuSample(Message, tag="imu", kw_only=True):
     """Forearm and upper-arm roll, pitch, yaw in degrees."""
 
-    TYPE: ClassVar[str] = "imu"
-    forearm: tuple = spec(Vec(3, _RPY_LO, _RPY_HI), (0.0, 0.0, 0.0))
-    upper_arm: tuple = spec(Vec(3, _RPY_LO, _RPY_HI), (0.0, 0.0, 0.0))
+    forearm: RPY = (0.0, 0.0, 0.0)
+    upper_arm: RPY = (0.0, 0.0, 0.0)
 
 
-@dataclass(kw_only=True)
-class GestureDecision(Message):
+class GestureDecision(Message, tag="gesture", kw_only=True):
     """One on-device decision per window; t_ns is the window's end."""
 
-    TYPE: ClassVar[str] = "gesture"
-    class_name: str = spec(Str(max_len=64), "rest")
-    class_index: int = spec(Int(-1, 1000), 0)
-    confidence: float = spec(Float(0.0, 1.0), 1.0)
-    rejected: bool = spec(Bool(), False)
-    rho: float = spec(Float(0.0), 0.0)  # force, seed 000 eq. 1: rho = ||x||
-    rho_norm: float = spec(Float(0.0, 1.0), 0.0)
+    class_name: Str(64) = "rest"
+    class_index: Int(-1, 1000) = 0
+    confidence: Float(0.0, 1.0) = 1.0
+    rejected: bool = False
+    rho: Float(0.0) = 0.0  # force, seed 000 eq. 1: rho = ||x||
+    rho_norm: Float(0.0, 1.0) = 0.0
     # this class's calibrated force range (seed 000 eq. 1); 0, 0 when the sleeve has none
-    rho_min: float = spec(Optional(Float(0.0), 0.0), 0.0)
-    rho_max: float = spec(Optional(Float(0.0), 0.0), 0.0)
-    pitch_bin: int = spec(Int(-1, 64), -1)
-    window_ms: float = spec(Float(1.0, 10_000.0), 200.0)
-    model_id: str = spec(Str(max_len=128), "")
-    label: int = spec(Optional(Int(-1, 1000), -1), -1)  # ground truth, when the source knows it
+    rho_min: Float(0.0) = 0.0
+    rho_max: Float(0.0) = 0.0
+    pitch_bin: Int(-1, 64) = -1
+    window_ms: Float(1.0, 10_000.0) = 200.0
+    model_id: Str(128) = ""
+    label: Int(-1, 1000) = -1  # ground truth, when the source knows it
 
 
-@dataclass(kw_only=True)
-class Feedback(Message):
+class Feedback(Message, tag="feedback", kw_only=True):
     """A haptic or visual cue to the operator."""
 
-    TYPE: ClassVar[str] = "feedback"
-    cue: str = spec(Str(("vibration", "visual", "text")), "text")
-    intensity: float = spec(Float(0.0, 1.0), 0.0)
-    duration_s: float = spec(Float(0.0, 60.0), 0.0)
-    text: str = spec(Str(max_len=1024), "")
+    cue: OneOf(("vibration", "visual", "text")) = "text"
+    intensity: Float(0.0, 1.0) = 0.0
+    duration_s: Float(0.0, 60.0) = 0.0
+    text: Str(1024) = ""
 
 
-@dataclass(kw_only=True)
-class InterpreterState(Message):
-    TYPE: ClassVar[str] = "interpreter_state"
-    sleeve: str = spec(Str(max_len=128), "")
-    command_set: str = spec(Str(max_len=128), "")
-    selected_robot: str = spec(Str(max_len=128), "")
-    fsm_state: str = spec(Str(max_len=64), "")
-    last_command: dict = spec(Map(), default_factory=dict)
+class InterpreterState(Message, tag="interpreter_state", kw_only=True):
+    sleeve: Str(128) = ""
+    command_set: Str(128) = ""
+    selected_robot: Str(128) = ""
+    fsm_state: Str(64) = ""
+    last_command: Map = msgspec.field(default_factory=dict)
 
 
-@dataclass(kw_only=True)
-class RobotCommand(Message):
+class RobotCommand(Message, tag="robot_cmd", kw_only=True):
     """A typed command for one robot.
 
     ``ctype`` is the autonomy level (MM, VJ, SP, PG, FSM, STOP), ``name`` says
@@ -161,13 +134,12 @@ class RobotCommand(Message):
     gesture that caused it, so a robot can report decision-to-actuation latency.
     """
 
-    TYPE: ClassVar[str] = "robot_cmd"
-    ctype: str = spec(Str(COMMAND_TYPES), "STOP")
-    name: str = spec(Str(max_len=64), "stop")
-    args: dict = spec(Map(), default_factory=dict)
-    ttl_ms: int = spec(Int(1, 600_000), 500)
-    source: str = spec(Str(max_len=128), "")
-    decision_t_ns: int = spec(Int(0), 0)
+    ctype: OneOf(COMMAND_TYPES) = "STOP"
+    name: Str(64) = "stop"
+    args: Map = msgspec.field(default_factory=dict)
+    ttl_ms: Int(1, 600_000) = 500
+    source: Str(128) = ""
+    decision_t_ns: Int(0) = 0
 
     def validate(self) -> None:
         required = COMMAND_ARGS.get((self.ctype, self.name))
@@ -175,14 +147,13 @@ class RobotCommand(Message):
             if self.ctype == "SP" and self.name in PROCEDURES:
                 return
             raise ProtocolError(f"robot_cmd.name: {self.name!r} is not a {self.ctype} command")
-        for arg, s in required.items():
+        for arg, t in required.items():
             if arg not in self.args:
                 raise ProtocolError(f"robot_cmd.args.{arg}: missing for {self.ctype} {self.name}")
-            self.args[arg] = s.check(f"robot_cmd.args.{arg}", list(self.args[arg])
-                                     if isinstance(self.args[arg], tuple) else self.args[arg])
+            self.args[arg] = check(f"robot_cmd.args.{arg}", self.args[arg], t)
 
 
-# (ctype, name) -> required args and their specs. Units: m, m/s, rad, rad/s, closure 0..1.
+# (ctype, name) -> required args and their types. Units: m, m/s, rad, rad/s, closure 0..1.
 COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
     ("VJ", "drive"): {"linear": Float(-5.0, 5.0), "angular": Float(-10.0, 10.0)},
     ("VJ", "stop"): {},
@@ -190,73 +161,122 @@ COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
     ("MM", "fingers"): {"closure": Vec(4, 0.0, 1.0)},  # fingers 1, 2, 3, 4-5 grouped
     ("MM", "gripper"): {"closure": Float(0.0, 1.0)},
     ("PG", "goal"): {"position": Vec(3, -1000.0, 1000.0)},
-    ("PG", "pick"): {"object_id": Str(max_len=64)},
+    ("PG", "pick"): {"object_id": Str(64)},
     ("FSM", "delta"): {"dp": Vec(3, -1.0, 1.0), "drot": Vec(3, -3.2, 3.2)},
     ("FSM", "gripper"): {"closure": Float(0.0, 1.0)},
     ("STOP", "stop"): {},
 }
 
 
-@dataclass(kw_only=True)
-class RobotState(Message):
+class RobotState(Message, tag="robot_state", kw_only=True):
     """Pose is (x, y, z, roll, pitch, yaw) in m and rad in the robot's world frame."""
 
-    TYPE: ClassVar[str] = "robot_state"
-    kind: str = spec(Str(ROBOT_KINDS), "rover")
-    mode: str = spec(Str(max_len=64), "idle")
-    pose: tuple = spec(Vec(6, -1e4, 1e4), (0.0,) * 6)
-    joints: tuple = spec(FloatList(64), ())
-    velocity: tuple = spec(Vec(2, -100.0, 100.0), (0.0, 0.0))
-    guard: str = spec(Str(max_len=128), "ok")
-    estop: bool = spec(Bool(), False)
-    last_cmd_seq: int = spec(Int(-1), -1)
-    applied_decision_t_ns: int = spec(Int(0), 0)
-    applied_t_ns: int = spec(Int(0), 0)
-    extra: dict = spec(Map(), default_factory=dict)
+    kind: OneOf(ROBOT_KINDS) = "rover"
+    mode: Str(64) = "idle"
+    pose: Vec(6, -1e4, 1e4) = (0.0,) * 6
+    joints: FloatList(64) = ()
+    velocity: Vec(2, -100.0, 100.0) = (0.0, 0.0)
+    guard: Str(128) = "ok"
+    estop: bool = False
+    last_cmd_seq: Int(-1) = -1
+    applied_decision_t_ns: Int(0) = 0
+    applied_t_ns: Int(0) = 0
+    extra: Map = msgspec.field(default_factory=dict)
 
 
-@dataclass(kw_only=True)
-class RobotEvent(Message):
-    TYPE: ClassVar[str] = "robot_event"
-    event: str = spec(Str(EVENTS), "mode")
-    detail: str = spec(Str(max_len=1024), "")
-    data: dict = spec(Map(), default_factory=dict)
+class RobotEvent(Message, tag="robot_event", kw_only=True):
+    event: OneOf(EVENTS) = "mode"
+    detail: Str(1024) = ""
+    data: Map = msgspec.field(default_factory=dict)
 
 
-OBJECT_FIELDS = {
-    "id": Str(max_len=64),
-    "cls": Str(max_len=64),
-    "position": Vec(3, -1e3, 1e3),
-    "size": Vec(3, 0.0, 100.0),
-}
+class PerceivedObject(msgspec.Struct):
+    """One object a robot perceives; every field is required."""
+
+    id: Str(64)
+    cls: Str(64)
+    position: Vec(3, -1e3, 1e3)
+    size: Vec(3, 0.0, 100.0)
 
 
-@dataclass(kw_only=True)
-class Perception(Message):
-    TYPE: ClassVar[str] = "perception"
-    frame: str = spec(Str(max_len=64), "world")
-    objects: tuple = spec(Struct(OBJECT_FIELDS), ())
+class Perception(Message, tag="perception", kw_only=True):
+    """``objects`` decode as plain dicts {id, cls, position, size} (PerceivedObject checks them)."""
+
+    frame: Str(64) = "world"
+    objects: Annotated[tuple[PerceivedObject, ...], Meta(max_length=256)] = ()
+
+    def validate(self) -> None:
+        self.objects = tuple(msgspec.structs.asdict(o) if isinstance(o, PerceivedObject) else o
+                             for o in self.objects)
 
 
-@dataclass(kw_only=True)
-class Estop(Message):
+class Estop(Message, tag="estop", kw_only=True):
     """Engaged stops every robot and latches until a message with engaged=False."""
 
-    TYPE: ClassVar[str] = "estop"
-    engaged: bool = spec(Bool(), True)
-    source: str = spec(Str(max_len=128), "")
-    reason: str = spec(Str(max_len=512), "")
+    engaged: bool = True
+    source: Str(128) = ""
+    reason: Str(512) = ""
 
 
-MESSAGE_TYPES: dict[str, type[Message]] = {
-    cls.TYPE: cls
-    for cls in (EmgBlock, ImuSample, GestureDecision, Feedback, InterpreterState,
-                RobotCommand, RobotState, RobotEvent, Perception, Estop)
+MESSAGE_TYPES: dict[str, type[Message]] = {}
+for _cls in (EmgBlock, ImuSample, GestureDecision, Feedback, InterpreterState,
+             RobotCommand, RobotState, RobotEvent, Perception, Estop):
+    _cls.TYPE = _cls.__struct_config__.tag  # the wire's "type", declared once as the Struct's tag
+    MESSAGE_TYPES[_cls.TYPE] = _cls
+AnyMessage = Union[tuple(MESSAGE_TYPES.values())]  # type: ignore[valid-type]
+
+
+# -- numpy arrays as {dtype, shape, data} ------------------------------------------
+def encode_array(arr: np.ndarray) -> dict[str, Any]:
+    arr = np.ascontiguousarray(arr)
+    dtype = arr.dtype.newbyteorder("<") if arr.dtype.byteorder == ">" else arr.dtype
+    arr = arr.astype(dtype, copy=False)
+    return {"dtype": dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
+
+
+def _enc_hook(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return encode_array(obj)
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise NotImplementedError(f"cannot encode {type(obj).__name__}")
+
+
+def _dec_hook(tp: type, v: Any) -> Any:
+    """An array map back to an ndarray. Sub-field problems start with '.name: ' (see _error)."""
+    if tp is not np.ndarray:
+        raise NotImplementedError(f"cannot decode {tp}")
+    if not isinstance(v, dict) or set(v) != {"dtype", "shape", "data"}:
+        raise ValueError("expected an array map with dtype, shape and data")
+    dtype, shape, data = v["dtype"], v["shape"], v["data"]
+    if dtype not in ARRAY_DTYPES:
+        raise ValueError(f".dtype: {dtype!r} is not one of {', '.join(ARRAY_DTYPES)}")
+    if not isinstance(shape, list) or not all(
+            isinstance(s, int) and not isinstance(s, bool) and 0 <= s <= MAX_ARRAY_ELEMS for s in shape):
+        raise ValueError(".shape: expected a list of non-negative integers")
+    if not isinstance(data, bytes):
+        raise ValueError(f".data: expected bytes, got {type(data).__name__}")
+    n = math.prod(shape)
+    if n > MAX_ARRAY_ELEMS:
+        raise ValueError(f".shape: {n} elements is more than {MAX_ARRAY_ELEMS}")
+    dt = ARRAY_DTYPES[dtype]
+    if len(data) != n * dt.itemsize:
+        raise ValueError(f".data: {len(data)} bytes do not match shape {shape} of {dtype}")
+    arr = np.frombuffer(data, dtype=dt).reshape(shape)
+    if dt.kind == "f" and not np.isfinite(arr).all():
+        raise ValueError("contains NaN or infinite values")
+    return arr
+
+
+_ENCODER = msgspec.msgpack.Encoder(enc_hook=_enc_hook)
+_DECODERS: dict[Any, msgspec.msgpack.Decoder] = {
+    key: msgspec.msgpack.Decoder(tp, dec_hook=_dec_hook)
+    for key, tp in [(None, AnyMessage), *MESSAGE_TYPES.items()]
 }
 
 
 def encode(msg: Message) -> bytes:
-    return msgpack.packb(msg.to_wire(), use_bin_type=True)
+    return _ENCODER.encode(msg)
 
 
 def decode_map(data: bytes | bytearray | memoryview) -> dict[str, Any]:
@@ -264,13 +284,13 @@ def decode_map(data: bytes | bytearray | memoryview) -> dict[str, Any]:
     if len(data) > MAX_PAYLOAD:
         raise ProtocolError(f"payload: {len(data)} bytes is more than {MAX_PAYLOAD}")
     try:
-        m = msgpack.unpackb(bytes(data), raw=False, strict_map_key=True, max_bin_len=MAX_PAYLOAD)
-    except Exception as e:  # msgpack raises several unrelated types
-        raise ProtocolError(f"payload: not msgpack ({type(e).__name__}: {e})") from None
-    if not isinstance(m, dict):
-        raise ProtocolError(f"payload: expected a map, got {type(m).__name__}")
+        m = msgspec.msgpack.decode(data)
+    except msgspec.MsgspecError as e:
+        raise ProtocolError(f"payload: not msgpack ({e})") from None
+    if not isinstance(m, dict) or not all(isinstance(k, str) for k in m):
+        raise ProtocolError(f"payload: expected a map with string keys, got {type(m).__name__}")
     v = m.get("v")
-    if v != SCHEMA_VERSION:
+    if v != SCHEMA_VERSION or isinstance(v, bool):
         raise ProtocolError(f"v: schema version {v!r}, this build speaks {SCHEMA_VERSION}")
     if m.get("type") not in MESSAGE_TYPES:
         raise ProtocolError(f"type: {m.get('type')!r} is not a known message type")
@@ -278,10 +298,29 @@ def decode_map(data: bytes | bytearray | memoryview) -> dict[str, Any]:
 
 
 def decode(data: bytes | bytearray | memoryview, expected: type[Message] | str | None = None) -> Message:
-    m = decode_map(data)
+    want = expected if isinstance(expected, str) or expected is None else expected.TYPE
+    if want is not None and want not in MESSAGE_TYPES:
+        raise ValueError(f"decode: {want!r} is not a message type")
+    if len(data) > MAX_PAYLOAD:
+        raise ProtocolError(f"payload: {len(data)} bytes is more than {MAX_PAYLOAD}")
+    try:
+        msg = _DECODERS[want].decode(data)
+    except msgspec.MsgspecError as e:
+        raise _error(data, want, e) from None
+    msg.validate()
+    return msg
+
+
+def _error(data: Any, want: str | None, e: msgspec.MsgspecError) -> ProtocolError:
+    """The one-line problem of a payload msgspec refused (the slow path: only for bad input)."""
+    m = decode_map(data)  # raises for a payload that is not a protocol map at all
+    if want is not None and m["type"] != want:
+        return ProtocolError(f"type: got {m['type']!r}, expected {want!r}")
     cls = MESSAGE_TYPES[m["type"]]
-    if expected is not None:
-        want = expected if isinstance(expected, str) else expected.TYPE
-        if cls.TYPE != want:
-            raise ProtocolError(f"type: got {cls.TYPE!r}, expected {want!r}")
-    return cls.from_wire(m)
+    if not isinstance(e, msgspec.ValidationError):
+        return ProtocolError(f"payload: {e}")
+    path, problem = explain(e, m, cls)
+    if problem.startswith("."):  # a sub-field of an array map, from _dec_hook
+        sub, _, problem = problem[1:].partition(": ")
+        path.append(sub)
+    return ProtocolError(f"{dotted([cls.TYPE, *path])}: {problem}")

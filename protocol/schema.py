@@ -1,229 +1,245 @@
-"""Field specs: how one message field is checked on decode.
+"""The one declarative schema layer: field types with their constraints, and errors naming the field.
 
-Each spec turns a decoded msgpack value into the Python value of the field or
-raises ProtocolError naming the field. Kept tiny on purpose: the protocol is
-small and its checks must be readable next to the message definitions.
+Messages (protocol.messages) and every YAML file (command sets, worlds, manifests,
+operator scripts, scenarios, host manifests) declare their fields once, as msgspec
+Structs whose fields are the types below (``Annotated[float, Meta(ge=, le=)]`` etc.).
+msgspec checks them while it decodes msgpack or converts a parsed YAML document.
+When it refuses, :func:`explain` turns its ValidationError (a path such as
+``$.timeline[3].gesture`` and a terse reason) into the field's dotted name and one
+readable problem, e.g. ``gesture.confidence: 1.5 out of range [0.0, 1.0]``;
+YAML readers put the file and line in front (protocol.yamlfile).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
+import re
+import sys
+import types
+import typing
+from typing import Annotated, Any, Literal, Union
 
-import numpy as np
+import msgspec
+from msgspec import Meta
+
+MAX_FLOAT = sys.float_info.max  # a bound of +-MAX_FLOAT refuses inf; NaN fails every bound
 
 
 class ProtocolError(ValueError):
     """A payload that does not decode, or decodes to values out of range."""
 
 
-@dataclass(frozen=True)
-class Int:
-    lo: int = -(2**63)
-    hi: int = 2**64 - 1
-
-    def check(self, name: str, v: Any) -> int:
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ProtocolError(f"{name}: expected an integer, got {type(v).__name__}")
-        if not self.lo <= v <= self.hi:
-            raise ProtocolError(f"{name}: {v} out of range [{self.lo}, {self.hi}]")
-        return v
+# -- field types -------------------------------------------------------------------
+def Float(lo: float = -MAX_FLOAT, hi: float = MAX_FLOAT) -> Any:
+    """A finite number within [lo, hi]; integers are accepted."""
+    return Annotated[float, Meta(ge=lo, le=hi)]
 
 
-@dataclass(frozen=True)
-class Float:
-    lo: float = -math.inf
-    hi: float = math.inf
-
-    def check(self, name: str, v: Any) -> float:
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ProtocolError(f"{name}: expected a number, got {type(v).__name__}")
-        v = float(v)
-        if not math.isfinite(v):
-            raise ProtocolError(f"{name}: {v} is not finite")
-        if not self.lo <= v <= self.hi:
-            raise ProtocolError(f"{name}: {v} out of range [{self.lo}, {self.hi}]")
-        return v
+def Int(lo: int = -(2**63), hi: int = 2**63 - 1) -> Any:
+    """An integer within [lo, hi] (msgspec bounds are int64)."""
+    return Annotated[int, Meta(ge=lo, le=hi)]
 
 
-@dataclass(frozen=True)
-class Bool:
-    def check(self, name: str, v: Any) -> bool:
-        if not isinstance(v, bool):
-            raise ProtocolError(f"{name}: expected true or false, got {type(v).__name__}")
-        return v
+def Str(max_len: int = 256, min_len: int = 0) -> Any:
+    return Annotated[str, Meta(min_length=min_len, max_length=max_len)]
 
 
-@dataclass(frozen=True)
-class Str:
-    choices: tuple[str, ...] = ()
-    max_len: int = 256
-
-    def check(self, name: str, v: Any) -> str:
-        if not isinstance(v, str):
-            raise ProtocolError(f"{name}: expected a string, got {type(v).__name__}")
-        if len(v) > self.max_len:
-            raise ProtocolError(f"{name}: longer than {self.max_len} characters")
-        if self.choices and v not in self.choices:
-            raise ProtocolError(f"{name}: {v!r} is not one of {', '.join(self.choices)}")
-        return v
+def Name(max_len: int = 256) -> Any:
+    """A non-empty string (a name, an id, a gesture)."""
+    return Str(max_len, 1)
 
 
-@dataclass(frozen=True)
-class Vec:
-    """A fixed-length list of finite floats, each within [lo, hi] (per element if tuples)."""
-
-    n: int
-    lo: float | tuple[float, ...] = -math.inf
-    hi: float | tuple[float, ...] = math.inf
-
-    def check(self, name: str, v: Any) -> tuple[float, ...]:
-        if not isinstance(v, (list, tuple)):
-            raise ProtocolError(f"{name}: expected a list of {self.n} numbers, got {type(v).__name__}")
-        if len(v) != self.n:
-            raise ProtocolError(f"{name}: expected {self.n} numbers, got {len(v)}")
-        out = []
-        for i, x in enumerate(v):
-            lo = self.lo[i] if isinstance(self.lo, tuple) else self.lo
-            hi = self.hi[i] if isinstance(self.hi, tuple) else self.hi
-            out.append(Float(lo, hi).check(f"{name}[{i}]", x))
-        return tuple(out)
+def OneOf(choices: tuple[str, ...]) -> Any:
+    return Literal[choices]  # type: ignore[valid-type]
 
 
-@dataclass(frozen=True)
-class FloatList:
-    max_len: int = 64
-    lo: float = -math.inf
-    hi: float = math.inf
-
-    def check(self, name: str, v: Any) -> tuple[float, ...]:
-        if not isinstance(v, (list, tuple)):
-            raise ProtocolError(f"{name}: expected a list of numbers, got {type(v).__name__}")
-        if len(v) > self.max_len:
-            raise ProtocolError(f"{name}: more than {self.max_len} numbers")
-        return tuple(Float(self.lo, self.hi).check(f"{name}[{i}]", x) for i, x in enumerate(v))
+def Vec(n: int, lo: float | tuple[float, ...] = -MAX_FLOAT, hi: float | tuple[float, ...] = MAX_FLOAT) -> Any:
+    """n finite numbers, each within [lo, hi] (per element if tuples); decodes to a tuple."""
+    los = lo if isinstance(lo, tuple) else (lo,) * n
+    his = hi if isinstance(hi, tuple) else (hi,) * n
+    return tuple[tuple(Float(a, b) for a, b in zip(los, his))]  # type: ignore[misc]
 
 
-SCALAR_TYPES = (bool, int, float, str)
+def FloatList(max_len: int = 64, lo: float = -MAX_FLOAT, hi: float = MAX_FLOAT) -> Any:
+    return Annotated[tuple[Float(lo, hi), ...], Meta(max_length=max_len)]
 
 
-@dataclass(frozen=True)
-class Map:
-    """A str-keyed map of scalars, lists of numbers or (one level of) nested maps."""
-
-    max_items: int = 64
-    nested: bool = True
-
-    def check(self, name: str, v: Any) -> dict[str, Any]:
-        if not isinstance(v, dict):
-            raise ProtocolError(f"{name}: expected a map, got {type(v).__name__}")
-        if len(v) > self.max_items:
-            raise ProtocolError(f"{name}: more than {self.max_items} entries")
-        out: dict[str, Any] = {}
-        for k, x in v.items():
-            if not isinstance(k, str):
-                raise ProtocolError(f"{name}: key {k!r} is not a string")
-            out[k] = self._value(f"{name}.{k}", x)
-        return out
-
-    def _value(self, name: str, x: Any) -> Any:
-        if isinstance(x, float) and not math.isfinite(x):
-            raise ProtocolError(f"{name}: {x} is not finite")
-        if isinstance(x, SCALAR_TYPES) or x is None:
-            return Str(max_len=4096).check(name, x) if isinstance(x, str) else x
-        if isinstance(x, (list, tuple)):
-            if all(isinstance(e, str) for e in x) and len(x) <= self.max_items:
-                return tuple(x)
-            return FloatList(max_len=1024).check(name, x)
-        if isinstance(x, dict) and self.nested:
-            return Map(self.max_items, nested=False).check(name, x)
-        raise ProtocolError(f"{name}: unsupported value of type {type(x).__name__}")
+def ListOf(item: Any, max_len: int = 1024, min_len: int = 0) -> Any:
+    return Annotated[list[item], Meta(min_length=min_len, max_length=max_len)]
 
 
-@dataclass(frozen=True)
-class Struct:
-    """A list of small maps with fixed fields (e.g. perceived objects)."""
-
-    fields: dict[str, Any]
-    max_len: int = 256
-
-    def check(self, name: str, v: Any) -> tuple[dict[str, Any], ...]:
-        if not isinstance(v, (list, tuple)):
-            raise ProtocolError(f"{name}: expected a list, got {type(v).__name__}")
-        if len(v) > self.max_len:
-            raise ProtocolError(f"{name}: more than {self.max_len} entries")
-        out = []
-        for i, item in enumerate(v):
-            if not isinstance(item, dict):
-                raise ProtocolError(f"{name}[{i}]: expected a map, got {type(item).__name__}")
-            missing = set(self.fields) - set(item)
-            if missing:
-                raise ProtocolError(f"{name}[{i}]: missing {', '.join(sorted(missing))}")
-            out.append({k: spec.check(f"{name}[{i}].{k}", item[k]) for k, spec in self.fields.items()})
-        return tuple(out)
+_SCALAR = Union[None, bool, int, Float(), Str(4096), list[Union[Str(4096), Float()]]]
+# A str-keyed map of scalars, lists of numbers or strings, and one level of nested maps.
+Map = Annotated[dict[str, Union[_SCALAR, Annotated[dict[str, _SCALAR], Meta(max_length=64)]]], Meta(max_length=64)]
 
 
-ARRAY_DTYPES = ("<f4", "<f8", "|i1", "<i2", "<i4", "|u1", "<u2")
+def check(name: str, value: Any, type_: Any) -> Any:
+    """``value`` converted to ``type_`` (a type above), or ProtocolError naming ``name``."""
+    try:
+        return msgspec.convert(value, type_)
+    except msgspec.ValidationError as e:
+        path, problem = explain(e, value, type_)
+        raise ProtocolError(f"{dotted([name, *path])}: {problem}") from None
 
 
-@dataclass(frozen=True)
-class Array:
-    """A numpy array carried as typed binary: {dtype, shape, data}, never a list of floats."""
+# -- ValidationError -> (path, problem) ----------------------------------------------
+_AT = re.compile(r"^(?P<head>.*?)(?: - at `\$(?P<path>[^`]*)`)?$", re.S)
+_STEP = re.compile(r"\.([^.\[]+)|\[(\d+|\.\.\.)\]")
+_WORDS = {"int": "an integer", "float": "a number", "str": "a string", "bool": "true or false",
+          "array": "a list", "object": "a mapping", "null": "nothing", "bytes": "bytes"}
+UNKNOWN_KEY = "..."  # msgspec's path step for a map value; explain() finds the key
 
-    ndim: int = 2
-    max_elems: int = 1 << 22
-    finite: bool = True
 
-    def check(self, name: str, v: Any) -> np.ndarray:
-        if isinstance(v, np.ndarray):
-            arr = v
+def explain(err: msgspec.ValidationError, doc: Any, type_: Any) -> tuple[list, str]:
+    """Where in ``doc`` (as a path of keys and indices) ``err`` happened, and a one-line problem."""
+    m = _AT.match(str(err))
+    head = m["head"]
+    path: list = [int(i) if i and i.isdigit() else (i or k) for k, i in _STEP.findall(m["path"] or "")]
+    path = _name_map_keys(doc, type_, path)
+    field = re.match(r"Object (missing required|contains unknown) field `([^`]+)`", head)
+    if field:
+        tp = _type_at(type_, path)
+        path.append(field[2])
+        if field[1].startswith("missing"):
+            return path, "missing"
+        return path, f"unknown field (expected one of {', '.join(_field_names(tp))})"
+    value, found = _value_at(doc, path)
+    return path, _problem(head, value if found else None, _type_at(type_, path), found)
+
+
+def _problem(head: str, value: Any, tp: Any, found: bool) -> str:
+    meta = _meta(tp)
+    bound = re.match(r"Expected `(\w+)` ([<>]=?) ", head)
+    if bound and bound[1] in ("int", "float"):
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"{value} is not finite"
+        lo = next((x for x in (meta.get("ge"), meta.get("gt")) if x is not None), -math.inf)
+        hi = next((x for x in (meta.get("le"), meta.get("lt")) if x is not None), math.inf)
+        show = [(-math.inf if lo == -MAX_FLOAT else lo), (math.inf if hi == MAX_FLOAT else hi)]
+        return f"{value} out of range [{show[0]}, {show[1]}]"
+    length = re.match(r"Expected `(\w+)` of length (<=|>=)? ?(\d+)(?:, got (\d+))?", head)
+    if length:
+        kind, op, n = length[1], length[2], length[3]
+        unit = "characters" if kind == "str" else "entries" if kind == "object" else "items"
+        if kind == "str" and op == ">=" and n == "1":
+            return "must not be empty"
+        if op == "<=":
+            return f"more than {n} {unit}"
+        if op == ">=":
+            return f"fewer than {n} {unit}"
+        got = length[4] if length[4] is not None else (len(value) if isinstance(value, (list, str)) else "?")
+        return f"expected {n} {unit}, got {got}"
+    typed = re.match(r"Expected `([^`]+)`, got `(\w+)`", head)
+    if typed:
+        words = [_WORDS.get(w.strip(), w.strip()) for w in typed[1].split("|")]
+        want = " or ".join(words) if len(words) < 3 else f"{', '.join(words[:-1])} or {words[-1]}"
+        return f"expected {want}, got {_WORDS.get(typed[2], typed[2])}"
+    if head.startswith("Invalid enum value"):
+        return f"{value!r} is not one of {', '.join(map(str, typing.get_args(_strip(tp))))}"
+    return head
+
+
+def dotted(path: list) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def _strip(tp: Any) -> Any:
+    """The type without Annotated metadata (and Optional's None)."""
+    while typing.get_origin(tp) is Annotated:
+        tp = typing.get_args(tp)[0]
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return _strip(args[0])
+    return tp
+
+
+def _meta(tp: Any) -> dict:
+    out: dict = {}
+    while typing.get_origin(tp) is Annotated:
+        tp, *metas = typing.get_args(tp)
+        for mt in metas:
+            if isinstance(mt, Meta):
+                out.update({k: getattr(mt, k) for k in ("ge", "gt", "le", "lt") if getattr(mt, k) is not None})
+    return out
+
+
+def _field_names(tp: Any) -> list[str]:
+    tp = _strip(tp)
+    if isinstance(tp, type) and issubclass(tp, msgspec.Struct):
+        return [f.encode_name for f in msgspec.structs.fields(tp)]
+    return []
+
+
+def _step(tp: Any, key: Any) -> Any:
+    """The type of ``tp``'s member ``key`` (a field name, an index or a map key)."""
+    tp = _strip(tp)
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if isinstance(tp, type) and issubclass(tp, msgspec.Struct):
+        for f in msgspec.structs.fields(tp):
+            if f.encode_name == key:
+                return f.type
+        return Any
+    if origin in (Union, types.UnionType):
+        want = (list, tuple) if isinstance(key, int) else (dict,)
+        for a in args:
+            s = _strip(a)
+            o = typing.get_origin(s) or s
+            if (isinstance(o, type) and issubclass(o, want)) or (
+                    isinstance(s, type) and issubclass(s, msgspec.Struct) and not isinstance(key, int)):
+                return _step(a, key)
+        return Any
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return args[0]
+        return args[key] if isinstance(key, int) and key < len(args) else Any
+    if origin in (list, set, frozenset):
+        return args[0]
+    if origin is dict:
+        return args[1]
+    return Any
+
+
+def _type_at(tp: Any, path: list) -> Any:
+    for key in path:
+        tp = _step(tp, key)
+    return tp
+
+
+def _value_at(doc: Any, path: list) -> tuple[Any, bool]:
+    for key in path:
+        if isinstance(doc, dict) and key in doc:
+            doc = doc[key]
+        elif isinstance(doc, (list, tuple)) and isinstance(key, int) and key < len(doc):
+            doc = doc[key]
         else:
-            if not isinstance(v, dict) or set(v) != {"dtype", "shape", "data"}:
-                raise ProtocolError(f"{name}: expected an array map with dtype, shape and data")
-            dtype, shape, data = v["dtype"], v["shape"], v["data"]
-            if dtype not in ARRAY_DTYPES:
-                raise ProtocolError(f"{name}.dtype: {dtype!r} is not one of {', '.join(ARRAY_DTYPES)}")
-            if not isinstance(shape, (list, tuple)) or not all(
-                isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in shape
-            ):
-                raise ProtocolError(f"{name}.shape: expected a list of non-negative integers")
-            if not isinstance(data, (bytes, bytearray)):
-                raise ProtocolError(f"{name}.data: expected bytes, got {type(data).__name__}")
-            n = int(np.prod(shape)) if shape else 1
-            if n > self.max_elems:
-                raise ProtocolError(f"{name}.shape: {n} elements is more than {self.max_elems}")
-            dt = np.dtype(dtype)
-            if len(data) != n * dt.itemsize:
-                raise ProtocolError(f"{name}.data: {len(data)} bytes do not match shape {list(shape)} of {dtype}")
-            arr = np.frombuffer(bytes(data), dtype=dt).reshape(shape)
-        if arr.ndim != self.ndim:
-            raise ProtocolError(f"{name}.shape: expected {self.ndim} dimensions, got {arr.ndim}")
-        if self.finite and arr.dtype.kind == "f" and not np.isfinite(arr).all():
-            raise ProtocolError(f"{name}: contains NaN or infinite values")
-        return arr
+            return None, False
+    return doc, True
 
 
-def encode_array(arr: np.ndarray) -> dict[str, Any]:
-    arr = np.ascontiguousarray(arr)
-    dtype = arr.dtype.newbyteorder("<") if arr.dtype.byteorder == ">" else arr.dtype
-    arr = arr.astype(dtype, copy=False)
-    return {"dtype": dtype.str, "shape": list(arr.shape), "data": arr.tobytes()}
+def _name_map_keys(doc: Any, tp: Any, path: list) -> list:
+    """Replace msgspec's ``[...]`` (a map value) with the key whose value fails."""
+    out: list = []
+    for key in path:
+        if key == UNKNOWN_KEY and isinstance(doc, dict):
+            value_type = _step(tp, key)
+            bad = next((k for k, v in doc.items() if not _fits(v, value_type)), None)
+            if bad is None:
+                out.append(key)
+                return out + path[len(out):]
+            key = bad
+        out.append(key)
+        tp = _step(tp, key)
+        doc, _found = _value_at(doc, [key])
+    return out
 
 
-@dataclass(frozen=True)
-class Optional:
-    inner: Any
-    default: Any = None
-
-    def check(self, name: str, v: Any) -> Any:
-        return self.default if v is None else self.inner.check(name, v)
-
-
-def spec(s: Any, default: Any = None, **kw: Any) -> Any:
-    """A dataclass field carrying its wire spec."""
-    if default is None and "default_factory" not in kw:
-        return field(metadata={"spec": s}, **kw)
-    if "default_factory" in kw:
-        return field(metadata={"spec": s}, **kw)
-    return field(default=default, metadata={"spec": s})
+def _fits(value: Any, tp: Any) -> bool:
+    try:
+        msgspec.convert(value, tp)
+    except (msgspec.ValidationError, TypeError):
+        return False
+    return True

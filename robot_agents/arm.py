@@ -27,7 +27,7 @@ import numpy as np
 import pybullet as p
 
 from protocol.messages import Perception, RobotCommand, RobotEvent
-from protocol.schema import ProtocolError, Vec
+from protocol.schema import ProtocolError, Vec, check
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
@@ -190,7 +190,7 @@ class ArmCore(RobotCore):
             spot = self.last_pick_spot
         else:
             try:
-                spot = np.array(Vec(3, -10.0, 10.0).check("args.position", position))
+                spot = np.array(check("args.position", position, Vec(3, -10.0, 10.0)))
             except ProtocolError as e:
                 raise Rejected(str(e)) from None
             spot[2] = self.world.table_top + TABLE_CLEARANCE

@@ -1,6 +1,7 @@
 import math
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -42,7 +43,7 @@ def test_every_message_type_has_an_example():
 def test_round_trip(msg):
     back = decode(encode(msg))
     assert type(back) is type(msg)
-    for name, value in vars(msg).items():
+    for name, value in msgspec.structs.asdict(msg).items():
         got = getattr(back, name)
         if isinstance(value, np.ndarray):
             assert got.dtype == value.dtype and got.shape == value.shape
@@ -119,12 +120,14 @@ def test_unknown_command_name_is_rejected():
 
 
 def test_every_command_in_the_table_round_trips():
-    fill = {"Float": 0.0, "Vec": None, "Str": "x"}
+    def sample(t):
+        info = msgspec.inspect.type_info(t)
+        if isinstance(info, msgspec.inspect.TupleType):
+            return [0.0] * len(info.item_types)
+        return {msgspec.inspect.FloatType: 0.0, msgspec.inspect.StrType: "x"}[type(info)]
+
     for (ctype, name), args in COMMAND_ARGS.items():
-        values = {}
-        for arg, spec in args.items():
-            kind = type(spec).__name__
-            values[arg] = [0.0] * spec.n if kind == "Vec" else fill[kind]
+        values = {arg: sample(t) for arg, t in args.items()}
         back = decode(encode(RobotCommand(ctype=ctype, name=name, args=values)))
         assert (back.ctype, back.name) == (ctype, name)
 
