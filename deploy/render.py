@@ -4,7 +4,7 @@
     python deploy/render.py deploy/hosts/three-hosts.yaml --out build/deploy
 
 The manifest (deploy/hosts/*.yaml) is a `sleevelink up` manifest
-(protocol/manifest.py: agents with service, id, args, command) with a ``host``
+(sleevelink/manifest.py: agents with service, id, args, command) with a ``host``
 on every agent, plus three sections of its own: ``hosts`` (name -> address),
 ``router`` (host, kind embedded|zenohd, port) and, optionally, ``tls`` (the
 certificate directory on every host) and ``operators`` (identities of people
@@ -21,16 +21,20 @@ its role: only interpreters put on <ns>/robot/*/cmd, only interpreters and
 operators on <ns>/estop. Configs are JSON, which Zenoh reads as JSON5.
 """
 
-from __future__ import annotations
-
 import argparse
 import copy
 import json
-import re
 import sys
 from pathlib import Path
+from typing import Annotated
 
+import msgspec
 import yaml
+from msgspec import Meta
+
+from protocol.keys import check_id
+from protocol.schema import Int, ListOf, Name, OneOf
+from protocol.yamlfile import Where, convert, load
 
 HERE = Path(__file__).resolve().parent
 ROLES_FILE = HERE / "acl" / "roles.yaml"
@@ -39,7 +43,6 @@ ROUTER_KINDS = ("embedded", "zenohd")
 # service -> the agent kind in key expressions (protocol.keys.AGENT_KINDS)
 SERVICE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot",
                 "record": "recorder", "replay": "replay", "router": "router"}
-_NAME_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
 # What every identity may do under the namespace besides its role's puts.
 COMMON_INGRESS = ["declare_subscriber", "declare_queryable", "query", "reply",
                   "liveliness_query", "declare_liveliness_subscriber"]
@@ -63,73 +66,74 @@ ROUTER_DROP = {"drop": {"wait_before_drop": 20000, "max_wait_before_drop_fragmen
 
 
 class ManifestError(ValueError):
-    """A manifest problem; the message names the file and the field."""
+    """A manifest problem; the message names the file, the line and the field."""
+
+
+class RouterDoc(msgspec.Struct, forbid_unknown_fields=True):
+    host: Name()
+    kind: OneOf(ROUTER_KINDS) = "embedded"
+    port: Int(1, 65535) = DEFAULT_PORT
+    id: Name() = "router"
+
+
+class TlsDoc(msgspec.Struct, forbid_unknown_fields=True):
+    dir: Name(4096)  # the certificates of deploy/tls/make-certs.sh, on every host
+
+
+# No `from __future__ import annotations` in this file: tests load it under another module
+# name, and msgspec resolves string annotations through sys.modules.
+class HostsDoc(msgspec.Struct):
+    """The sections a hosts manifest adds to a launcher manifest (whose agents sleevelink.manifest checks)."""
+
+    hosts: Annotated[dict[Name(), Name()], Meta(min_length=1)]  # host name -> address
+    router: RouterDoc
+    operators: ListOf(Name(), 256) = []
+    tls: TlsDoc | None = None
+    namespace: Name() = "sleevelink"
+    config_dir: Name(4096) = "/etc/sleevelink/zenoh"
+    install_dir: Name(4096) = "/opt/sleevelink"  # the checkout whose .venv holds sleevelink
+    name: Name() = "sleevelink"
 
 
 def load_manifest(path: str | Path) -> dict:
     """The launcher checks the agent list (sleevelink.manifest); this adds the host sections."""
     from sleevelink.manifest import ManifestError as LaunchError, load_manifest as load_launch
 
-    path = Path(path)
     try:
         launch = load_launch(path)
     except LaunchError as e:
         raise ManifestError(str(e)) from None
-    return check_manifest(launch.raw, f"manifest {path}")
-
-
-def check_manifest(m, where: str = "manifest") -> dict:
-    if not isinstance(m, dict):
-        raise ManifestError(f"{where}: expected a mapping with hosts, router and agents")
-    hosts = m.get("hosts")
-    if not isinstance(hosts, dict) or not hosts:
-        raise ManifestError(f"{where}: hosts: expected a mapping host -> address")
-    for h, addr in hosts.items():
-        _name(h, f"{where}: hosts.{h}")
-        if not isinstance(addr, str) or not addr:
-            raise ManifestError(f"{where}: hosts.{h}: expected an address string")
-    router = m.get("router")
-    if not isinstance(router, dict) or router.get("host") not in hosts:
-        raise ManifestError(f"{where}: router.host: must name one of hosts ({', '.join(hosts)})")
-    if router.setdefault("kind", "embedded") not in ROUTER_KINDS:
-        raise ManifestError(f"{where}: router.kind: {router['kind']!r} is not one of {', '.join(ROUTER_KINDS)}")
-    router.setdefault("port", DEFAULT_PORT)
-    router.setdefault("id", "router")
-    agents = m.get("agents")
-    if not isinstance(agents, list) or not agents:
-        raise ManifestError(f"{where}: agents: expected a list")
-    seen = set()
-    for i, a in enumerate(agents):
-        at = f"{where}: agents[{i}]"
-        if not isinstance(a, dict):
-            raise ManifestError(f"{at}: expected a mapping with service, id, host")
-        if a.get("service") not in SERVICE_KIND and not a.get("command"):
-            raise ManifestError(f"{at}.service: {a.get('service')!r} is not one of {', '.join(SERVICE_KIND)}")
-        _name(a.get("id"), f"{at}.id")
-        if a["id"] in seen:
-            raise ManifestError(f"{at}.id: {a['id']!r} appears twice")
-        seen.add(a["id"])
-        if a.get("host") not in hosts:
-            raise ManifestError(f"{at}.host: {a.get('host')!r} is not one of hosts ({', '.join(hosts)})")
-        a.setdefault("service", "custom")
-        a.setdefault("args", [])
-        if not isinstance(a["args"], list):
-            raise ManifestError(f"{at}.args: expected a list of strings")
-    for op in m.setdefault("operators", []):
-        _name(op, f"{where}: operators")
-    m.setdefault("namespace", "sleevelink")
-    m.setdefault("config_dir", "/etc/sleevelink/zenoh")
-    m.setdefault("install_dir", "/opt/sleevelink")  # the checkout whose .venv holds sleevelink
-    m.setdefault("name", "sleevelink")
-    tls = m.get("tls")
-    if tls is not None and not (isinstance(tls, dict) and isinstance(tls.get("dir"), str)):
-        raise ManifestError(f"{where}: tls: expected {{dir: PATH}} (the certificates of deploy/tls/make-certs.sh)")
+    where = Where(launch.where.file, launch.where.lines, ManifestError)
+    doc = convert(launch.raw, HostsDoc, where)
+    for path_, name in [*((["hosts", h], h) for h in doc.hosts), (["router", "id"], doc.router.id),
+                        *((["operators", i], op) for i, op in enumerate(doc.operators))]:
+        try:
+            check_id(name, "name")
+        except ValueError as e:
+            raise where.error(path_, str(e)) from None
+    if doc.router.host not in doc.hosts:
+        raise where.error(["router", "host"], f"must name one of hosts ({', '.join(doc.hosts)})")
+    seen: set[str] = set()
+    for i, a in enumerate(launch.agents):
+        if a.service not in SERVICE_KIND and not a.command:
+            raise where.error(["agents", i, "service"], f"{a.service!r} is not one of {', '.join(SERVICE_KIND)}")
+        if a.id in seen:
+            raise where.error(["agents", i, "id"], f"{a.id!r} appears twice")
+        seen.add(a.id)
+        if a.host not in doc.hosts:
+            raise where.error(["agents", i, "host"], f"{a.host!r} is not one of hosts ({', '.join(doc.hosts)})")
+    m = msgspec.to_builtins(doc)
+    m["agents"] = [_agent(a) for a in launch.agents]
     return m
 
 
-def _name(v, at: str) -> None:
-    if not isinstance(v, str) or not _NAME_RE.match(v):
-        raise ManifestError(f"{at}: {v!r} must be letters, digits, '_', '-' or '.'")
+def _agent(a) -> dict:
+    """An agent of the launcher's manifest as the plain map the functions below read."""
+    d = {"service": a.service, "id": a.id, "host": a.host, "args": list(a.args)}
+    d.update({k: getattr(a, k) for k in ("command", "env") if getattr(a, k)})
+    if a.restart != "never":
+        d["restart"] = a.restart
+    return d
 
 
 # -- Zenoh configs ---------------------------------------------------------------
@@ -185,9 +189,8 @@ def client_config(m: dict, name: str) -> dict:
 
 
 def load_roles(path: Path = ROLES_FILE) -> dict[str, list[str]]:
-    roles = yaml.safe_load(path.read_text())
-    if not isinstance(roles, dict):
-        raise ManifestError(f"{path}: expected a mapping role -> list of key expressions")
+    """Role -> the key expressions it may put ({ns} and {id} filled in per identity)."""
+    roles, _where, _doc = load(path, dict[Name(), ListOf(Name(1024), 256) | None], "roles", ManifestError)
     return {k: list(v or []) for k, v in roles.items()}
 
 
@@ -240,7 +243,7 @@ def router_argv(m: dict, config_path: str) -> list[str]:
 
 
 def host_manifest(m: dict, host: str) -> dict:
-    """The agents of one host in the launcher's manifest format (protocol/manifest.py)."""
+    """The agents of one host in the launcher's manifest format (sleevelink/manifest.py)."""
     cdir = m["config_dir"]
     agents = []
     for a in m["agents"]:

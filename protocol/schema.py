@@ -108,6 +108,7 @@ def explain(err: msgspec.ValidationError, doc: Any, type_: Any) -> tuple[list, s
 
 
 def _problem(head: str, value: Any, tp: Any, found: bool) -> str:
+    tp = _member_for(tp, value)
     meta = _meta(tp)
     bound = re.match(r"Expected `(\w+)` ([<>]=?) ", head)
     if bound and bound[1] in ("int", "float"):
@@ -116,7 +117,8 @@ def _problem(head: str, value: Any, tp: Any, found: bool) -> str:
         lo = next((x for x in (meta.get("ge"), meta.get("gt")) if x is not None), -math.inf)
         hi = next((x for x in (meta.get("le"), meta.get("lt")) if x is not None), math.inf)
         show = [(-math.inf if lo == -MAX_FLOAT else lo), (math.inf if hi == MAX_FLOAT else hi)]
-        return f"{value} out of range [{show[0]}, {show[1]}]"
+        left, right = "(" if "gt" in meta else "[", ")" if "lt" in meta else "]"
+        return f"{value} out of range {left}{show[0]}, {show[1]}{right}"
     length = re.match(r"Expected `(\w+)` of length (<=|>=)? ?(\d+)(?:, got (\d+))?", head)
     if length:
         kind, op, n = length[1], length[2], length[3]
@@ -154,6 +156,24 @@ def _strip(tp: Any) -> Any:
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         if len(args) == 1:
             return _strip(args[0])
+    return tp
+
+
+def _member_for(tp: Any, value: Any) -> Any:
+    """The member of a union ``tp`` that a value of this kind was checked against."""
+    s = _strip(tp)
+    if typing.get_origin(s) not in (Union, types.UnionType):
+        return tp
+    kinds = {bool: (bool,), int: (int, float), float: (float, int), str: (str,)}
+    for a in typing.get_args(s):
+        base = _strip(a)
+        base = typing.get_origin(base) or base
+        if isinstance(value, (list, tuple)) and base in (list, tuple):
+            return a
+        if isinstance(value, dict) and (base is dict or (isinstance(base, type) and issubclass(base, msgspec.Struct))):
+            return a
+        if base in kinds.get(type(value), ()):
+            return a
     return tp
 
 

@@ -17,39 +17,60 @@ A manifest is YAML::
       - command: [python3, my_agent.py]  # any other program speaking the protocol:
         id: extra1                       # it gets the same --id/--namespace/zenoh flags
 
-Errors name the file and the field.
+The fields are declared once, as the Structs below; errors read ``file:line: field: problem``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
+
+import msgspec
 
 from protocol.keys import check_id
+from protocol.schema import ListOf, Name, OneOf, Str
+from protocol.yamlfile import Where, convert, read
 from runtime.session import MODES, SessionError, check_endpoint
-from protocol.yamlfile import YamlFileError, read_yaml
 
 SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")
+Scalar = Union[Str(4096), int, float, bool]
+Endpoints = ListOf(Str(512), 64)
 
 
 class ManifestError(ValueError):
     pass
 
 
-@dataclass
-class AgentSpec:
-    service: str
-    id: str
-    args: list[str] = field(default_factory=list)
-    mode: str | None = None
-    connect: list[str] | None = None
-    listen: list[str] | None = None
-    restart: str = "never"
-    host: str | None = None
-    env: dict[str, str] = field(default_factory=dict)
-    command: list[str] | None = None
+class AgentSpec(msgspec.Struct, forbid_unknown_fields=True):
+    """One agent of a manifest (the ``agents`` entries); ``service`` is "custom" for a command."""
+
+    id: Name()
+    service: OneOf(SERVICES) | None = None
+    args: ListOf(Scalar, 256) = []
+    mode: OneOf(MODES) | None = None
+    connect: Endpoints | None = None
+    listen: Endpoints | None = None
+    restart: OneOf(RESTART) = "never"
+    host: Name() | None = None
+    env: dict[str, Scalar] = {}
+    command: ListOf(Str(4096), 256, 1) | None = None
+
+
+class ZenohDoc(msgspec.Struct, forbid_unknown_fields=True):
+    mode: OneOf(MODES) = "peer"
+    connect: Endpoints = []
+    listen: Endpoints = []
+
+
+class ManifestDoc(msgspec.Struct):
+    """The launcher's sections; others (deploy/render.py's hosts, router, ...) are left to their readers."""
+
+    agents: ListOf(AgentSpec, 1024, 1)
+    name: Name() | None = None
+    namespace: Name() = "sleevelink"
+    zenoh: ZenohDoc | None = None
 
 
 @dataclass
@@ -62,6 +83,7 @@ class Manifest:
     listen: list[str]
     agents: list[AgentSpec]
     raw: dict[str, Any]
+    where: Where
 
     def command(self, agent: AgentSpec, executable: list[str]) -> list[str]:
         """The argv that starts one agent as its own process."""
@@ -79,89 +101,46 @@ class Manifest:
         return argv
 
 
-def _where(path: Path, what: str) -> str:
-    return f"manifest {path}: {what}"
-
-
-def _endpoints(path: Path, where: str, v: Any) -> list[str]:
-    if v is None:
-        return []
-    if not isinstance(v, list) or not all(isinstance(e, str) for e in v):
-        raise ManifestError(_where(path, f"{where} must be a list of endpoints"))
-    try:
-        return [check_endpoint(e) for e in v]
-    except SessionError as e:
-        raise ManifestError(_where(path, f"{where}: {e}")) from None
+def _endpoints(where: Where, path: list, eps: list[str] | None) -> None:
+    for i, ep in enumerate(eps or []):
+        try:
+            check_endpoint(ep)
+        except SessionError as e:
+            raise where.error([*path, i], str(e)) from None
 
 
 def load_manifest(path: str | Path) -> Manifest:
     path = Path(path)
-    try:
-        doc = read_yaml(path, "manifest")
-    except YamlFileError as e:
-        raise ManifestError(str(e)) from None
-    if not isinstance(doc, dict):
-        raise ManifestError(_where(path, "expected a map with 'agents'"))
-    z = doc.get("zenoh") or {}
-    if not isinstance(z, dict):
-        raise ManifestError(_where(path, "zenoh must be a map"))
-    mode = z.get("mode", "peer")
-    if mode not in MODES:
-        raise ManifestError(_where(path, f"zenoh.mode {mode!r} is not one of {', '.join(MODES)}"))
-    agents_doc = doc.get("agents")
-    if not isinstance(agents_doc, list) or not agents_doc:
-        raise ManifestError(_where(path, "agents must be a non-empty list"))
-    agents, seen = [], set()
-    for i, a in enumerate(agents_doc):
-        agents.append(_agent(path, i, a, seen))
-    namespace = doc.get("namespace", "sleevelink")
-    try:
-        for part in str(namespace).split("/"):
-            check_id(part, "namespace")
-    except ValueError as e:
-        raise ManifestError(_where(path, str(e))) from None
-    return Manifest(path, str(doc.get("name", path.stem)), str(namespace), mode,
-                    _endpoints(path, "zenoh.connect", z.get("connect")),
-                    _endpoints(path, "zenoh.listen", z.get("listen")), agents, doc)
+    raw, where = read(path, "manifest", ManifestError)
+    doc = convert(raw, ManifestDoc, where)
+    for part in doc.namespace.split("/"):
+        try:
+            check_id(part, "namespace part")
+        except ValueError as e:
+            raise where.error(["namespace"], str(e)) from None
+    zenoh = doc.zenoh or ZenohDoc()
+    _endpoints(where, ["zenoh", "connect"], zenoh.connect)
+    _endpoints(where, ["zenoh", "listen"], zenoh.listen)
+    seen: set = set()
+    for i, a in enumerate(doc.agents):
+        _agent(where, i, a, seen)
+    return Manifest(path, doc.name or path.stem, doc.namespace, zenoh.mode, zenoh.connect, zenoh.listen,
+                    doc.agents, raw, where)
 
 
-def _agent(path: Path, i: int, a: Any, seen: set) -> AgentSpec:
-    where = f"agents[{i}]"
-    if not isinstance(a, dict):
-        raise ManifestError(_where(path, f"{where} must be a map"))
-    unknown = set(a) - {"service", "id", "args", "mode", "connect", "listen", "restart", "host", "env",
-                        "command"}
-    if unknown:
-        raise ManifestError(_where(path, f"{where}: unknown field(s) {', '.join(sorted(unknown))}"))
-    command = a.get("command")
-    if command is not None and (not isinstance(command, list) or not command):
-        raise ManifestError(_where(path, f"{where}.command must be a non-empty list"))
-    service = a.get("service", "custom" if command else None)
-    if command is None and service not in SERVICES:
-        raise ManifestError(_where(path, f"{where}.service {service!r} is not one of {', '.join(SERVICES)}"))
+def _agent(where: Where, i: int, a: AgentSpec, seen: set) -> None:
+    """Cross-field checks of agents[i]; fills service "custom" and argument strings."""
+    if a.command is None and a.service is None:
+        raise where.error(["agents", i, "service"], f"missing (one of {', '.join(SERVICES)}, or a command)")
+    a.service = a.service or "custom"
     try:
-        aid = check_id(str(a.get("id", "")), f"{where}.id")
+        check_id(a.id, "id")
     except ValueError as e:
-        raise ManifestError(_where(path, str(e))) from None
-    if (service, aid) in seen:
-        raise ManifestError(_where(path, f"{where}: {service} {aid} appears twice"))
-    seen.add((service, aid))
-    args = a.get("args", [])
-    if not isinstance(args, list):
-        raise ManifestError(_where(path, f"{where}.args must be a list"))
-    restart = a.get("restart", "never")
-    if restart not in RESTART:
-        raise ManifestError(_where(path, f"{where}.restart {restart!r} is not one of {', '.join(RESTART)}"))
-    mode = a.get("mode")
-    if mode is not None and mode not in MODES:
-        raise ManifestError(_where(path, f"{where}.mode {mode!r} is not one of {', '.join(MODES)}"))
-    env = a.get("env", {})
-    if not isinstance(env, dict):
-        raise ManifestError(_where(path, f"{where}.env must be a map"))
-    return AgentSpec(
-        service=service, id=aid, args=[str(x) for x in args], mode=mode,
-        connect=_endpoints(path, f"{where}.connect", a["connect"]) if "connect" in a else None,
-        listen=_endpoints(path, f"{where}.listen", a["listen"]) if "listen" in a else None,
-        restart=restart, host=a.get("host"), env={str(k): str(v) for k, v in env.items()},
-        command=[str(x) for x in command] if command else None,
-    )
+        raise where.error(["agents", i, "id"], str(e)) from None
+    if (a.service, a.id) in seen:
+        raise where.error(["agents", i], f"{a.service} {a.id} appears twice")
+    seen.add((a.service, a.id))
+    _endpoints(where, ["agents", i, "connect"], a.connect)
+    _endpoints(where, ["agents", i, "listen"], a.listen)
+    a.args = [str(x) for x in a.args]
+    a.env = {k: str(v) for k, v in a.env.items()}

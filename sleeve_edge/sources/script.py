@@ -3,17 +3,22 @@
 vocabulary, optional calibration {seconds_per_gesture, gestures: all | [names], force: [lo, hi]}
 and a timeline of segments {gesture, duration_s, force (number or [start, end] ramp),
 forearm / upper_arm [roll, pitch, yaw] degrees, note}; omitted fields carry over.
+The fields are declared once, as the Structs ScriptDoc / SegmentDoc / CalibrationDoc.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal, Union
 
-from protocol.messages import PITCH, ROLL_YAW
+import msgspec
+from msgspec import Meta
+
+from protocol.messages import RPY
+from protocol.schema import Float, ListOf, Name, Str
 from protocol.vocabulary import Vocabulary, load_vocabulary
-from protocol.yamlfile import YamlFileError, read_yaml
+from protocol.yamlfile import Where, convert, read
 
 
 class ScriptError(ValueError):
@@ -57,91 +62,79 @@ class Script:
         return tuple(ScriptSegment(g, c.seconds_per_gesture, c.force, *arm, note="calibration") for g in c.gestures)
 
 
-def _angles(where: str, v: Any) -> tuple[float, float, float]:
-    if not isinstance(v, (list, tuple)) or len(v) != 3 or not all(isinstance(x, (int, float)) for x in v):
-        raise ScriptError(f"{where}: expected [roll, pitch, yaw] in degrees, got {v!r}")
-    roll, pitch, yaw = (float(x) for x in v)
-    for name, x, (lo, hi) in (("roll", roll, ROLL_YAW), ("pitch", pitch, PITCH), ("yaw", yaw, ROLL_YAW)):
-        if not lo <= x <= hi:
-            raise ScriptError(f"{where}: {name} {x} out of range [{lo}, {hi}] degrees")
-    return roll, pitch, yaw
+Force = Union[Float(0.0, 1.0), ListOf(Float(0.0, 1.0), 2, 1)]  # a level, or [start, end] of a ramp
 
 
-def _force(where: str, v: Any) -> tuple[float, float]:
-    vals = list(v) if isinstance(v, (list, tuple)) else [v]
-    if len(vals) not in (1, 2) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals):
-        raise ScriptError(f"{where}: expected a number or [start, end] in 0..1, got {v!r}")
-    if not all(0.0 <= x <= 1.0 for x in vals):
-        raise ScriptError(f"{where}: {v!r} out of range 0..1")
+class SegmentDoc(msgspec.Struct, forbid_unknown_fields=True):
+    """One timeline segment as written; an omitted gesture, force or angle carries over."""
+
+    duration_s: Annotated[float, Meta(gt=0.0, le=86400.0)]
+    gesture: Name(64) | None = None
+    force: Force | None = None
+    forearm: RPY | None = None
+    upper_arm: RPY | None = None
+    note: Str(1024) = ""
+
+
+class CalibrationDoc(msgspec.Struct, forbid_unknown_fields=True):
+    seconds_per_gesture: Annotated[float, Meta(gt=0.0, le=600.0)] = 6.0
+    gestures: Union[Literal["all"], ListOf(Name(64), 1024, 1)] = "all"
+    force: Force = (0.3, 1.0)
+
+
+class ScriptDoc(msgspec.Struct, forbid_unknown_fields=True):
+    vocabulary: Name() = "biosleeve16"
+    calibration: CalibrationDoc | None = None
+    timeline: ListOf(SegmentDoc, 100_000) = []
+
+
+def _force(v: float | list[float]) -> tuple[float, float]:
+    vals = v if isinstance(v, (list, tuple)) else [v]
     return float(vals[0]), float(vals[-1])
 
 
-def parse(doc: Any, where: str = "script") -> Script:
-    if not isinstance(doc, dict):
-        raise ScriptError(f"{where}: expected a map with vocabulary and timeline")
+def parse(doc: Any, where: str | Where = "script", doc_type: type[ScriptDoc] = ScriptDoc) -> Script:
+    """A script document (a dict, e.g. a scenario's operator section) checked and resolved."""
+    where = where if isinstance(where, Where) else Where(where, error=ScriptError)
+    d = convert(doc, doc_type, where)
     try:
-        vocab = load_vocabulary(str(doc.get("vocabulary", "biosleeve16")))
+        vocab = load_vocabulary(d.vocabulary)
     except ValueError as e:
-        raise ScriptError(f"{where}: vocabulary: {e}") from None
+        raise where.error(["vocabulary"], str(e)) from None
 
-    def gesture(w: str, name: Any) -> int:
+    def gesture(path: list, name: str) -> int:
         try:
-            return vocab.index(str(name))
+            return vocab.index(name)
         except KeyError as e:
-            raise ScriptError(f"{w}: {e.args[0]}") from None
+            raise where.error(path, e.args[0]) from None
 
-    timeline = doc.get("timeline", [])
-    if not isinstance(timeline, list):
-        raise ScriptError(f"{where}: timeline: expected a list of segments")
     cur = {"force": (0.5, 0.5), "forearm": (0.0, 0.0, 0.0), "upper_arm": (0.0, 0.0, 0.0)}
     segs = []
-    for i, seg in enumerate(timeline):
-        w = f"{where}: timeline[{i}]"
-        if not isinstance(seg, dict):
-            raise ScriptError(f"{w}: expected a map")
-        if "gesture" not in seg and "gesture" not in cur:
-            raise ScriptError(f"{w}: gesture: missing")
-        if "gesture" in seg:
-            cur["gesture"] = gesture(f"{w}.gesture", seg["gesture"])
-        d = seg.get("duration_s")
-        if isinstance(d, bool) or not isinstance(d, (int, float)) or not 0 < d <= 86400:
-            raise ScriptError(f"{w}.duration_s: expected seconds > 0, got {d!r}")
-        if "force" in seg:
-            cur["force"] = _force(f"{w}.force", seg["force"])
+    for i, seg in enumerate(d.timeline):
+        if seg.gesture is not None:
+            cur["gesture"] = gesture(["timeline", i, "gesture"], seg.gesture)
+        elif "gesture" not in cur:
+            raise where.error(["timeline", i, "gesture"], "missing")
+        if seg.force is not None:
+            cur["force"] = _force(seg.force)
         for arm in ("forearm", "upper_arm"):
-            if arm in seg:
-                cur[arm] = _angles(f"{w}.{arm}", seg[arm])
-        segs.append(ScriptSegment(cur["gesture"], float(d), cur["force"], cur["forearm"], cur["upper_arm"],
-                                  str(seg.get("note", ""))))
-        if len(cur["force"]) == 2:  # a ramp carries over its end value
-            cur["force"] = (cur["force"][1], cur["force"][1])
+            if getattr(seg, arm) is not None:
+                cur[arm] = getattr(seg, arm)
+        segs.append(ScriptSegment(cur["gesture"], seg.duration_s, cur["force"], cur["forearm"], cur["upper_arm"],
+                                  seg.note))
+        cur["force"] = (cur["force"][1], cur["force"][1])  # a ramp carries over its end value
     cal = None
-    if doc.get("calibration") is not None:
-        c = doc["calibration"]
-        w = f"{where}: calibration"
-        if not isinstance(c, dict):
-            raise ScriptError(f"{w}: expected a map")
-        secs = c.get("seconds_per_gesture", 6)
-        if isinstance(secs, bool) or not isinstance(secs, (int, float)) or not 0 < secs <= 600:
-            raise ScriptError(f"{w}.seconds_per_gesture: expected seconds > 0, got {secs!r}")
-        g = c.get("gestures", "all")
-        if g == "all":
-            idx = tuple(range(len(vocab)))
-        elif isinstance(g, list) and g:
-            idx = tuple(gesture(f"{w}.gestures", n) for n in g)
-        else:
-            raise ScriptError(f"{w}.gestures: expected 'all' or a list of gesture names")
-        cal = Calibration(float(secs), idx, _force(f"{w}.force", c.get("force", [0.3, 1.0])))
+    if d.calibration is not None:
+        c = d.calibration
+        idx = tuple(range(len(vocab))) if c.gestures == "all" else tuple(
+            gesture(["calibration", "gestures", i], n) for i, n in enumerate(c.gestures))
+        cal = Calibration(c.seconds_per_gesture, idx, _force(c.force))
     return Script(vocab, tuple(segs), cal)
 
 
 def load(path: str | Path) -> Script:
-    path = Path(path)
-    try:
-        doc = read_yaml(path, "operator script")
-    except YamlFileError as e:
-        raise ScriptError(str(e)) from None
-    return parse(doc, str(path))
+    doc, where = read(path, "operator script", ScriptError)
+    return parse(doc, where)
 
 
 def default_script(vocab_name: str = "biosleeve16") -> Script:

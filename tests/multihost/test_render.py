@@ -78,7 +78,8 @@ def test_templates_say_what_render_writes(template, name, tls):
     (lambda m: m["agents"][0].update(host="nowhere"), "agents[0].host: 'nowhere' is not one of hosts"),
     (lambda m: m["router"].update(host="moon"), "router.host: must name one of hosts"),
     (lambda m: m["router"].update(kind="nginx"), "router.kind: 'nginx' is not one of embedded, zenohd"),
-    (lambda m: m.update(tls="yes"), "tls: expected {dir: PATH}"),
+    (lambda m: m.update(tls="yes"), "tls: expected a mapping or nothing, got a string"),
+    (lambda m: m["router"].update(port=99999), "router.port: 99999 out of range [1, 65535]"),
     (lambda m: m["agents"].append(dict(m["agents"][0])), "appears twice"),
 ])
 def test_bad_manifests_name_the_field(tmp_path, edit, message):

@@ -76,7 +76,7 @@ def test_core_streams_decisions_with_window_end_times():
 def test_script_errors_name_the_field(tmp_path):
     bad = tmp_path / "s.yaml"
     bad.write_text("timeline:\n  - {gesture: point, duration_s: 1, forearm: [0, 95, 0]}\n")
-    with pytest.raises(scripts.ScriptError, match=r"timeline\[0\].forearm: pitch 95.0 out of range"):
+    with pytest.raises(scripts.ScriptError, match=r"s.yaml:2: timeline\[0\].forearm\[1\]: 95 out of range \[-90.0, 90.0\]"):
         scripts.load(bad)
     bad.write_text("timeline:\n  - {gesture: wave, duration_s: 1}\n")
     with pytest.raises(scripts.ScriptError, match="'wave' is not in vocabulary"):
