@@ -29,14 +29,19 @@ class Where:
     """The lines of a parsed document: ``error(path, problem)`` names file, line and field."""
 
     def __init__(self, file: str, lines: dict[tuple, int] | None = None,
-                 error: type[Exception] = YamlFileError):
+                 error: type[Exception] = YamlFileError, prefix: tuple = ()):
         self.file = file
         self.lines = lines or {}
         self.error_type = error
+        self.prefix = prefix
+
+    def at(self, *path: Any) -> "Where":
+        """The same file seen from the sub-document at ``path`` (a section read on its own)."""
+        return Where(self.file, self.lines, self.error_type, (*self.prefix, *path))
 
     def line(self, path: tuple | list) -> int | None:
         """The line of the value at ``path`` (or of its nearest enclosing value)."""
-        path = tuple(path)
+        path = (*self.prefix, *path)
         while path not in self.lines and path:
             path = path[:-1]
         return self.lines.get(path)
@@ -44,13 +49,8 @@ class Where:
     def error(self, path: tuple | list, problem: str) -> Exception:
         line = self.line(path)
         at = f"{self.file}:{line}" if line is not None else self.file
-        field = dotted(list(path))
+        field = dotted([*self.prefix, *path])
         return self.error_type(f"{at}: {field}: {problem}" if field else f"{at}: {problem}")
-
-    def child(self, *path: Any) -> "Where":
-        """The same file seen from a sub-document at ``path`` (for a section parsed on its own)."""
-        n = len(path)
-        return Where(self.file, {k[n:]: v for k, v in self.lines.items() if k[:n] == path}, self.error_type)
 
 
 def read(path: str | Path, what: str, error: type[Exception] = YamlFileError) -> tuple[Any, Where]:

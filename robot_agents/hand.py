@@ -18,10 +18,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 import pybullet as p
 
 from protocol.messages import RobotCommand, RobotEvent
+from protocol.schema import Float, ProtocolError, Vec, check
 
 from .base import Rejected, RobotCore
 from .world import World, WorldError
@@ -35,6 +37,14 @@ FINGER_SPEED = 3.0  # rad/s: open to closed in about half a second
 DEFAULT_FORCE_LIMIT = 4.0  # N per finger
 TORQUE_LEVER_M = 0.06  # motor torque cap = force limit x this lever (about a finger's length)
 HAND_PROCEDURES = ("open", "close", "stop")
+ForceLimit = Float(0.1, 100.0)
+
+
+class HandSection(msgspec.Struct, forbid_unknown_fields=True):
+    """The world file's ``hand`` section."""
+
+    base: Vec(3, -1e3, 1e3) = (0.0, 0.0, 0.0)
+    force_limit_n: ForceLimit = DEFAULT_FORCE_LIMIT
 
 
 class HandCore(RobotCore):
@@ -46,17 +56,13 @@ class HandCore(RobotCore):
                  force_limit_n: float | None = None):
         super().__init__(rid, deadman_ms)
         self.world = world if isinstance(world, World) else World.load(world or self.default_world)
-        section = self.world.spec.sections.get("hand", {}) or {}
-        fname = Path(self.world.spec.path).name
-        if not isinstance(section, dict):
-            raise WorldError(f"{fname}: hand: expected a mapping")
-        base = section.get("base", [0.0, 0.0, 0.0])
-        if not (isinstance(base, list) and len(base) == 3 and all(isinstance(v, (int, float)) for v in base)):
-            raise WorldError(f"{fname}: hand.base: expected a list of 3 numbers, got {base!r}")
-        limit = force_limit_n if force_limit_n is not None else section.get("force_limit_n", DEFAULT_FORCE_LIMIT)
-        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not 0.1 <= limit <= 100:
-            raise WorldError(f"{fname}: hand.force_limit_n: {limit!r} must be a number in [0.1, 100]")
-        self.force_limit = float(limit)
+        section = self.world.spec.section("hand", HandSection, HandSection())
+        try:  # the command line's limit overrides the world's
+            self.force_limit = section.force_limit_n if force_limit_n is None else check(
+                "--force-limit", force_limit_n, ForceLimit)
+        except ProtocolError as e:
+            raise WorldError(str(e)) from None
+        base = section.base
         self.client = self.world.p._client
         self.body = p.loadURDF(str(URDF), base, useFixedBase=True, physicsClientId=self.client)
         self.n_joints = p.getNumJoints(self.body, physicsClientId=self.client)

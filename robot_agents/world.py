@@ -27,7 +27,8 @@ kept in ``WorldSpec.sections`` for that robot's core to read and check.
 ``color`` and ``colour`` are both accepted. For a cylinder ``size`` is
 [diameter, diameter, height]; for a sphere [d, d, d].
 
-Errors name the file and the field: ``WorldError("field.yaml: boxes[2].size: ...")``.
+The fields are declared once, as the Structs WorldDoc, BoxDoc, ObjectDoc, ...; errors
+name the file, line and field: ``WorldError("field.yaml:23: boxes[2].size[0]: ...")``.
 """
 
 from __future__ import annotations
@@ -35,16 +36,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
+import msgspec
 import pybullet as p
 import pybullet_data
-import yaml
 from pybullet_utils.bullet_client import BulletClient
 
+from protocol.schema import Float, ListOf, Name, OneOf, Str, Vec, dotted
+from protocol.yamlfile import Where, convert, read
+
+T = TypeVar("T")
+
 WORLDS_DIR = Path(__file__).parent / "worlds"
-_COMMON = {"kind", "name", "gravity", "ground", "boxes", "platforms", "tables", "table",
-           "gaps", "objects", "start"}
 SHAPES = ("box", "cylinder", "sphere")
 
 
@@ -93,6 +97,16 @@ class WorldSpec:
     objects: list[ObjectSpec] = field(default_factory=list)
     starts: dict[str, Pose2] = field(default_factory=dict)
     sections: dict[str, Any] = field(default_factory=dict)
+    where: Where | None = None
+
+    def section(self, name: str, type_: type[T], default: Any = msgspec.UNSET) -> T:
+        """A robot kind's own top-level section as its Struct, errors naming file, line and field."""
+        if name not in self.sections and default is not msgspec.UNSET:
+            return default
+        where = self.where or Where(self.path, error=WorldError)
+        if name not in self.sections:
+            raise where.error([name], "missing")
+        return convert(self.sections[name], type_, where.at(name))
 
     def start_for(self, rid: str) -> Pose2:
         return self.starts.get(rid) or self.starts.get("default") or Pose2((0.0, 0.0, 0.0))
@@ -116,130 +130,110 @@ def resolve(path: str | Path) -> Path:
     raise WorldError(f"{path}: no such world file (built-in worlds: {known})")
 
 
-class _Reader:
-    """Field checks that raise WorldError naming file and field."""
-
-    def __init__(self, fname: str):
-        self.f = fname
-
-    def fail(self, where: str, what: str) -> None:
-        raise WorldError(f"{self.f}: {where}: {what}")
-
-    def num(self, where: str, v: Any, lo: float = -math.inf, hi: float = math.inf) -> float:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            self.fail(where, f"expected a number, got {v!r}")
-        if not lo <= v <= hi:
-            self.fail(where, f"{v} is outside [{lo}, {hi}]")
-        return float(v)
-
-    def vec(self, where: str, v: Any, n: int, lo: float = -1e4, hi: float = 1e4) -> tuple:
-        if not isinstance(v, (list, tuple)) or len(v) != n:
-            self.fail(where, f"expected a list of {n} numbers, got {v!r}")
-        return tuple(self.num(f"{where}[{i}]", x, lo, hi) for i, x in enumerate(v))
-
-    def text(self, where: str, v: Any) -> str:
-        if not isinstance(v, str) or not v:
-            self.fail(where, f"expected a non-empty string, got {v!r}")
-        return v
-
-    def mapping(self, where: str, v: Any) -> dict:
-        if not isinstance(v, dict):
-            self.fail(where, f"expected a mapping, got {type(v).__name__}")
-        return v
-
-    def items(self, where: str, v: Any) -> list:
-        if v is None:
-            return []
-        if not isinstance(v, list):
-            self.fail(where, f"expected a list, got {type(v).__name__}")
-        return v
-
-    def only(self, where: str, m: dict, allowed: set[str]) -> None:
-        extra = set(m) - allowed
-        if extra:
-            self.fail(where, f"unknown field(s) {sorted(extra)}; allowed: {sorted(allowed)}")
-
-    def color(self, where: str, m: dict, default: tuple) -> tuple:
-        v = m.get("color", m.get("colour"))
-        return default if v is None else self.vec(f"{where}.color", v, 4, 0.0, 1.0)
+Color = Vec(4, 0.0, 1.0)
+Position = Vec(3, -1e4, 1e4)
+YawDeg = Float(-360.0, 360.0)
+Friction = Float(0.0, 10.0)
 
 
-_BOX_FIELDS = {"id", "center", "size", "yaw_deg", "color", "colour", "friction"}
-_OBJ_FIELDS = {"id", "cls", "shape", "size", "position", "mass", "yaw_deg", "color", "colour", "friction"}
+class BoxDoc(msgspec.Struct, forbid_unknown_fields=True):
+    center: Position
+    size: Vec(3, 1e-4, 1e4)
+    id: Name() | None = None
+    yaw_deg: YawDeg = 0.0
+    color: Color | None = None
+    colour: Color | None = None
+    friction: Friction = 1.0
 
 
-def _box(r: _Reader, where: str, m: Any, role: str, default_id: str) -> Box:
-    m = r.mapping(where, m)
-    r.only(where, m, _BOX_FIELDS)
-    if "center" not in m or "size" not in m:
-        r.fail(where, "needs center and size")
-    return Box(id=r.text(f"{where}.id", m.get("id", default_id)), role=role,
-               center=r.vec(f"{where}.center", m["center"], 3),
-               size=r.vec(f"{where}.size", m["size"], 3, 1e-4, 1e4),
-               yaw_deg=r.num(f"{where}.yaw_deg", m.get("yaw_deg", 0.0), -360, 360),
-               color=r.color(where, m, (0.55, 0.55, 0.6, 1.0) if role != "platform" else (0.7, 0.6, 0.4, 1.0)),
-               friction=r.num(f"{where}.friction", m.get("friction", 1.0), 0.0, 10.0))
+class ObjectDoc(msgspec.Struct, forbid_unknown_fields=True):
+    id: Name()
+    size: Vec(3, 1e-4, 100.0)
+    position: Position
+    cls: Name() | None = None
+    shape: OneOf(SHAPES) = "box"
+    mass: Float(1e-4, 1e4) = 0.1
+    yaw_deg: YawDeg = 0.0
+    color: Color | None = None
+    colour: Color | None = None
+    friction: Friction = 1.0
 
 
-def _object(r: _Reader, where: str, m: Any) -> ObjectSpec:
-    m = r.mapping(where, m)
-    r.only(where, m, _OBJ_FIELDS)
-    for need in ("id", "size", "position"):
-        if need not in m:
-            r.fail(where, f"{need}: missing")
-    shape = m.get("shape", "box")
-    if shape not in SHAPES:
-        r.fail(f"{where}.shape", f"{shape!r} is not one of {SHAPES}")
-    oid = r.text(f"{where}.id", m["id"])
-    return ObjectSpec(id=oid, cls=r.text(f"{where}.cls", m.get("cls", oid)), shape=shape,
-                      size=r.vec(f"{where}.size", m["size"], 3, 1e-4, 100.0),
-                      position=r.vec(f"{where}.position", m["position"], 3),
-                      mass=r.num(f"{where}.mass", m.get("mass", 0.1), 1e-4, 1e4),
-                      yaw_deg=r.num(f"{where}.yaw_deg", m.get("yaw_deg", 0.0), -360, 360),
-                      color=r.color(where, m, (0.8, 0.8, 0.8, 1.0)),
-                      friction=r.num(f"{where}.friction", m.get("friction", 1.0), 0.0, 10.0))
+class StartDoc(msgspec.Struct, forbid_unknown_fields=True):
+    position: Position = (0.0, 0.0, 0.0)
+    yaw_deg: YawDeg = 0.0
+
+
+class GroundDoc(msgspec.Struct, forbid_unknown_fields=True):
+    friction: Friction = 1.0
+
+
+Boxes = ListOf(BoxDoc, 4096) | None
+
+
+class WorldDoc(msgspec.Struct):
+    """The sections every robot kind shares; any other top-level section is kept for the robot's core."""
+
+    kind: Str(64) = ""
+    name: Str(256) = ""
+    gravity: Float(-100.0, 100.0) = -9.81
+    ground: GroundDoc | bool = True       # false: no ground plane
+    boxes: Boxes = None
+    platforms: Boxes = None
+    tables: Boxes = None
+    table: BoxDoc | None = None
+    gaps: Boxes = None
+    objects: ListOf(ObjectDoc, 4096) | None = None
+    start: dict[Name(), StartDoc] | None = None
+
+
+_SHARED = {f.encode_name for f in msgspec.structs.fields(WorldDoc)}
+_ROLES = (("boxes", "box"), ("platforms", "platform"), ("tables", "table"), ("gaps", "gap"))
+
+
+def _color(d: BoxDoc | ObjectDoc, default: tuple) -> tuple:
+    return d.color or d.colour or default
+
+
+def _box(d: BoxDoc, role: str, default_id: str) -> Box:
+    color = (0.55, 0.55, 0.6, 1.0) if role != "platform" else (0.7, 0.6, 0.4, 1.0)
+    return Box(id=d.id or default_id, role=role, center=d.center, size=d.size, yaw_deg=d.yaw_deg,
+               color=_color(d, color), friction=d.friction)
+
+
+def _object(d: ObjectDoc) -> ObjectSpec:
+    return ObjectSpec(id=d.id, cls=d.cls or d.id, shape=d.shape, size=d.size, position=d.position, mass=d.mass,
+                      yaw_deg=d.yaw_deg, color=_color(d, (0.8, 0.8, 0.8, 1.0)), friction=d.friction)
 
 
 def load_spec(path: str | Path) -> WorldSpec:
     """Read and check a world file (no physics)."""
     fpath = resolve(path)
-    r = _Reader(fpath.name)
-    try:
-        data = yaml.safe_load(fpath.read_text())
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        line = f"line {mark.line + 1}" if mark else "yaml"
-        raise WorldError(f"{fpath.name}: {line}: {getattr(e, 'problem', e)}") from None
-    data = r.mapping("top level", data if data is not None else {})
-    spec = WorldSpec(path=str(fpath), kind=str(data.get("kind", "")))
-    spec.gravity = r.num("gravity", data.get("gravity", -9.81), -100, 100)
-    ground = data.get("ground", {"friction": 1.0})
-    if ground is not False:
-        ground = r.mapping("ground", ground)
-        r.only("ground", ground, {"friction"})
-        spec.ground = {"friction": r.num("ground.friction", ground.get("friction", 1.0), 0, 10)}
-    else:
-        spec.ground = None
-    tables = data.get("tables", [data["table"]] if "table" in data else [])
-    for section, role in (("boxes", "box"), ("platforms", "platform")):
-        for i, m in enumerate(r.items(section, data.get(section))):
-            spec.statics.append(_box(r, f"{section}[{i}]", m, role, f"{role}{i}"))
-    for i, m in enumerate(r.items("tables", tables)):
-        spec.statics.append(_box(r, f"tables[{i}]", m, "table", "table" if i == 0 else f"table{i}"))
-    for i, m in enumerate(r.items("gaps", data.get("gaps"))):
-        spec.gaps.append(_box(r, f"gaps[{i}]", m, "gap", f"gap{i}"))
-    for i, m in enumerate(r.items("objects", data.get("objects"))):
-        spec.objects.append(_object(r, f"objects[{i}]", m))
-    ids = [b.id for b in (*spec.statics, *spec.gaps, *spec.objects)]
-    dup = sorted({i for i in ids if ids.count(i) > 1})
-    if dup:
-        r.fail("ids", f"used more than once: {dup}")
-    for rid, m in r.mapping("start", data.get("start", {})).items():
-        m = r.mapping(f"start.{rid}", m)
-        r.only(f"start.{rid}", m, {"position", "yaw_deg"})
-        spec.starts[str(rid)] = Pose2(r.vec(f"start.{rid}.position", m.get("position", [0, 0, 0]), 3),
-                                      r.num(f"start.{rid}.yaw_deg", m.get("yaw_deg", 0.0), -360, 360))
-    spec.sections = {k: v for k, v in data.items() if k not in _COMMON}
+    raw, where = read(fpath, "world", WorldError)
+    raw = {} if raw is None else raw
+    d = convert(raw, WorldDoc, where)
+    spec = WorldSpec(path=str(fpath), kind=d.kind, gravity=d.gravity, where=where)
+    spec.ground = None if d.ground is False else {"friction": 1.0 if d.ground is True else d.ground.friction}
+    placed: list[tuple[list, Box | ObjectSpec]] = []   # (where it was written, body)
+    sections = {name: getattr(d, name) or [] for name, _ in _ROLES}
+    if d.table is not None and not sections["tables"]:
+        sections["tables"] = [d.table]
+    for name, role in _ROLES:
+        for i, b in enumerate(sections[name]):
+            default_id = "table" if role == "table" and i == 0 else f"{role}{i}"
+            box = _box(b, role, default_id)
+            (spec.gaps if role == "gap" else spec.statics).append(box)
+            placed.append(([name, i] if name in raw else ["table"], box))
+    for i, o in enumerate(d.objects or []):
+        spec.objects.append(_object(o))
+        placed.append((["objects", i], spec.objects[-1]))
+    first: dict[str, list] = {}
+    for at, body in placed:
+        if body.id in first:
+            raise where.error([*at, "id"], f"{body.id!r} is used more than once (first at {dotted(first[body.id])})")
+        first[body.id] = at
+    spec.starts = {rid: Pose2(s.position, s.yaw_deg) for rid, s in (d.start or {}).items()}
+    spec.sections = {k: v for k, v in raw.items() if k not in _SHARED}
     return spec
 
 

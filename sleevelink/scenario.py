@@ -17,20 +17,51 @@ A scenario is YAML (format in docs/demo.md)::
 
 Segments carry an optional ``step``: a step spans its segments (and the
 segments after them that carry no step of their own) and is judged on what the
-fleet published in that span. Errors name the file and the field.
+fleet published in that span. The fields are declared once, as the Structs
+below (the operator section is the sleeve's script, sleeve_edge.sources.script);
+errors read ``file:line: field: problem``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
 
-from protocol.yamlfile import YamlFileError, read_yaml
+import msgspec
+
+from protocol.schema import Float, ListOf, Name, Str
+from protocol.yamlfile import convert, read
+from sleeve_edge.sources.script import ScriptDoc, SegmentDoc, parse as parse_script
 
 
 class ScenarioError(ValueError):
     pass
+
+
+class SegmentStep(SegmentDoc, forbid_unknown_fields=True):
+    """A script segment that may open a step of the demo."""
+
+    step: Name() | None = None
+
+
+class OperatorDoc(ScriptDoc, forbid_unknown_fields=True, kw_only=True):
+    timeline: ListOf(SegmentStep, 100_000, 1)
+
+
+class StepDoc(msgspec.Struct):
+    """A step: its name (a timeline ``step``), its check, and the check's own parameters."""
+
+    name: Name()
+    check: Name()
+
+
+class ScenarioDoc(msgspec.Struct, forbid_unknown_fields=True):
+    operator: OperatorDoc
+    steps: ListOf(StepDoc, 1000, 1)
+    name: Name() | None = None
+    settle_s: Float(0.0, 3600.0) = 1.5
+    agents: dict[Name(), ListOf(Union[Str(4096), int, float, bool], 256)] = {}
 
 
 @dataclass
@@ -63,55 +94,32 @@ class Scenario:
 
 def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
     path = Path(path)
-    where = f"scenario {path}"
-    try:
-        doc = read_yaml(path, "scenario")
-    except YamlFileError as e:
-        raise ScenarioError(str(e)) from None
-    if not isinstance(doc, dict):
-        raise ScenarioError(f"{where}: expected a map with operator and steps")
-    op = doc.get("operator")
-    if not isinstance(op, dict) or not isinstance(op.get("timeline"), list) or not op["timeline"]:
-        raise ScenarioError(f"{where}: operator.timeline must be a non-empty list of segments")
-    spans = _step_spans(where, op["timeline"])
-    steps_doc = doc.get("steps")
-    if not isinstance(steps_doc, list) or not steps_doc:
-        raise ScenarioError(f"{where}: steps must be a non-empty list")
+    raw, where = read(path, "scenario", ScenarioError)
+    doc = convert(raw, ScenarioDoc, where)
+    parse_script(raw["operator"], where.at("operator"), OperatorDoc)  # gestures of its vocabulary
+    spans = _step_spans(doc.operator.timeline, where)
     steps = []
-    for i, s in enumerate(steps_doc):
-        w = f"{where}: steps[{i}]"
-        if not isinstance(s, dict) or "name" not in s or "check" not in s:
-            raise ScenarioError(f"{w}: needs name and check")
-        if s["check"] not in checks:
-            raise ScenarioError(f"{w}.check: {s['check']!r} is not one of {', '.join(sorted(checks))}")
-        if s["name"] not in spans:
-            raise ScenarioError(f"{w}.name: no timeline segment has step {s['name']!r}")
-        start, end = spans[s["name"]]
-        params = {k: v for k, v in s.items() if k not in ("name", "check")}
-        steps.append(Step(str(s["name"]), str(s["check"]), params, start, end))
-    agents = doc.get("agents") or {}
-    if not isinstance(agents, dict) or not all(isinstance(v, list) for v in agents.values()):
-        raise ScenarioError(f"{where}: agents must map an agent id to a list of arguments")
-    settle = doc.get("settle_s", 1.5)
-    if isinstance(settle, bool) or not isinstance(settle, (int, float)) or settle < 0:
-        raise ScenarioError(f"{where}: settle_s must be seconds >= 0")
-    return Scenario(path, str(doc.get("name", path.stem)), op, steps, float(settle),
-                    {str(k): [str(x) for x in v] for k, v in agents.items()})
+    for i, (s, s_raw) in enumerate(zip(doc.steps, raw["steps"])):
+        if s.check not in checks:
+            raise where.error(["steps", i, "check"], f"{s.check!r} is not one of {', '.join(sorted(checks))}")
+        if s.name not in spans:
+            raise where.error(["steps", i, "name"], f"no timeline segment has step {s.name!r}")
+        start, end = spans[s.name]
+        params = {k: v for k, v in s_raw.items() if k not in ("name", "check")}
+        steps.append(Step(s.name, s.check, params, start, end))
+    return Scenario(path, doc.name or path.stem, raw["operator"], steps, doc.settle_s,
+                    {k: [str(x) for x in v] for k, v in doc.agents.items()})
 
 
-def _step_spans(where: str, timeline: list) -> dict[str, tuple[float, float]]:
+def _step_spans(timeline: list[SegmentStep], where) -> dict[str, tuple[float, float]]:
     spans: dict[str, tuple[float, float]] = {}
     t, current = 0.0, None
     for i, seg in enumerate(timeline):
-        if not isinstance(seg, dict):
-            raise ScenarioError(f"{where}: operator.timeline[{i}] must be a map")
-        d = seg.get("duration_s")
-        if isinstance(d, bool) or not isinstance(d, (int, float)) or d <= 0:
-            raise ScenarioError(f"{where}: operator.timeline[{i}].duration_s must be seconds > 0")
-        if "step" in seg:
-            current = str(seg["step"])
+        d = seg.duration_s
+        if seg.step is not None:
+            current = seg.step
             if current in spans:
-                raise ScenarioError(f"{where}: operator.timeline[{i}].step {current!r} appears twice")
+                raise where.error(["operator", "timeline", i, "step"], f"{current!r} appears twice")
             spans[current] = (t, t + d)
         elif current is not None:
             spans[current] = (spans[current][0], t + d)

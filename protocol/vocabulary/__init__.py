@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Union
 
-from ..yamlfile import read_yaml
+import msgspec
+
+from ..schema import ListOf, Name, Str
+from ..yamlfile import load
 
 HERE = Path(__file__).parent
 
@@ -31,21 +35,30 @@ class Vocabulary:
         return len(self.names)
 
 
+class GestureDoc(msgspec.Struct, forbid_unknown_fields=True):
+    code: Union[Name(16), int]
+    name: Name(64)
+    description: Str(1024) = ""
+
+
+class VocabularyDoc(msgspec.Struct, forbid_unknown_fields=True):
+    gestures: ListOf(GestureDoc, 1000, 1)
+    name: Name() | None = None
+    rest: Name(64) | None = None   # default: the first gesture
+
+
 def load_vocabulary(name_or_path: str) -> Vocabulary:
     """A vocabulary shipped here by name (biosleeve16, myo8) or a YAML file of the same shape."""
     path = Path(name_or_path)
     if not path.suffix:
         path = HERE / f"{name_or_path}.yaml"
-    doc = read_yaml(path, "vocabulary")  # YamlFileError is a ValueError naming the file
-    try:
-        gestures = doc["gestures"]
-        names = tuple(str(g["name"]) for g in gestures)
-        codes = tuple(str(g["code"]) for g in gestures)
-        rest = str(doc.get("rest", names[0]))
-    except (KeyError, TypeError, IndexError) as e:
-        raise ValueError(f"vocabulary {path}: expected 'gestures' as a list of {{code, name}} ({e})") from None
-    if len(set(names)) != len(names):
-        raise ValueError(f"vocabulary {path}: gesture names repeat")
+    doc, where, _raw = load(path, VocabularyDoc, "vocabulary")  # YamlFileError is a ValueError
+    names = tuple(g.name for g in doc.gestures)
+    codes = tuple(str(g.code) for g in doc.gestures)
+    rest = doc.rest or names[0]
+    for i, g in enumerate(names):
+        if g in names[:i]:
+            raise where.error(["gestures", i, "name"], f"{g!r} repeats")
     if rest not in names:
-        raise ValueError(f"vocabulary {path}: rest gesture {rest!r} is not in the list")
-    return Vocabulary(str(doc.get("name", path.stem)), names, codes, rest)
+        raise where.error(["rest"], f"{rest!r} is not one of the gestures")
+    return Vocabulary(doc.name or path.stem, names, codes, rest)

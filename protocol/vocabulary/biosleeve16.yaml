@@ -5,13 +5,13 @@
 name: biosleeve16
 rest: rest
 gestures:
-  - {code: c1,  name: rest,             description: relaxed hand, no command}
+  - {code: c1,  name: rest,             description: "relaxed hand, no command"}
   - {code: c2,  name: fist,             description: all fingers closed}
   - {code: c3,  name: open_hand,        description: fingers extended and spread}
   - {code: c4,  name: pinch,            description: thumb and index tips together}
-  - {code: c5,  name: index_flex,       description: index finger flexed, others relaxed}
+  - {code: c5,  name: index_flex,       description: "index finger flexed, others relaxed"}
   - {code: c6,  name: middle_flex,      description: middle finger flexed}
-  - {code: c7,  name: point,            description: index extended, other fingers closed}
+  - {code: c7,  name: point,            description: "index extended, other fingers closed"}
   - {code: c8,  name: thumb_flex,       description: thumb flexed across the palm}
   - {code: c9,  name: ring_little_flex, description: ring and little fingers flexed}
   - {code: c10, name: wrist_extension,  description: wrist bent back}
@@ -20,4 +20,4 @@ gestures:
   - {code: c13, name: pronation,        description: forearm rotated palm down}
   - {code: c14, name: supination,       description: forearm rotated palm up}
   - {code: c15, name: wrist_flexion,    description: wrist bent toward the palm}
-  - {code: c16, name: tripod,           description: thumb, index and middle tips together}
+  - {code: c16, name: tripod,           description: "thumb, index and middle tips together"}

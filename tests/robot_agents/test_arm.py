@@ -136,7 +136,7 @@ def test_physics_is_deterministic_for_a_command_sequence():
 def test_bad_world_file_names_file_and_field(tmp_path):
     bad = tmp_path / "w.yaml"
     bad.write_text((WORLDS_DIR / "table.yaml").read_text().replace("max: [0.85, 0.5, 0.7]", "max: [0.1, 0.5, 0.7]"))
-    with pytest.raises(WorldError, match=r"w.yaml: workspace: min .* must be below max"):
+    with pytest.raises(WorldError, match=r"w.yaml:\d+: workspace: min .* must be below max"):
         ArmCore("bad", str(bad))
 
 

@@ -29,14 +29,18 @@ def _write(tmp_path, text):
 
 
 @pytest.mark.parametrize("text,needle", [
-    ("boxes:\n  - {id: a, center: [1, 2], size: [1, 1, 1]}\n", "bad.yaml: boxes[0].center: expected a list of 3"),
-    ("objects:\n  - {id: o, size: [1, 1, 1], position: [0, 0, 0], shape: cone}\n", "bad.yaml: objects[0].shape"),
-    ("objects:\n  - {id: o, size: [1, 1, 1], position: [0, 0, 0], mass: -1}\n", "bad.yaml: objects[0].mass"),
-    ("platforms:\n  - {id: p, center: [0, 0, 0], size: [1, 1, 1], height: 2}\n", "unknown field(s) ['height']"),
+    ("boxes:\n  - {id: a, center: [1, 2], size: [1, 1, 1]}\n", "bad.yaml:2: boxes[0].center: expected 3 items, got 2"),
+    ("objects:\n  - {id: o, size: [1, 1, 1], position: [0, 0, 0], shape: cone}\n",
+     "bad.yaml:2: objects[0].shape: 'cone' is not one of box, cylinder, sphere"),
+    ("objects:\n  - {id: o, size: [1, 1, 1], position: [0, 0, 0], mass: -1}\n",
+     "bad.yaml:2: objects[0].mass: -1 out of range [0.0001, 10000.0]"),
+    ("platforms:\n  - {id: p, center: [0, 0, 0], size: [1, 1, 1], height: 2}\n",
+     "bad.yaml:2: platforms[0].height: unknown field (expected one of center, size"),
     ("boxes:\n  - {id: a, center: [0, 0, 0], size: [1, 1, 1]}\n  - {id: a, center: [0, 0, 0], size: [1, 1, 1]}\n",
-     "bad.yaml: ids: used more than once: ['a']"),
-    ("start:\n  r1: {position: [0, 0, 0], yaw_deg: north}\n", "bad.yaml: start.r1.yaw_deg"),
-    ("boxes: [\n", "bad.yaml: line"),
+     "bad.yaml:3: boxes[1].id: 'a' is used more than once (first at boxes[0])"),
+    ("start:\n  r1: {position: [0, 0, 0]}\n\n  r2: {position: [0, 0, 0], yaw_deg: north}\n",
+     "bad.yaml:4: start.r2.yaw_deg: expected a number, got a string"),
+    ("boxes: [\n", "bad.yaml:2: not valid YAML"),
 ])
 def test_bad_world_files_name_the_file_and_field(tmp_path, text, needle):
     with pytest.raises(WorldError) as e:

@@ -127,5 +127,5 @@ def test_hand_physics_is_deterministic_for_a_command_sequence():
 def test_bad_force_limit_in_the_world_file_is_named(tmp_path):
     bad = tmp_path / "h.yaml"
     bad.write_text("kind: hand\nground: false\nhand: {force_limit_n: -1}\n")
-    with pytest.raises(WorldError, match=r"h.yaml: hand.force_limit_n"):
+    with pytest.raises(WorldError, match=r"h.yaml:3: hand.force_limit_n: -1 out of range \[0.1, 100.0\]"):
         HandCore("bad", str(bad))
