@@ -23,7 +23,7 @@ from runtime.service import open_agent, service_parser
 
 from .config import DEFAULT_FILE, InterpreterConfig, load_config
 from .core import Interpreter
-from .yamlnode import ConfigError
+from .config import ConfigError
 
 
 class InterpreterShell:

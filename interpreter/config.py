@@ -1,21 +1,26 @@
 """Command-set configuration: robots, safety limits, set selection and the sets themselves.
 
-A file (YAML, documented in docs/interpreter.md) is parsed into frozen
-dataclasses; every problem raises ConfigError naming file, line and field.
+A file (YAML, documented in docs/interpreter.md) declares its fields once, as the
+msgspec Structs below (types and ranges from protocol.schema); protocol.yamlfile
+converts it and every problem raises ConfigError as ``file:line: field: problem``.
+The checks that span fields (a set's robot exists, a rule's command suits its
+robot, gestures are in the vocabulary) follow in the loader functions.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Union
 
+import msgspec
 import numpy as np
 
 from protocol.keys import check_id
 from protocol.messages import PROCEDURES
+from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, Str, Vec
 from protocol.vocabulary import Vocabulary, load_vocabulary
-
-from .yamlnode import ConfigError, Node, load_yaml
+from protocol.yamlfile import Where, convert, read
 
 HERE = Path(__file__).parent
 DEFAULT_FILE = HERE / "command_sets" / "biosleeve16.yaml"
@@ -25,54 +30,82 @@ MM_COMMANDS = ("ee", "fingers", "gripper")
 FSM_ROLES = tuple(f"G{i}" for i in range(1, 13))
 END_EFFECTORS = ("gripper", "dexterous_hand")
 ROBOT_KINDS = ("rover", "arm", "hand")
+Note = Str(4096)
+Pitch = Float(-90.0, 90.0)
 
 
-@dataclass(frozen=True)
-class Safety:
-    max_decision_age_ms: float = 250.0   # older than the newest sleeve message by more: ignored
-    max_imu_age_ms: float = 200.0        # arm angles older than the decision by more: lost
-    debounce_windows: int = 3            # consecutive windows before CS / SP / PG / FSM steps fire
-    ttl_ms: int = 500                    # time-to-live stamped on every command
-    min_confidence: float = 0.0          # below it a decision counts as rest
+class ConfigError(ValueError):
+    """A command-set file that cannot be used; the message names file, line and field."""
 
 
-@dataclass(frozen=True)
-class MimicConfig:
+class _Section(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True):
+    """A section of the file: its fields as written, with their ranges."""
+
+
+class Safety(_Section):
+    max_decision_age_ms: Float(1.0, 60_000.0) = 250.0  # older than the newest sleeve message by more: ignored
+    max_imu_age_ms: Float(1.0, 60_000.0) = 200.0       # arm angles older than the decision by more: lost
+    debounce_windows: Int(1, 100) = 3                  # consecutive windows before CS / SP / PG / FSM steps fire
+    ttl_ms: Int(1, 600_000) = 500                      # time-to-live stamped on every command
+    min_confidence: Float(0.0, 1.0) = 0.0              # below it a decision counts as rest
+
+
+class MimicConfig(_Section):
     """Arm end-effector mimicry (seed 000 §IV-A) with seed 004 §2.4.4 stabilisation."""
 
-    link_length_m: float = 0.3           # L, both human links (seed 000: L1 = L2 = L)
-    alpha: float = 1.0                   # user scale, L~ = alpha * L
-    ee_home: tuple = (0.4, 0.0, 0.3)     # reference target when the arm has not reported a pose
-    workspace_min: tuple = (-0.8, -0.8, 0.0)
-    workspace_max: tuple = (0.8, 0.8, 1.0)
-    average_samples: int = 3             # seed 004: mean of a 3-sample deque
-    min_interval_s: float = 0.03         # seed 004: minimum inter-command interval
-    deadband_m: float = 0.005            # seed 004 uses 2 degrees on servo angles; here metres of target
+    link_length_m: Float(0.01, 10.0) = 0.3              # L, both human links (seed 000: L1 = L2 = L)
+    alpha: Float(0.01, 100.0) = 1.0                     # user scale, L~ = alpha * L
+    ee_home: Vec(3, -10.0, 10.0) = (0.4, 0.0, 0.3)      # reference target when the arm has not reported a pose
+    workspace_min: Vec(3, -10.0, 10.0) = (-0.8, -0.8, 0.0)
+    workspace_max: Vec(3, -10.0, 10.0) = (0.8, 0.8, 1.0)
+    average_samples: Int(1, 100) = 3                    # seed 004: mean of a 3-sample deque
+    min_interval_s: Float(0.0, 10.0) = 0.03             # seed 004: minimum inter-command interval
+    deadband_m: Float(0.0, 1.0) = 0.005                 # seed 004 uses 2 degrees on servo angles; here metres
 
 
-@dataclass(frozen=True)
-class RobotConfig:
+class RobotSettings(_Section):
+    """One entry of ``robots``."""
+
+    kind: OneOf(ROBOT_KINDS)
+    shoulder: Vec(3, -1e3, 1e3) = (0.0, 0.0, 1.4)       # operator's shoulder in this robot's world frame, m
+    yaw_offset_deg: Float(-180.0, 180.0) = 0.0          # forearm yaw (IMU) that points along this world's +x
+    ground_z: Float(-1e3, 1e3) = 0.0                    # height of the ground plane for PG goals
+    max_range_m: Float(0.01, 1000.0) = 15.0             # PG goal rejected farther (PG goals are within +-1000 m)
+    gamma_deg: Float(0.0, 180.0) = 15.0                 # seed 000 eq. 5 threshold angle
+    mimic: MimicConfig = MimicConfig()
+    note: Note = ""
+
+
+class RobotConfig(RobotSettings, frozen=True, kw_only=True):
     id: str
-    kind: str
-    shoulder: tuple = (0.0, 0.0, 1.4)    # operator's shoulder in this robot's world frame, m
-    yaw_offset_deg: float = 0.0          # forearm yaw (IMU) that points along this world's +x
-    ground_z: float = 0.0                # height of the ground plane for PG goals
-    max_range_m: float = 15.0            # PG goal rejected farther than this from the shoulder
-    gamma_deg: float = 15.0              # seed 000 eq. 5 threshold angle
-    mimic: MimicConfig = field(default_factory=MimicConfig)
     line: int = 0
 
 
-@dataclass(frozen=True)
-class Rule:
-    gesture: str
+class _RuleCondition(msgspec.Struct, frozen=True, kw_only=True):
+    gesture: Name(64)
+    pitch_above: Pitch | None = None          # forearm pitch condition (seed 000 §IV-C), degrees
+    pitch_at_or_below: Pitch | None = None
+
+
+class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=True):
+    """One rule as written."""
+
+    ctype: OneOf(RULE_TYPES) = msgspec.field(name="type")
+    command: Name(64) | None = None
+    speed: Vec(2, 0.0, 10.0) | None = None                   # VJ v_min, v_max (m/s or rad/s)
+    # MM gripper (1) or fingers (4). A list, not a Vec: msgspec (<= 0.23) crashes on a union of
+    # a constrained number and a fixed-length tuple.
+    closure: Union[Float(0.0, 1.0), ListOf(Float(0.0, 1.0), 4, 4)] | None = None
+    args: Map | None = None
+    note: Note = ""
+
+
+class Rule(_RuleCondition, frozen=True, kw_only=True):
     ctype: str                            # MM, VJ, SP, PG
     command: str                          # VJ direction, SP procedure, PG goal/pick, MM ee/fingers/gripper
-    pitch_above: float | None = None      # forearm pitch condition (seed 000 §IV-C), degrees
-    pitch_at_or_below: float | None = None
     speed: tuple = (0.0, 0.0)             # VJ v_min, v_max (m/s or rad/s)
     closure: tuple = ()                   # MM fingers (4) or gripper (1)
-    args: dict = field(default_factory=dict)
+    args: dict = {}
     line: int = 0
 
     def matches(self, gesture: str, pitch: float | None) -> bool:
@@ -87,39 +120,77 @@ class Rule:
         return self.pitch_at_or_below is None or pitch <= self.pitch_at_or_below
 
 
-@dataclass(frozen=True)
-class FsmConfig:
-    """Seed 002 §2.3 FSM teleoperation of an arm."""
+class FsmSettings(_Section):
+    """Seed 002 §2.3 FSM teleoperation of an arm: its tunables."""
 
+    end_effector: OneOf(END_EFFECTORS) = "gripper"  # rotation in {C} for a gripper, {T} for a dexterous hand
+    dp0_m: Float(1e-7, 0.1) = 0.0004                # seed 002 §3.1: 0.02 m/s x 0.02 s
+    theta0_rad: Float(1e-7, 0.5) = 0.0016           # seed 002 §3.1: 0.08 rad/s x 0.02 s
+    rate_hz: Float(1.0, 1000.0) = 50.0              # the step sizes are per control tick at this rate
+    max_steps: Int(1, 100) = 10                     # progressive coarse speed limit per axis
+    cue_s: Float(0.0, 10.0) = 0.5                   # vibration on every mode switch (seed 002 §2.3.3)
+
+
+class FsmDoc(FsmSettings, frozen=True, kw_only=True):
+    gestures: dict[OneOf(FSM_ROLES), Name(64)]      # G1..G12 -> gesture name
+    R_BC: tuple[Vec(3, -1.0, 1.0), Vec(3, -1.0, 1.0), Vec(3, -1.0, 1.0)] | None = None  # base {B} -> camera {C}
+
+
+class FsmConfig(FsmSettings, frozen=True, kw_only=True):
     roles: dict                           # gesture name -> G1..G12
-    R_BC: np.ndarray = field(default_factory=lambda: np.eye(3))  # base {B} -> camera {C}
-    end_effector: str = "gripper"         # rotation in {C} for a gripper, {T} for a dexterous hand
-    dp0_m: float = 0.0004                 # seed 002 §3.1: 0.02 m/s x 0.02 s
-    theta0_rad: float = 0.0016            # seed 002 §3.1: 0.08 rad/s x 0.02 s
-    rate_hz: float = 50.0                 # the step sizes are per control tick at this rate
-    max_steps: int = 10                   # progressive coarse speed limit per axis
-    cue_s: float = 0.5                    # vibration on every mode switch (seed 002 §2.3.3)
+    R_BC: np.ndarray = msgspec.field(default_factory=lambda: np.eye(3))
 
 
-@dataclass(frozen=True)
-class Channel:
-    channel: int
-    min: float
-    max: float
+class Channel(_Section):
+    channel: Int(0, 255)
+    min: Float(0.0)
+    max: Float(0.0)
 
 
-@dataclass(frozen=True)
-class GraspConfig:
+class GraspSettings(_Section):
     """Seed 001 §IV fuzzy grasp from a flexor and an extensor channel of the sleeve's EMG."""
 
-    target: str                           # gripper (arm) or fingers (hand)
     flexor: Channel
     extensor: Channel
-    window_ms: float = 200.0
-    step_ms: float = 50.0
-    onset: float = 3.0                    # flexor MAV2, normalised 0..10 (eq. 24), launches the controller
-    release: float = 3.0                  # extensor MAV2, normalised, opens and returns to rest
-    follow_arm: bool = False              # arm: also mimic the end effector (seed 001's reflex control)
+    window_ms: Float(5.0, 5000.0) = 200.0
+    step_ms: Float(1.0, 5000.0) = 50.0
+    onset: Float(0.0, 10.0) = 3.0          # flexor MAV2, normalised 0..10 (eq. 24), launches the controller
+    release: Float(0.0, 10.0) = 3.0        # extensor MAV2, normalised, opens and returns to rest
+    follow_arm: bool = False               # arm: also mimic the end effector (seed 001's reflex control)
+
+
+class GraspConfig(GraspSettings, frozen=True, kw_only=True):
+    target: str                            # gripper (arm) or fingers (hand)
+
+
+class CommandSetDoc(_Section):
+    robot: Name()
+    rules: ListOf(RuleDoc, 1024) | None = None
+    like: Name() | None = None
+    fsm: FsmDoc | None = None
+    grasp: GraspSettings | None = None
+    note: Note = ""
+
+
+class Feedback(_Section):
+    switch_cue_s: Float(0.0, 60.0) = 0.2           # vibration when the command set changes
+    force_full_scale_n: Float(1e-6, 1e6) = 20.0    # grasp force giving full vibration intensity
+
+
+class SelectDoc(_Section):
+    gestures: dict[Name(64), Name()]
+    min_pitch_deg: Pitch = 60.0                    # seed 000 eq. 6: forearm vertical
+
+
+class ConfigDoc(_Section):
+    vocabulary: Name(4096)
+    robots: dict[Name(), RobotSettings]
+    select: SelectDoc
+    initial_set: Name()
+    sets: dict[Name(), CommandSetDoc]
+    safety: Safety = Safety()
+    feedback: Feedback = Feedback()
+    note: Note = ""
 
 
 @dataclass(frozen=True)
@@ -136,12 +207,6 @@ class CommandSet:
             if r.matches(gesture, pitch):
                 return i, r
         return None
-
-
-@dataclass(frozen=True)
-class Feedback:
-    switch_cue_s: float = 0.2             # vibration when the command set changes
-    force_full_scale_n: float = 20.0      # grasp force giving full vibration intensity
 
 
 @dataclass(frozen=True)
@@ -170,257 +235,173 @@ class InterpreterConfig:
         ids = [renames.get(k, k) for k in self.robots]
         if len(set(ids)) != len(ids):
             raise ConfigError(f"--robot {renames}: two configured robots would share one id ({', '.join(ids)})")
-        robots = {renames.get(k, k): replace(r, id=renames.get(k, k)) for k, r in self.robots.items()}
+        robots = {renames.get(k, k): msgspec.structs.replace(r, id=renames.get(k, k)) for k, r in self.robots.items()}
         sets = {n: replace(s, robot=renames.get(s.robot, s.robot)) for n, s in self.sets.items()}
         return replace(self, robots=robots, sets=sets)
 
 
 def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
-    root = load_yaml(path).mapping(("vocabulary", "safety", "robots", "select", "initial_set",
-                                    "sets", "feedback", "note"))
-    vnode = root.req("vocabulary")
+    raw, where = read(path, "command sets", ConfigError)
+    doc = convert(raw, ConfigDoc, where)
     try:
-        vocab = load_vocabulary(vnode.string())
+        vocab = load_vocabulary(doc.vocabulary)
     except ValueError as e:
-        raise vnode.error(str(e)) from None
-    robots = {k: _robot(k, n) for k, n in root.req("robots").items()}
-    if not robots:
-        raise root.child("robots").error("at least one robot is needed")
+        raise where.error(["vocabulary"], str(e)) from None
+    if not doc.robots:
+        raise where.error(["robots"], "at least one robot is needed")
+    robots = {rid: _robot(rid, r, where.at("robots", rid)) for rid, r in doc.robots.items()}
+    if not doc.sets:
+        raise where.error(["sets"], "at least one command set is needed")
     sets: dict[str, CommandSet] = {}
-    snode = root.req("sets").mapping()
-    for name, n in snode.items():
-        sets[name] = _command_set(name, n, vocab, robots, sets)
-    if not sets:
-        raise snode.error("at least one command set is needed")
-    sel = root.req("select").mapping(("min_pitch_deg", "gestures"))
+    for name, d in doc.sets.items():
+        sets[name] = _command_set(name, d, vocab, robots, sets, where.at("sets", name))
     select = {}
-    for g, n in sel.req("gestures").items():
-        _gesture(n, g, vocab)
-        name = n.string()
+    for g, name in doc.select.gestures.items():
+        _gesture(where.at("select", "gestures"), [g], g, vocab)
         if name not in sets:
-            raise n.error(f"no command set {name!r} (sets: {', '.join(sets)})")
+            raise where.error(["select", "gestures", g], f"no command set {name!r} (sets: {', '.join(sets)})")
         select[g] = name
-    initial = root.req("initial_set")
-    if initial.string() not in sets:
-        raise initial.error(f"no command set {initial.raw!r} (sets: {', '.join(sets)})")
+    if doc.initial_set not in sets:
+        raise where.error(["initial_set"], f"no command set {doc.initial_set!r} (sets: {', '.join(sets)})")
     return InterpreterConfig(
-        path=str(path), vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
-        select_min_pitch_deg=_num(sel, "min_pitch_deg", 60.0, -90.0, 90.0), select=select,
-        sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")),
+        path=str(path), vocabulary=vocab, safety=doc.safety, robots=robots,
+        select_min_pitch_deg=doc.select.min_pitch_deg, select=select,
+        sets=sets, initial_set=doc.initial_set, feedback=doc.feedback,
     )
 
 
-def _num(n: Node, key: str, default: float, lo: float, hi: float) -> float:
-    c = n.opt(key)
-    return default if c is None else c.number(lo, hi)
-
-
-def _int(n: Node, key: str, default: int, lo: int, hi: int) -> int:
-    c = n.opt(key)
-    return default if c is None else c.integer(lo, hi)
-
-
-def _vec(n: Node, key: str, default: tuple, size: int, lo: float = -1e3, hi: float = 1e3) -> tuple:
-    c = n.opt(key)
-    return default if c is None else c.vec(size, lo, hi)
-
-
-def _gesture(node: Node, name: object, vocab: Vocabulary) -> str:
-    """``name`` must be a gesture of the vocabulary; ``node`` is where it was written."""
-    if not isinstance(name, str) or name not in vocab.names:
-        raise node.error(f"gesture {name!r} is not in vocabulary {vocab.name} ({', '.join(vocab.names)})")
+def _gesture(where: Where, path: list, name: str, vocab: Vocabulary) -> str:
+    """``name`` must be a gesture of the vocabulary; ``path`` is where it was written."""
+    if name not in vocab.names:
+        raise where.error(path, f"gesture {name!r} is not in vocabulary {vocab.name} ({', '.join(vocab.names)})")
     return name
 
 
-def _safety(n: Node | None) -> Safety:
-    if n is None:
-        return Safety()
-    n.mapping(("max_decision_age_ms", "max_imu_age_ms", "debounce_windows", "ttl_ms", "min_confidence"))
-    d = Safety()
-    return Safety(
-        max_decision_age_ms=_num(n, "max_decision_age_ms", d.max_decision_age_ms, 1.0, 60_000.0),
-        max_imu_age_ms=_num(n, "max_imu_age_ms", d.max_imu_age_ms, 1.0, 60_000.0),
-        debounce_windows=_int(n, "debounce_windows", d.debounce_windows, 1, 100),
-        ttl_ms=_int(n, "ttl_ms", d.ttl_ms, 1, 600_000),
-        min_confidence=_num(n, "min_confidence", d.min_confidence, 0.0, 1.0),
-    )
+def _one_of(where: Where, path: list, value: str | None, choices: tuple[str, ...]) -> str:
+    if value is None:
+        raise where.error(path, f"missing (one of {', '.join(choices)})")
+    if value not in choices:
+        raise where.error(path, f"{value!r} is not one of {', '.join(choices)}")
+    return value
 
 
-def _feedback(n: Node | None) -> Feedback:
-    if n is None:
-        return Feedback()
-    n.mapping(("switch_cue_s", "force_full_scale_n"))
-    d = Feedback()
-    return Feedback(switch_cue_s=_num(n, "switch_cue_s", d.switch_cue_s, 0.0, 60.0),
-                    force_full_scale_n=_num(n, "force_full_scale_n", d.force_full_scale_n, 1e-6, 1e6))
-
-
-def _robot(rid: str, n: Node) -> RobotConfig:
-    n.mapping(("kind", "shoulder", "yaw_offset_deg", "ground_z", "max_range_m", "gamma_deg", "mimic", "note"))
+def _robot(rid: str, r: RobotSettings, where: Where) -> RobotConfig:
     try:
         check_id(rid, "robot id")
     except ValueError as e:
-        raise n.error(str(e)) from None
-    d = RobotConfig(rid, "rover")
-    return RobotConfig(
-        id=rid, kind=n.req("kind").string(ROBOT_KINDS),
-        shoulder=_vec(n, "shoulder", d.shoulder, 3),
-        yaw_offset_deg=_num(n, "yaw_offset_deg", d.yaw_offset_deg, -180.0, 180.0),
-        ground_z=_num(n, "ground_z", d.ground_z, -1e3, 1e3),
-        max_range_m=_num(n, "max_range_m", d.max_range_m, 0.01, 1000.0),  # PG goals are within +-1000 m
-        gamma_deg=_num(n, "gamma_deg", d.gamma_deg, 0.0, 180.0),
-        mimic=_mimic(n.opt("mimic")), line=n.line,
-    )
-
-
-def _mimic(n: Node | None) -> MimicConfig:
-    d = MimicConfig()
-    if n is None:
-        return d
-    n.mapping(("link_length_m", "alpha", "ee_home", "workspace_min", "workspace_max",
-               "average_samples", "min_interval_s", "deadband_m"))
-    m = MimicConfig(
-        link_length_m=_num(n, "link_length_m", d.link_length_m, 0.01, 10.0),
-        alpha=_num(n, "alpha", d.alpha, 0.01, 100.0),
-        ee_home=_vec(n, "ee_home", d.ee_home, 3, -10.0, 10.0),
-        workspace_min=_vec(n, "workspace_min", d.workspace_min, 3, -10.0, 10.0),
-        workspace_max=_vec(n, "workspace_max", d.workspace_max, 3, -10.0, 10.0),
-        average_samples=_int(n, "average_samples", d.average_samples, 1, 100),
-        min_interval_s=_num(n, "min_interval_s", d.min_interval_s, 0.0, 10.0),
-        deadband_m=_num(n, "deadband_m", d.deadband_m, 0.0, 1.0),
-    )
+        raise where.error([], str(e)) from None
+    m = r.mimic
     if any(lo >= hi for lo, hi in zip(m.workspace_min, m.workspace_max)):
-        raise n.error("workspace_min must be below workspace_max on every axis")
-    return m
+        raise where.error(["mimic"], "workspace_min must be below workspace_max on every axis")
+    return RobotConfig(**msgspec.structs.asdict(r), id=rid, line=where.line([]) or 0)
 
 
-def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: dict) -> CommandSet:
-    n.mapping(("robot", "rules", "like", "fsm", "grasp", "note"))
-    rnode = n.req("robot")
-    rid = rnode.string()
+def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, earlier: dict,
+                 where: Where) -> CommandSet:
+    rid = d.robot
     if rid not in robots:
-        raise rnode.error(f"no robot {rid!r} in robots ({', '.join(robots)})")
+        raise where.error(["robot"], f"no robot {rid!r} in robots ({', '.join(robots)})")
     robot = robots[rid]
     rules: tuple = ()
-    if n.opt("like") is not None:
-        like = n.child("like")
-        base = earlier.get(like.string())
+    if d.like is not None:
+        base = earlier.get(d.like)
         if base is None:
-            raise like.error(f"no earlier command set {like.raw!r} to copy rules from")
+            raise where.error(["like"], f"no earlier command set {d.like!r} to copy rules from")
         if robots[base.robot].kind != robot.kind:
-            raise like.error(f"set {like.raw!r} is for a {robots[base.robot].kind}, robot {rid} is a {robot.kind}")
+            raise where.error(["like"], f"set {d.like!r} is for a {robots[base.robot].kind}, "
+                                        f"robot {rid} is a {robot.kind}")
         rules = base.rules
-    if n.opt("rules") is not None:
-        rules = tuple(_rule(r, vocab, robot) for r in n.child("rules").seq())
-    _check_overlaps(rules, n)
-    fsm = _fsm(n.child("fsm"), vocab, robot) if n.opt("fsm") is not None else None
-    grasp = _grasp(n.child("grasp"), robot) if n.opt("grasp") is not None else None
+    if d.rules is not None:
+        rules = tuple(_rule(r, vocab, robot, where.at("rules", i)) for i, r in enumerate(d.rules))
+    _check_overlaps(rules, where)
+    fsm = _fsm(d.fsm, vocab, robot, where.at("fsm")) if d.fsm is not None else None
+    grasp = _grasp(d.grasp, robot, where.at("grasp")) if d.grasp is not None else None
     if not rules and fsm is None and grasp is None:
-        raise n.error("a command set needs rules, like, fsm or grasp")
-    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=n.line)
+        raise where.error([], "a command set needs rules, like, fsm or grasp")
+    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=where.line([]) or 0)
 
 
-def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
-    n.mapping(("gesture", "type", "command", "pitch_above", "pitch_at_or_below", "speed",
-               "closure", "args", "note"))
-    gesture = _gesture(n.req("gesture"), n.req("gesture").raw, vocab)
+def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> Rule:
+    gesture = _gesture(where, ["gesture"], d.gesture, vocab)
     if gesture == vocab.rest:
-        raise n.child("gesture").error(f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
-    ctype = n.req("type").string(RULE_TYPES)
-    above = _num(n, "pitch_above", None, -90.0, 90.0)
-    below = _num(n, "pitch_at_or_below", None, -90.0, 90.0)
-    kind = robot.kind
+        raise where.error(["gesture"], f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
+    ctype, kind = d.ctype, robot.kind
+    rule = {"gesture": gesture, "ctype": ctype, "pitch_above": d.pitch_above,
+            "pitch_at_or_below": d.pitch_at_or_below, "line": where.line([]) or 0}
     if ctype == "VJ":
         if kind != "rover":
-            raise n.child("type").error(f"VJ drives a rover; robot {robot.id} is a {kind}")
-        command = n.req("command").string(VJ_COMMANDS)
-        # RobotCommand bounds: linear within 5 m/s, angular within 10 rad/s
-        speed = n.req("speed").vec(2, 0.0, 5.0 if command in ("forward", "backward") else 10.0)
-        if speed[0] > speed[1]:
-            raise n.child("speed").error("expected [v_min, v_max] with v_min <= v_max")
-        return Rule(gesture, ctype, command, above, below, speed=speed, line=n.line)
+            raise where.error(["type"], f"VJ drives a rover; robot {robot.id} is a {kind}")
+        command = _one_of(where, ["command"], d.command, VJ_COMMANDS)
+        if d.speed is None:
+            raise where.error(["speed"], "missing ([v_min, v_max])")
+        top = 5.0 if command in ("forward", "backward") else 10.0  # RobotCommand: 5 m/s, 10 rad/s
+        if d.speed[1] > top:
+            raise where.error(["speed", 1], f"{d.speed[1]} out of range [0.0, {top}]")
+        if d.speed[0] > d.speed[1]:
+            raise where.error(["speed"], "expected [v_min, v_max] with v_min <= v_max")
+        return Rule(**rule, command=command, speed=d.speed)
     if ctype == "SP":
-        command = n.req("command").string(PROCEDURES)
-        args = n.child("args").mapping().plain() if n.opt("args") is not None else {}
-        return Rule(gesture, ctype, command, above, below, args=args, line=n.line)
+        command = _one_of(where, ["command"], d.command, PROCEDURES)
+        return Rule(**rule, command=command, args=d.args or {})
     if ctype == "PG":
         if kind == "hand":
-            raise n.child("type").error(f"PG needs a rover or an arm; robot {robot.id} is a hand")
-        return Rule(gesture, ctype, "goal" if kind == "rover" else "pick", above, below, line=n.line)
-    command = n.req("command").string(MM_COMMANDS)
+            raise where.error(["type"], f"PG needs a rover or an arm; robot {robot.id} is a hand")
+        return Rule(**rule, command="goal" if kind == "rover" else "pick")
+    command = _one_of(where, ["command"], d.command, MM_COMMANDS)
     want = {"ee": "arm", "gripper": "arm", "fingers": "hand"}[command]
     if kind != want:
-        raise n.child("command").error(f"MM {command} needs an {want}; robot {robot.id} is a {kind}")
+        raise where.error(["command"], f"MM {command} needs an {want}; robot {robot.id} is a {kind}")
     closure: tuple = ()
     if command == "fingers":
-        closure = n.req("closure").vec(4, 0.0, 1.0)
+        if not isinstance(d.closure, list):
+            raise where.error(["closure"], "expected 4 closures [f1, f2, f3, f45] in 0..1")
+        closure = tuple(d.closure)
     elif command == "gripper":
-        closure = (n.req("closure").number(0.0, 1.0),)
-    return Rule(gesture, ctype, command, above, below, closure=closure, line=n.line)
+        if not isinstance(d.closure, float):
+            raise where.error(["closure"], "expected one closure in 0..1")
+        closure = (d.closure,)
+    return Rule(**rule, command=command, closure=closure)
 
 
-def _check_overlaps(rules: tuple, n: Node) -> None:
+def _check_overlaps(rules: tuple, where: Where) -> None:
     seen: dict[tuple, Rule] = {}
     for r in rules:
         key = (r.gesture, r.pitch_above, r.pitch_at_or_below)
         if key in seen:
-            raise n.error(f"rules on lines {seen[key].line} and {r.line} map {r.gesture!r} "
-                          "under the same pitch condition")
+            raise where.error([], f"rules on lines {seen[key].line} and {r.line} map {r.gesture!r} "
+                                  "under the same pitch condition")
         seen[key] = r
 
 
-def _fsm(n: Node, vocab: Vocabulary, robot: RobotConfig) -> FsmConfig:
-    n.mapping(("gestures", "R_BC", "end_effector", "dp0_m", "theta0_rad", "rate_hz", "max_steps", "cue_s"))
+def _fsm(d: FsmDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> FsmConfig:
     if robot.kind != "arm":
-        raise n.error(f"the FSM teleoperates an arm; robot {robot.id} is a {robot.kind}")
-    g = n.req("gestures").mapping(FSM_ROLES)
+        raise where.error([], f"the FSM teleoperates an arm; robot {robot.id} is a {robot.kind}")
     roles = {}
     for role in FSM_ROLES:
-        name = _gesture(g.req(role), g.req(role).raw, vocab)
+        if role not in d.gestures:
+            raise where.error(["gestures", role], "missing")
+        name = _gesture(where, ["gestures", role], d.gestures[role], vocab)
         if name in roles:
-            raise g.child(role).error(f"gesture {name!r} already plays {roles[name]}")
+            raise where.error(["gestures", role], f"gesture {name!r} already plays {roles[name]}")
         roles[name] = role
-    d = FsmConfig(roles)
-    R_BC = d.R_BC
-    if n.opt("R_BC") is not None:
-        rows = n.child("R_BC").seq()
-        if len(rows) != 3:
-            raise n.child("R_BC").error("expected 3 rows of 3 numbers")
-        R_BC = np.array([r.vec(3, -1.0, 1.0) for r in rows])
-        if not np.allclose(R_BC @ R_BC.T, np.eye(3), atol=1e-6) or np.linalg.det(R_BC) < 0:
-            raise n.child("R_BC").error("not a rotation matrix (R R^T = I, det = +1)")
-    end = n.child("end_effector").string(END_EFFECTORS) if n.opt("end_effector") is not None else d.end_effector
-    return FsmConfig(
-        roles=roles, R_BC=R_BC, end_effector=end,
-        dp0_m=_num(n, "dp0_m", d.dp0_m, 1e-7, 0.1), theta0_rad=_num(n, "theta0_rad", d.theta0_rad, 1e-7, 0.5),
-        rate_hz=_num(n, "rate_hz", d.rate_hz, 1.0, 1000.0), max_steps=_int(n, "max_steps", d.max_steps, 1, 100),
-        cue_s=_num(n, "cue_s", d.cue_s, 0.0, 10.0),
-    )
+    settings = {f: getattr(d, f) for f in FsmSettings.__struct_fields__}
+    if d.R_BC is None:
+        return FsmConfig(**settings, roles=roles)
+    R_BC = np.array(d.R_BC)
+    if not np.allclose(R_BC @ R_BC.T, np.eye(3), atol=1e-6) or np.linalg.det(R_BC) < 0:
+        raise where.error(["R_BC"], "not a rotation matrix (R R^T = I, det = +1)")
+    return FsmConfig(**settings, roles=roles, R_BC=R_BC)
 
 
-def _grasp(n: Node, robot: RobotConfig) -> GraspConfig:
-    n.mapping(("flexor", "extensor", "window_ms", "step_ms", "onset", "release", "follow_arm"))
+def _grasp(d: GraspSettings, robot: RobotConfig, where: Where) -> GraspConfig:
     if robot.kind not in ("arm", "hand"):
-        raise n.error(f"the fuzzy grasp drives an arm gripper or a hand; robot {robot.id} is a {robot.kind}")
-    d = GraspConfig("gripper", Channel(0, 0.0, 1.0), Channel(1, 0.0, 1.0))
-    follow = n.child("follow_arm").boolean() if n.opt("follow_arm") is not None else False
-    if follow and robot.kind != "arm":
-        raise n.child("follow_arm").error("only an arm can follow the operator's arm")
-    g = GraspConfig(
-        target="gripper" if robot.kind == "arm" else "fingers",
-        flexor=_channel(n.req("flexor")), extensor=_channel(n.req("extensor")),
-        window_ms=_num(n, "window_ms", d.window_ms, 5.0, 5000.0), step_ms=_num(n, "step_ms", d.step_ms, 1.0, 5000.0),
-        onset=_num(n, "onset", d.onset, 0.0, 10.0), release=_num(n, "release", d.release, 0.0, 10.0),
-        follow_arm=follow,
-    )
-    if g.flexor.channel == g.extensor.channel:
-        raise n.child("extensor").error("flexor and extensor must be different channels")
-    return g
-
-
-def _channel(n: Node) -> Channel:
-    n.mapping(("channel", "min", "max"))
-    c = Channel(n.req("channel").integer(0, 255), n.req("min").number(0.0), n.req("max").number(0.0))
-    if c.max <= c.min:
-        raise n.child("max").error(f"max {c.max} must be above min {c.min} (eq. 24 range)")
-    return c
+        raise where.error([], f"the fuzzy grasp drives an arm gripper or a hand; robot {robot.id} is a {robot.kind}")
+    if d.follow_arm and robot.kind != "arm":
+        raise where.error(["follow_arm"], "only an arm can follow the operator's arm")
+    for side in ("flexor", "extensor"):
+        c = getattr(d, side)
+        if c.max <= c.min:
+            raise where.error([side, "max"], f"max {c.max} must be above min {c.min} (eq. 24 range)")
+    if d.flexor.channel == d.extensor.channel:
+        raise where.error(["extensor"], "flexor and extensor must be different channels")
+    return GraspConfig(**msgspec.structs.asdict(d), target="gripper" if robot.kind == "arm" else "fingers")

@@ -54,7 +54,11 @@ def OneOf(choices: tuple[str, ...]) -> Any:
 
 
 def Vec(n: int, lo: float | tuple[float, ...] = -MAX_FLOAT, hi: float | tuple[float, ...] = MAX_FLOAT) -> Any:
-    """n finite numbers, each within [lo, hi] (per element if tuples); decodes to a tuple."""
+    """n finite numbers, each within [lo, hi] (per element if tuples); decodes to a tuple.
+
+    Never put a Vec in a Union with a constrained number: msgspec (0.18 to 0.23 at least)
+    crashes the interpreter on ``Union[Annotated[float, Meta(...)], tuple[float, float]]``;
+    use ``ListOf(item, n, n)`` there."""
     los = lo if isinstance(lo, tuple) else (lo,) * n
     his = hi if isinstance(hi, tuple) else (hi,) * n
     return tuple[tuple(Float(a, b) for a, b in zip(los, his))]  # type: ignore[misc]

@@ -54,7 +54,7 @@ def test_unknown_gesture_names_file_line_and_field(tmp_path):
     ("    robot: rover2\n    like: rover1", "    robot: rover9\n    like: rover1",
      "sets.rover2.robot: no robot 'rover9'"),
     ("    tripod: arm1_fsm", "    tripod: arm9_fsm", "select.gestures.tripod: no command set 'arm9_fsm'"),
-    ("  debounce_windows: 3 ", "  debounce_windows: 0 ", "safety.debounce_windows: 0 is out of range [1, 100]"),
+    ("  debounce_windows: 3 ", "  debounce_windows: 0 ", "safety.debounce_windows: 0 out of range [1, 100]"),
     ("        G12: pinch", "        G12: fist", "sets.arm1_fsm.fsm.gestures.G12: gesture 'fist' already plays G5"),
 ])
 def test_config_errors_are_clear(tmp_path, old, new, message):

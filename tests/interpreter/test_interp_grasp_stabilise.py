@@ -54,7 +54,7 @@ def _positions(g, phases, fs=1000.0):
 
 
 def test_grasp_onset_latch_and_release_over_emg_windows():
-    g = GraspController(GraspConfig("fingers", Channel(0, 0.0, 0.5), Channel(8, 0.0, 0.5)))
+    g = GraspController(GraspConfig(target="fingers", flexor=Channel(channel=0, min=0.0, max=0.5), extensor=Channel(channel=8, min=0.0, max=0.5)))
     steps = _positions(g, [(500, 0.01, 0.01), (500, 0.4, 0.01), (1000, 0.01, 0.01), (400, 0.01, 0.4)])
     flat = [p for s in steps for p in s]
     assert len(flat) == 2400 // 50 - 3        # one per 50 ms step once the 200 ms window is full
