@@ -7,10 +7,11 @@ protocol or a core's intended behaviour changes.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import replace as replace_set
 from pathlib import Path
 
 import pytest
+from msgspec.structs import replace
 
 from fleet.replay_check import replay_check
 from interpreter.config import DEFAULT_FILE, load_config
@@ -77,8 +78,9 @@ def test_a_changed_parameter_is_caught():
                        inputs=[K.sleeve_gesture("s1"), K.sleeve_imu("s1")], outputs=[f"{K.namespace}/robot/*/cmd"],
                        ignore=["args"])
     assert rep.ok, rep.describe()  # the same run, commands compared without their arguments
-    vj = [r for r in cfg.sets["rover1"].rules if r.ctype == "VJ" and r.gesture == "fist"][0]
-    object.__setattr__(vj, "speed", (0.2, 1.0))  # a faster minimum speed for fist -> forward
+    rules = tuple(replace(r, speed=(0.2, 1.0)) if r.ctype == "VJ" and r.gesture == "fist" else r
+                  for r in cfg.sets["rover1"].rules)  # a faster minimum speed for fist -> forward
+    cfg.sets["rover1"] = replace_set(cfg.sets["rover1"], rules=rules)
     rep = replay_check(GOLDEN, interpreter_step(Interpreter(cfg, iid="i1", sleeve="s1")),
                        inputs=[K.sleeve_gesture("s1"), K.sleeve_imu("s1")], outputs=[f"{K.namespace}/robot/*/cmd"])
     assert not rep.ok and {m.field for m in rep.mismatches} == {"args"}, rep.describe()

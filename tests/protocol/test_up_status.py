@@ -142,7 +142,7 @@ def test_manifest_errors_name_the_field(procs, tmp_path):
     bad.write_text("agents:\n  - service: toaster\n    id: t1\n")
     p = subprocess.run([*SLEEVELINK, "up", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=20)
     assert p.returncode == 2
-    assert "agents[0].service 'toaster'" in p.stderr
+    assert f"{bad}:2: agents[0].service: 'toaster' is not one of sleeve, interpreter" in p.stderr
 
 
 def test_shipped_manifests_parse_and_start_every_service():
