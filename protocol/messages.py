@@ -142,15 +142,12 @@ class RobotCommand(Message, tag="robot_cmd", kw_only=True):
     decision_t_ns: Int(0) = 0
 
     def validate(self) -> None:
-        required = COMMAND_ARGS.get((self.ctype, self.name))
+        required = _ARGS_STRUCTS.get((self.ctype, self.name))
         if required is None:
             if self.ctype == "SP" and self.name in PROCEDURES:
                 return
             raise ProtocolError(f"robot_cmd.name: {self.name!r} is not a {self.ctype} command")
-        for arg, t in required.items():
-            if arg not in self.args:
-                raise ProtocolError(f"robot_cmd.args.{arg}: missing for {self.ctype} {self.name}")
-            self.args[arg] = check(f"robot_cmd.args.{arg}", self.args[arg], t)
+        self.args.update(msgspec.structs.asdict(check("robot_cmd.args", self.args, required)))
 
 
 # (ctype, name) -> required args and their types. Units: m, m/s, rad, rad/s, closure 0..1.
@@ -166,6 +163,9 @@ COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
     ("FSM", "gripper"): {"closure": Float(0.0, 1.0)},
     ("STOP", "stop"): {},
 }
+# The same table as one Struct per command: msgspec checks all of a command's args in one call.
+_ARGS_STRUCTS = {key: msgspec.defstruct(f"{key[0]}_{key[1]}_args", list(args.items()))
+                 for key, args in COMMAND_ARGS.items()}
 
 
 class RobotState(Message, tag="robot_state", kw_only=True):
