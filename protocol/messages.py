@@ -269,10 +269,9 @@ def _dec_hook(tp: type, v: Any) -> Any:
 
 
 _ENCODER = msgspec.msgpack.Encoder(enc_hook=_enc_hook)
-_DECODERS: dict[Any, msgspec.msgpack.Decoder] = {
-    key: msgspec.msgpack.Decoder(tp, dec_hook=_dec_hook)
-    for key, tp in [(None, AnyMessage), *MESSAGE_TYPES.items()]
-}
+# One decoder for the union of all types: it requires the "type" tag (a decoder of one
+# Struct type would take a map without it), and decode() then checks it is the one expected.
+_DECODER = msgspec.msgpack.Decoder(AnyMessage, dec_hook=_dec_hook)
 
 
 def encode(msg: Message) -> bytes:
@@ -304,9 +303,11 @@ def decode(data: bytes | bytearray | memoryview, expected: type[Message] | str |
     if len(data) > MAX_PAYLOAD:
         raise ProtocolError(f"payload: {len(data)} bytes is more than {MAX_PAYLOAD}")
     try:
-        msg = _DECODERS[want].decode(data)
+        msg = _DECODER.decode(data)
     except msgspec.MsgspecError as e:
         raise _error(data, want, e) from None
+    if want is not None and msg.TYPE != want:
+        raise ProtocolError(f"type: got {msg.TYPE!r}, expected {want!r}")
     msg.validate()
     return msg
 

@@ -112,6 +112,11 @@ def test_wrong_schema_version_and_type():
         decode(_wire(EXAMPLES[4], type="nope"))
     with pytest.raises(ProtocolError, match="expected 'gesture'"):
         decode(encode(EXAMPLES[4]), GestureDecision)
+    no_type = msgpack.unpackb(encode(EXAMPLES[4]), raw=False)
+    del no_type["type"]
+    for expected in (None, Feedback):
+        with pytest.raises(ProtocolError, match="type: None is not a known message type"):
+            decode(msgpack.packb(no_type), expected)
 
 
 def test_unknown_command_name_is_rejected():

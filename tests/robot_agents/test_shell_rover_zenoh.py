@@ -181,7 +181,7 @@ def test_a_bad_world_file_is_a_clear_error(tmp_path):
     out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "robot", "rover", "--id", "r",
                           "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert out.returncode == 2
-    assert "w.yaml: boxes[0].center" in out.stderr and "Traceback" not in out.stderr
+    assert "w.yaml:2: boxes[0].center: expected 3 items" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_realtime_factor_runs_the_world_faster():
