@@ -203,8 +203,8 @@ class Interpreter:
         """Seed 000 §III bins come from the sleeve: say so when they are missing, or when they
         disagree with this command set's edges (a sleeve run with other --pitch-edges)."""
         bins = self.cfg.pitch_bins
-        if d.pitch_bin < 0:
-            if any(r.pitch_bin is not None and r.gesture == gesture for r in self.active.rules):
+        if d.pitch_bin < 0 or bins is None:
+            if bins is not None and any(r.pitch_bin is not None and r.gesture == gesture for r in self.active.rules):
                 self._reject("no_pitch_bin", f"decision at {d.t_ns}: {gesture} has rules by pitch bin but the "
                                              f"sleeve sends none (run it with --pitch-edges "
                                              f"{','.join(f'{e:g}' for e in bins.edges)})")

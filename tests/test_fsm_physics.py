@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import msgspec
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -38,7 +39,7 @@ class Rig:
 
     def __init__(self, world: str = "table.yaml", **fsm_changes):
         cs = CFG.sets[SET]
-        sets = {**CFG.sets, SET: replace(cs, fsm=replace(cs.fsm, **fsm_changes))}
+        sets = {**CFG.sets, SET: replace(cs, fsm=msgspec.structs.replace(cs.fsm, **fsm_changes))}
         self.core = Interpreter(replace(CFG, sets=sets, initial_set=SET))
         self.arm = ArmCore(ROBOT, world)
         self.t0 = 1_000_000_000_000

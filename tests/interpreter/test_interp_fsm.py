@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 from interpreter.config import FsmConfig, load_config
 from interpreter.core import Interpreter
 from interpreter.fsm import FsmTeleop, Mode, misalignment_deg, transition
-from interpreter.yamlnode import ConfigError
+from interpreter.config import ConfigError
 from tests.interpreter.interp_stream import commands, feedback, run, seg, stream
 
 ROLES = [f"G{i}" for i in range(1, 13)]

@@ -6,7 +6,7 @@ import pytest
 
 from interpreter.config import load_config
 from interpreter.core import Interpreter
-from interpreter.yamlnode import ConfigError
+from interpreter.config import ConfigError
 from sleeve_edge.pitch import PitchBins, parse_edges
 from tests.interpreter.interp_stream import commands, run, seg, stream
 
@@ -60,7 +60,7 @@ def _variant(tmp_path: Path, old: str, new: str) -> Path:
 
 
 @pytest.mark.parametrize("old,new,error", [
-    ("  names: [down, level]\n", "  names: [down]\n", r"bins.yaml:\d+: pitch_bins.names: expected 2 different names"),
+    ("  names: [down, level]\n", "  names: [down, level, up]\n", r"bins.yaml:\d+: pitch_bins.names: expected 2 different names"),
     ("  edges: [-60]\n", "  edges: [10, -60]\n", r"bins.yaml:\d+: pitch_bins.edges: expected increasing"),
     ("pitch_bin: level, type: VJ, command: left", "pitch_bin: flat, type: VJ, command: left",
      r"bins.yaml:\d+: .*pitch_bin: 'flat' is not one of down, level"),
