@@ -112,6 +112,13 @@ class RoverCore(RobotCore):
         self.odom = Odometry(sx, sy, yaw, WHEEL_RADIUS, TRACK, drift_scale, drift_heading_deg_per_m)
         self.grid = self._make_grid(sx, sy)
         self.peers: dict[str, int] = {}
+        self._init_control()
+        self.true_pos, self.true_rpy = self._truth()
+        self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
+        self._drive(0.0, 0.0)
+
+    def _init_control(self) -> None:
+        """The control state every rover backend shares (PyBullet here, ROS 2 in rover_ros2.py)."""
         self.sim_t = 0.0
         self.vj = (0.0, 0.0)            # last VJ targets (linear, angular)
         self.vj_guard = True
@@ -122,9 +129,6 @@ class RoverCore(RobotCore):
         self.guard_blocking = False
         self.guard_trips = 0
         self._events: list[RobotEvent] = []
-        self.true_pos, self.true_rpy = self._truth()
-        self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
-        self._drive(0.0, 0.0)
 
     # -- construction from the command line ---------------------------------
     @classmethod
@@ -186,6 +190,9 @@ class RoverCore(RobotCore):
             self.queue("guard_cleared", f"guard clear (was {self.guard})", was=self.guard)
         self.guard = state
 
+    def _stop_distance(self, v: float) -> float:
+        return stop_distance(v)
+
     def _guarded(self, v: float, guarded: bool) -> float:
         """The linear speed the guard allows for a requested v (angular is never blocked)."""
         self.guard_blocking = False
@@ -196,7 +203,7 @@ class RoverCore(RobotCore):
             self._set_guard("ok")
             return v
         r = self.reading
-        need = stop_distance(max(abs(v), abs(self.odom.v)))
+        need = self._stop_distance(max(abs(v), abs(self.odom.v)))
         if v > 0 and (r.ledge_front or r.ir_front < need):
             reason = "ledge_front" if r.ledge_front else "obstacle_front"
             self._set_guard(reason, distance_m=round(r.ir_front, 3), speed=round(v, 3))
@@ -304,11 +311,18 @@ class RoverCore(RobotCore):
         self.queue("goal_accepted", f"goal {goal[0]:.2f}, {goal[1]:.2f}", goal=list(goal),
                    distance_m=round(self.activity.remaining(self), 3))
 
-    def physics_step(self, now_ns: int) -> list[RobotEvent]:
+    def _sense(self, now_ns: int) -> None:
+        """Pose, odometry and the guard's sensor reading for this step."""
         self.true_pos, self.true_rpy = self._truth()
         js = self.p.getJointStates(self.body, self.wheels)
         self.odom.update(js[0][1], js[1][1], self.true_rpy[2], self.dt)
         self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
+
+    def _advance(self) -> None:
+        self.p.stepSimulation()
+
+    def physics_step(self, now_ns: int) -> list[RobotEvent]:
+        self._sense(now_ns)
         if self.activity is not None and self.steps % MAP_EVERY == 0:
             self._map()
         if self.activity is not None:
@@ -321,7 +335,7 @@ class RoverCore(RobotCore):
             self._end_activity(status)
             v = w = 0.0
         self._ramp(v, w)
-        self.p.stepSimulation()
+        self._advance()
         self.sim_t += self.dt
         return self._flush()
 

@@ -1,0 +1,133 @@
+"""`sleevelink robot rover --backend ros2 --id ID --ros-namespace /NS [--ros-domain 0]`.
+
+The same agent as robot_agents/shell.py (sleevelink keys in, state / events /
+status out, the command gate, deadman and e-stop in the core), with a real
+robot behind it over ROS 2 instead of a PyBullet world: the agent is a ROS 2
+node ``sleevelink_<id>`` in the namespace on rmw_zenoh (ros2.py), on the
+agent's own Zenoh session. For the rover it
+
+- subscribes to ``scan`` (sensor_msgs/LaserScan) and ``odom`` (nav_msgs/Odometry),
+- publishes ``cmd_vel`` (geometry_msgs/Twist) after every control step while
+  the rover moves (``--control-hz``, default 50), and at once after a command
+  or an e-stop changes it.
+
+Point the session at the robot's Zenoh router (``--mode client|peer --connect
+tcp/ROBOT:7447``; rmw_zenoh's router listens on 7447). The ROS domain defaults
+to ``$ROS_DOMAIN_ID`` (else 0), as in ROS 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from runtime.service import open_agent, service_parser
+
+from .base import DEFAULT_DEADMAN_MS
+from .registry import KINDS
+from .ros2 import DEFAULT_DISTRO, DISTROS, RosError, RosNode, stamp_ns, yaw_of
+from .shell import RobotShell
+
+# robot kind -> its ROS 2 core (module:Class) and the shell that wires its topics
+ROS2_KINDS: dict[str, str] = {"rover": "robot_agents.rover_ros2:Ros2RoverCore"}
+
+
+def core_class(kind: str):
+    import importlib
+    module, name = ROS2_KINDS[kind].split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def build_parser(kind: str) -> argparse.ArgumentParser:
+    cls = core_class(kind)
+    p = service_parser(f"sleevelink robot {kind} --backend ros2",
+                       f"run a {kind} robot agent for a real robot over ROS 2 (rmw_zenoh)")
+    p.add_argument("--backend", choices=("ros2",), default="ros2")
+    p.add_argument("--ros-namespace", required=True, metavar="/NS", help="the robot's ROS 2 namespace")
+    p.add_argument("--ros-domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
+                   help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 0)")
+    p.add_argument("--ros-distro", choices=tuple(DISTROS), default=DEFAULT_DISTRO,
+                   help=f"the robot's ROS 2 distribution: its message type hashes (default {DEFAULT_DISTRO})")
+    p.add_argument("--node-name", help="ROS 2 node name (default sleevelink_<id>)")
+    p.add_argument("--scan-topic", default="scan")
+    p.add_argument("--odom-topic", default="odom")
+    p.add_argument("--cmd-vel-topic", default="cmd_vel")
+    p.add_argument("--control-hz", type=float, default=50.0, help="control steps per second (default 50)")
+    p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
+                   help="stop when no fresh continuous command came for N ms (default 300)")
+    p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
+    p.set_defaults(realtime_factor=1.0, world="")
+    cls.add_arguments(p)
+    return p
+
+
+class Ros2RoverShell(RobotShell):
+    """RobotShell's command, e-stop and state handling, with ROS 2 topics for the world."""
+
+    def __init__(self, agent, core, args):
+        super().__init__(agent, core, args)
+        self.node = RosNode(agent.session, args.node_name or f"sleevelink_{core.id}", args.ros_namespace,
+                            args.ros_domain, args.ros_distro, subscribe_raw=agent.subscribe_raw)
+        self.cmd_vel = self.node.publisher(args.cmd_vel_topic, "geometry_msgs/msg/Twist")
+        self.node.subscribe(args.scan_topic, "sensor_msgs/msg/LaserScan", self.on_scan)
+        self.node.subscribe(args.odom_topic, "nav_msgs/msg/Odometry", self.on_odom)
+        self.last_scan_stamp_ns = 0
+        self._vec = self.node.types.types["geometry_msgs/msg/Vector3"]
+        self._twist = self.node.types.types["geometry_msgs/msg/Twist"]
+
+    def on_scan(self, m, _t_ns: int, _sample) -> None:
+        self.last_scan_stamp_ns = stamp_ns(m.header)
+        self.core.scan(m.ranges, m.angle_min, m.angle_increment, m.range_min, m.range_max, time.time_ns())
+
+    def on_odom(self, m, _t_ns: int, _sample) -> None:
+        p, t = m.pose.pose, m.twist.twist
+        self.core.odometry(p.position.x, p.position.y, yaw_of(p.orientation), t.linear.x, t.angular.z,
+                           time.time_ns())
+
+    def publish_events(self, events) -> None:
+        super().publish_events(events)
+        now = time.time_ns()
+        out = self.core.cmd_vel(now)
+        if out is not None:
+            v, w = out
+            self.cmd_vel.put(self._twist(linear=self._vec(x=v, y=0.0, z=0.0),
+                                         angular=self._vec(x=0.0, y=0.0, z=w)), now)
+
+    def status(self) -> dict:
+        return {**self.core.status(), "backend": "ros2", "ros_node": self.node.node_token,
+                "ros_topics": {"cmd_vel": self.cmd_vel.topic.key},
+                "cmd_vel_sent": self.cmd_vel.seq,
+                "control_hz_achieved": round(self.loop.achieved_factor() / self.core.dt, 1)}
+
+
+SHELLS = {"rover": Ros2RoverShell}
+
+
+def run(kind: str, argv: list[str]) -> int:
+    if kind not in ROS2_KINDS:
+        print(f"sleevelink robot {kind}: no ROS 2 backend for {kind} yet "
+              f"(ROS 2 kinds: {', '.join(ROS2_KINDS)}; PyBullet kinds: {', '.join(KINDS)})", file=sys.stderr)
+        return 2
+    args = build_parser(kind).parse_args(argv)
+    if not 1.0 <= args.control_hz <= 1000.0:
+        print(f"sleevelink robot {kind}: --control-hz {args.control_hz}: must be in [1, 1000]", file=sys.stderr)
+        return 2
+    cls = core_class(kind)
+    try:
+        if args.deadman_ms <= 0:
+            raise ValueError(f"--deadman-ms: {args.deadman_ms} must be > 0")
+        core = cls.from_args(None, args.id, args)
+        core.dt = 1.0 / args.control_hz
+        agent = open_agent("robot", args)
+        try:
+            shell = SHELLS[kind](agent, core, args)
+        except Exception:
+            agent.close()
+            raise
+    except (ValueError, RosError) as e:
+        print(f"sleevelink robot {kind}: {e}", file=sys.stderr)
+        return 2
+    shell.start()
+    return agent.run_forever()
