@@ -28,6 +28,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "router": ("sleevelink.router", "run an embedded Zenoh router"),
     "up": ("sleevelink.launcher", "start a deployment manifest as separate processes"),
     "estop": ("sleevelink.estop", "engage or clear the fleet-wide emergency stop"),
+    "send": ("sleevelink.send", "send one command to a robot by hand: send ROBOT CTYPE NAME [--ARG V]"),
     "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
     "dataset": ("sleeve_edge.dataset_cli", "offline evaluation on recorded EMG datasets"),
     "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
