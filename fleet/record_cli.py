@@ -1,4 +1,4 @@
-"""`sleevelink record`: the recorder agent (and `sleevelink record repair`).
+"""`sleevelink record`: the recorder agent (and `sleevelink record repair|export`).
 
 Samples come through Zenoh FIFO channel handlers (no Python callback per
 sample on Zenoh's threads); the main thread drains them into the recorder.
@@ -22,6 +22,8 @@ from runtime.service import open_agent, service_parser
 from .keyexprs import key_expr
 from .recorder import Recorder, RecorderConfig
 
+# `sleevelink record <tool> ...`: tools on finished recordings
+TOOLS = {"repair": ".repair", "export": ".foxglove_export"}
 BATCH = 4096  # samples drained per FIFO before the chunk timer is checked again
 IDLE_S = 0.002
 
@@ -152,9 +154,9 @@ def check_args(args) -> str:
 
 def main(argv: list[str]) -> int:
     argv = list(argv)
-    if argv and argv[0] == "repair":
-        from .repair import main as repair_main
-        return repair_main(argv[1:])
+    if argv and argv[0] in TOOLS:
+        import importlib
+        return importlib.import_module(TOOLS[argv[0]], __package__).main(argv[1:])
     args = build_parser().parse_args(argv)
     problem = check_args(args)
     if problem:

@@ -119,9 +119,25 @@ def mcap_files(d) -> list[str]:
     return sorted(str(p) for p in Path(d).glob("*.mcap"))
 
 
+_RERUN_CONFIG: list[str] = []
+
+
+def rerun_env() -> dict[str, str]:
+    """The environment for the rerun CLI with analytics off the way rerun documents it
+    (`rerun analytics disable`), in a config directory of the tests' own
+    (XDG_CONFIG_HOME) so the user's rerun configuration is never touched."""
+    if not _RERUN_CONFIG:
+        import tempfile
+        _RERUN_CONFIG.append(tempfile.mkdtemp(prefix="sleevelink-rerun-config-"))
+    env = dict(os.environ, XDG_CONFIG_HOME=_RERUN_CONFIG[0])
+    if not (Path(_RERUN_CONFIG[0]) / "rerun" / "analytics.json").exists():
+        subprocess.run([RERUN, "analytics", "disable"], capture_output=True, timeout=60, env=env, check=True)
+    return env
+
+
 def rerun_mcap(cmd: str, path: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, RERUN_ANALYTICS="0")
-    return subprocess.run([RERUN, "mcap", cmd, path], capture_output=True, text=True, timeout=60, env=env)
+    return subprocess.run([RERUN, "mcap", cmd, path], capture_output=True, text=True, timeout=60,
+                          env=rerun_env())
 
 
 __all__ = ["signal"]
