@@ -12,6 +12,13 @@ What goes where (entity paths):
   ``world/<robot>/objects``: the objects it perceives, as boxes;
 - ``robot/<id>/events``, ``robot/<id>/cmd``, ``interpreter/<id>``, ``estop``, ``feedback``: text logs.
 Timelines: ``log_time`` (receive) and ``source_time`` (the message's t_ns).
+
+The default blueprint (``default_blueprint``) lays out an EMG plot per sleeve, the
+gesture / state timeline (class, confidence, force beside the decision and
+interpreter-state log), the 3-D world with robots, objects and the pointing ray,
+and the event log. Converting a file batches every scalar series and sends it
+with ``send_columns`` (one call per entity and batch, not one ``log`` per
+sample); live traffic is logged as it comes.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from collections import defaultdict
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 from tqdm import tqdm
 
 from protocol.keys import Keys
@@ -39,6 +47,66 @@ from .mcap_read import Recording, RecordingError
 SHOULDER = (0.0, 0.0, 1.4)  # m, a standing operator's shoulder in the field frame
 RAY_M = 3.0
 WARN_EVENTS = ("guard_tripped", "deadman", "estop", "procedure_failed", "goal_failed", "cmd_rejected")
+BATCH_ROWS = 10_000  # a scalar series is sent once this many rows wait (file conversion)
+
+
+def default_blueprint(sleeves: list[str]) -> rrb.Blueprint:
+    """EMG per sleeve, gesture / state timeline, the 3-D world, the event log.
+
+    Without sleeve ids (live: not known in advance) one EMG and one gesture view cover all."""
+    emg = [rrb.TimeSeriesView(name=f"EMG {sid}", origin=f"/sleeve/{sid}/emg") for sid in sleeves] or [
+        rrb.TimeSeriesView(name="EMG", origin="/sleeve", contents="+ /sleeve/**")]
+    gesture_series = [f"+ /sleeve/{sid}/gesture/**" for sid in sleeves] or ["+ /sleeve/**"]
+    timeline = rrb.Vertical(
+        rrb.TimeSeriesView(name="gesture: class, confidence, force", origin="/sleeve",
+                           contents=[*gesture_series, *(f"- /sleeve/{sid}/gesture/decision" for sid in sleeves)]),
+        rrb.TextLogView(name="gesture / state timeline", origin="/",
+                        contents=["+ /interpreter/**", *(f"+ /sleeve/{sid}/gesture/decision" for sid in sleeves)]))
+    world = rrb.Spatial3DView(name="world", origin="/", contents=["+ /world/**", "+ /field/**"])
+    events = rrb.TextLogView(name="events", origin="/",
+                             contents=["+ /robot/**", "+ /estop", *(f"+ /sleeve/{sid}/feedback" for sid in sleeves)])
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*emg), timeline, rrb.Vertical(world, events), column_shares=[2, 2, 3]),
+        collapse_panels=False)
+
+
+def sleeves_in(topics: list[str], namespace: str) -> list[str]:
+    prefix = f"{namespace}/sleeve/"
+    return sorted({t[len(prefix):].split("/")[0] for t in topics if t.startswith(prefix)})
+
+
+class ScalarBatches:
+    """Scalar rows per entity, sent with ``send_columns`` (both timelines) when flushed."""
+
+    def __init__(self, stream: rr.RecordingStream):
+        self.rr = stream
+        self.rows: dict[str, tuple[list[int], list[int], list]] = {}
+        self.sent_calls = 0
+
+    def add(self, path: str, values, log_ns: int, src_ns: int) -> None:
+        vals = np.atleast_1d(np.asarray(values, dtype=np.float64))
+        rows = self.rows.get(path)
+        if rows is not None and rows[2] and len(rows[2][0]) != len(vals):
+            self.flush(path)  # a series whose width changed: send what it had first
+            rows = None
+        if rows is None:
+            rows = self.rows[path] = ([], [], [])
+        rows[0].append(log_ns)
+        rows[1].append(src_ns)
+        rows[2].append(vals)
+        if len(rows[0]) >= BATCH_ROWS:
+            self.flush(path)
+
+    def flush(self, path: str | None = None) -> None:
+        for p in [path] if path is not None else list(self.rows):
+            log_t, src_t, vals = self.rows.pop(p, ([], [], []))
+            if not log_t:
+                continue
+            self.rr.send_columns(
+                p, indexes=[rr.TimeColumn("log_time", timestamp=np.asarray(log_t, "datetime64[ns]")),
+                            rr.TimeColumn("source_time", timestamp=np.asarray(src_t, "datetime64[ns]"))],
+                columns=rr.Scalars.columns(scalars=np.stack(vals)))
+            self.sent_calls += 1
 
 
 def _ts(ns: int) -> np.datetime64:
@@ -63,9 +131,11 @@ def rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float,
 class Visualizer:
     """Decodes each recorded message and logs it to a rerun recording stream."""
 
-    def __init__(self, stream: rr.RecordingStream, keys: Keys):
+    def __init__(self, stream: rr.RecordingStream, keys: Keys, batch: bool = False):
         self.rr = stream
         self.keys = keys
+        self.batches = ScalarBatches(stream) if batch else None
+        self._now = (0, 0)
         self.logged = 0
         self.skipped: dict[str, int] = defaultdict(int)
         self._last_class: dict[str, str] = {}
@@ -94,8 +164,19 @@ class Visualizer:
         self.logged += 1
 
     def _time(self, log_ns: int, t_ns: int) -> None:
+        self._now = (log_ns, t_ns or log_ns)
         self.rr.set_time("log_time", timestamp=_ts(log_ns))
         self.rr.set_time("source_time", timestamp=_ts(t_ns or log_ns))
+
+    def _scalars(self, path: str, values) -> None:
+        if self.batches is not None:
+            self.batches.add(path, values, *self._now)
+        else:
+            self.rr.log(path, rr.Scalars(values))
+
+    def flush(self) -> None:
+        if self.batches is not None:
+            self.batches.flush()
 
     # -- sleeve -------------------------------------------------------------
     def _emg(self, sid: str, m: EmgBlock, log_ns: int) -> None:
@@ -109,21 +190,21 @@ class Visualizer:
             indexes=[rr.TimeColumn("source_time", timestamp=t.astype("datetime64[ns]")),
                      rr.TimeColumn("log_time", timestamp=(t + lag).astype("datetime64[ns]"))],
             columns=rr.Scalars.columns(scalars=x))
-        self.rr.log(f"sleeve/{sid}/emg_std", rr.Scalars(x.std(axis=0)))
+        self._scalars(f"sleeve/{sid}/emg_std", x.std(axis=0))
 
     def _imu(self, sid: str, m: ImuSample, _log_ns: int) -> None:
-        self.rr.log(f"sleeve/{sid}/forearm", rr.Scalars(m.forearm))
-        self.rr.log(f"sleeve/{sid}/upper_arm", rr.Scalars(m.upper_arm))
+        self._scalars(f"sleeve/{sid}/forearm", m.forearm)
+        self._scalars(f"sleeve/{sid}/upper_arm", m.upper_arm)
         d = pointing_ray(m.forearm[1], m.forearm[2])
         self.rr.log(f"field/sleeve/{sid}/pointing",
                     rr.Arrows3D(origins=[SHOULDER], vectors=[[RAY_M * c for c in d]], labels=[sid]))
 
     def _gesture(self, sid: str, m: GestureDecision, _log_ns: int) -> None:
         base = f"sleeve/{sid}/gesture"
-        self.rr.log(f"{base}/class_index", rr.Scalars(m.class_index))
-        self.rr.log(f"{base}/confidence", rr.Scalars(m.confidence))
-        self.rr.log(f"{base}/rho", rr.Scalars(m.rho))
-        self.rr.log(f"{base}/rho_norm", rr.Scalars(m.rho_norm))
+        self._scalars(f"{base}/class_index", m.class_index)
+        self._scalars(f"{base}/confidence", m.confidence)
+        self._scalars(f"{base}/rho", m.rho)
+        self._scalars(f"{base}/rho_norm", m.rho_norm)
         label = "rejected" if m.rejected else m.class_name
         if self._last_class.get(sid) != label:
             self._last_class[sid] = label
@@ -154,8 +235,8 @@ class Visualizer:
             self.rr.log(f"world/{rid}/base/origin", rr.Points3D([[0.0, 0.0, 0.0]], labels=[rid], radii=0.03),
                         static=True)
         if m.joints:
-            self.rr.log(f"robot/{rid}/joints", rr.Scalars(m.joints))
-        self.rr.log(f"robot/{rid}/velocity", rr.Scalars(m.velocity))
+            self._scalars(f"robot/{rid}/joints", m.joints)
+        self._scalars(f"robot/{rid}/velocity", m.velocity)
 
     def _perception(self, rid: str, m: Perception, _log_ns: int) -> None:
         objs = m.objects
@@ -173,13 +254,17 @@ class Visualizer:
         self.rr.log("estop", rr.TextLog(text, level=rr.TextLogLevel.ERROR if m.engaged else rr.TextLogLevel.INFO))
 
 
+def recording_namespace(rec: Recording) -> str:
+    return rec.metadata().get("recorder", {}).get("namespace", Keys().namespace)
+
+
 def from_file(path: str, stream: rr.RecordingStream) -> Visualizer:
     with Recording(path) as rec:
-        ns = rec.metadata().get("recorder", {}).get("namespace", Keys().namespace)
-        viz = Visualizer(stream, Keys(ns))
+        viz = Visualizer(stream, Keys(recording_namespace(rec)), batch=True)
         for ch, m in tqdm(rec.messages(), total=rec.message_count, unit="msg", file=sys.stderr,
                           desc="viz", mininterval=0.5):
             viz.feed(ch.topic, m.data, m.log_time)
+        viz.flush()
     return viz
 
 
@@ -208,9 +293,9 @@ class SinkError(RuntimeError):
     """The .rrd cannot be written or the viewer cannot be started."""
 
 
-def open_sink(stream: rr.RecordingStream, out: str | None) -> None:
+def open_sink(stream: rr.RecordingStream, out: str | None, blueprint: rrb.Blueprint | None = None) -> None:
     try:
-        stream.save(out) if out else stream.spawn()
+        stream.save(out, default_blueprint=blueprint) if out else stream.spawn(default_blueprint=blueprint)
     except (RuntimeError, OSError) as e:
         raise SinkError(f"{out or 'viewer'}: {str(e).split(', path:')[0]}") from None
 
@@ -236,9 +321,11 @@ def main(argv: list[str]) -> int:
         return 2
     stream = rr.RecordingStream("sleevelink")
     try:
-        if args.file:
-            Recording(args.file).close()  # a bad file fails here, before an empty .rrd is written
-        open_sink(stream, args.out)
+        sleeves: list[str] = []
+        if args.file:  # a bad file fails here, before an empty .rrd is written
+            with Recording(args.file) as rec:
+                sleeves = sleeves_in(rec.topics(None), recording_namespace(rec))
+        open_sink(stream, args.out, default_blueprint(sleeves))
         viz = from_file(args.file, stream) if args.file else live(args, stream)
     except (RecordingError, SinkError) as e:
         print(f"sleevelink viz: {e}", file=sys.stderr)

@@ -11,7 +11,7 @@ from fleet.viz import pointing_ray, rpy_quaternion
 from protocol.messages import (EmgBlock, Estop, GestureDecision, ImuSample, InterpreterState, Perception,
                                RobotCommand, RobotEvent, RobotState, encode)
 
-from tests.fleet.conftest import RERUN, sleevelink
+from tests.fleet.conftest import RERUN, rerun_env, sleevelink
 from tests.fleet.recordings import write_recording
 
 T = 1_800_000_000_000_000_000
@@ -54,9 +54,11 @@ def test_viz_writes_an_rrd_that_rerun_verifies(tmp_path):
     r = sleevelink("viz", path, "-o", str(rrd))
     assert r.returncode == 0, r.stderr
     assert "165 messages logged, 1 skipped" in r.stderr
-    v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
+    v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60,
+                       env=rerun_env())
     assert v.returncode == 0, v.stdout + v.stderr
-    printed = subprocess.run([RERUN, "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=60).stdout
+    printed = subprocess.run([RERUN, "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=60,
+                       env=rerun_env()).stdout
     for entity in ENTITIES:
         assert entity in printed, entity
 
@@ -84,7 +86,8 @@ def test_live_viz_logs_what_crosses_zenoh(procs, net, test_agent, tmp_path):
     viz.signal(signal.SIGTERM)
     rc, _out, err = viz.wait()
     assert rc == 0 and "10 messages logged" in err, err
-    v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
+    v = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60,
+                       env=rerun_env())
     assert v.returncode == 0, v.stdout + v.stderr
 
 
@@ -92,3 +95,22 @@ def test_unwritable_rrd_is_named(tmp_path):
     path = write_recording(tmp_path / "rec", samples()[:4], "sleevelink")
     r = sleevelink("viz", path, "-o", "/proc/none/out.rrd")
     assert r.returncode == 2 and "sleevelink viz: /proc/none/out.rrd: Failed to create file" in r.stderr, r.stderr
+
+
+def test_file_conversion_batches_scalars_and_ships_the_blueprint(tmp_path):
+    import rerun as rr
+
+    from fleet.viz import default_blueprint, from_file
+    path = write_recording(tmp_path / "rec", samples(), "sleevelink")
+    stream = rr.RecordingStream("test")
+    stream.save(str(tmp_path / "b.rrd"), default_blueprint=default_blueprint(["s1"]))
+    viz = from_file(path, stream)
+    stream.flush()
+    # 40 messages each on 9 scalar series (emg_std, forearm, upper_arm, 4 gesture, joints, velocity):
+    # one send_columns per series, not one log per sample
+    assert viz.batches.sent_calls == 9
+    printed = subprocess.run([RERUN, "rrd", "print", "--verbose", str(tmp_path / "b.rrd")], capture_output=True,
+                             text=True, timeout=60, env=rerun_env()).stdout
+    # the blueprint store: EMG s1, gesture plot, gesture / state log, world, events = 5 views, made the default
+    assert printed.count("@ViewBlueprint:display_name") == 5
+    assert "make_default: true" in printed
