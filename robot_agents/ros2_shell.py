@@ -1,4 +1,4 @@
-"""`sleevelink robot rover --backend ros2 --id ID --ros-namespace /NS [--ros-domain 0]`.
+"""`sleevelink robot rover|arm --backend ros2 --id ID --ros-namespace /NS [--ros-domain 0]`.
 
 The same agent as robot_agents/shell.py (sleevelink keys in, state / events /
 status out, the command gate, deadman and e-stop in the core), with a real
@@ -9,7 +9,11 @@ agent's own Zenoh session. For the rover it
 - subscribes to ``scan`` (sensor_msgs/LaserScan) and ``odom`` (nav_msgs/Odometry),
 - publishes ``cmd_vel`` (geometry_msgs/Twist) after every control step while
   the rover moves (``--control-hz``, default 50), and at once after a command
-  or an e-stop changes it.
+  or an e-stop changes it;
+
+and for the arm (arm_ros2.py) subscribes to ``joint_states`` and publishes
+``target_pose`` (geometry_msgs/PoseStamped) and ``joint_trajectory``
+(trajectory_msgs/JointTrajectory: home, and a hold when it must stop).
 
 Point the session at the robot's Zenoh router (``--mode client|peer --connect
 tcp/ROBOT:7447``; rmw_zenoh's router listens on 7447). The ROS domain defaults
@@ -23,15 +27,25 @@ import os
 import sys
 import time
 
+import numpy as np
+
 from runtime.service import open_agent, service_parser
 
+from .arm_ros2 import GRIPPER_DOWN
 from .base import DEFAULT_DEADMAN_MS
 from .registry import KINDS
 from .ros2 import DEFAULT_DISTRO, DISTROS, RosError, RosNode, stamp_ns, yaw_of
 from .shell import RobotShell
 
 # robot kind -> its ROS 2 core (module:Class) and the shell that wires its topics
-ROS2_KINDS: dict[str, str] = {"rover": "robot_agents.rover_ros2:Ros2RoverCore"}
+ROS2_KINDS: dict[str, str] = {"rover": "robot_agents.rover_ros2:Ros2RoverCore",
+                              "arm": "robot_agents.arm_ros2:Ros2ArmCore"}
+
+
+# robot kind -> its topic flags and default names
+TOPICS = {"rover": (("--scan-topic", "scan"), ("--odom-topic", "odom"), ("--cmd-vel-topic", "cmd_vel")),
+          "arm": (("--joint-states-topic", "joint_states"), ("--target-pose-topic", "target_pose"),
+                  ("--trajectory-topic", "joint_trajectory"))}
 
 
 def core_class(kind: str):
@@ -51,9 +65,10 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
     p.add_argument("--ros-distro", choices=tuple(DISTROS), default=DEFAULT_DISTRO,
                    help=f"the robot's ROS 2 distribution: its message type hashes (default {DEFAULT_DISTRO})")
     p.add_argument("--node-name", help="ROS 2 node name (default sleevelink_<id>)")
-    p.add_argument("--scan-topic", default="scan")
-    p.add_argument("--odom-topic", default="odom")
-    p.add_argument("--cmd-vel-topic", default="cmd_vel")
+    g = p.add_argument_group("topics (relative names resolve in --ros-namespace)")
+    for flag, default in TOPICS[kind]:
+        g.add_argument(flag, default=default)
+    p.add_argument("--base-frame", default="base_link", help="frame_id of the arm's pose targets")
     p.add_argument("--control-hz", type=float, default=50.0, help="control steps per second (default 50)")
     p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
                    help="stop when no fresh continuous command came for N ms (default 300)")
@@ -102,7 +117,54 @@ class Ros2RoverShell(RobotShell):
                 "control_hz_achieved": round(self.loop.achieved_factor() / self.core.dt, 1)}
 
 
-SHELLS = {"rover": Ros2RoverShell}
+class Ros2ArmShell(RobotShell):
+    """joint_states in; target_pose (PoseStamped) and joint_trajectory (JointTrajectory) out."""
+
+    def __init__(self, agent, core, args):
+        super().__init__(agent, core, args)
+        self.node = RosNode(agent.session, args.node_name or f"sleevelink_{core.id}", args.ros_namespace,
+                            args.ros_domain, args.ros_distro, subscribe_raw=agent.subscribe_raw)
+        self.pose_pub = self.node.publisher(args.target_pose_topic, "geometry_msgs/msg/PoseStamped")
+        self.traj_pub = self.node.publisher(args.trajectory_topic, "trajectory_msgs/msg/JointTrajectory")
+        self.node.subscribe(args.joint_states_topic, "sensor_msgs/msg/JointState", self.on_joints)
+        self.frame = args.base_frame
+        self.T = self.node.types.types
+
+    def on_joints(self, m, _t_ns: int, _sample) -> None:
+        self.core.joint_state(m.name, m.position, time.time_ns())
+
+    def _header(self, now: int):
+        T = self.T
+        return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=now // 1_000_000_000, nanosec=now % 1_000_000_000), frame_id=self.frame)
+
+    def publish_events(self, events) -> None:
+        super().publish_events(events)
+        T, now = self.T, time.time_ns()
+        for kind, data in self.core.outputs():
+            if kind == "pose":
+                x, y, z = data
+                qx, qy, qz, qw = GRIPPER_DOWN
+                self.pose_pub.put(T["geometry_msgs/msg/PoseStamped"](
+                    header=self._header(now), pose=T["geometry_msgs/msg/Pose"](
+                        position=T["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+                        orientation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=qw))), now)
+            else:
+                names, positions, seconds = data
+                dur = T["builtin_interfaces/msg/Duration"](sec=int(seconds), nanosec=int((seconds % 1) * 1e9))
+                point = T["trajectory_msgs/msg/JointTrajectoryPoint"](
+                    positions=np.asarray(positions, np.float64), velocities=np.zeros(0), accelerations=np.zeros(0),
+                    effort=np.zeros(0), time_from_start=dur)
+                self.traj_pub.put(T["trajectory_msgs/msg/JointTrajectory"](
+                    header=self._header(now), joint_names=list(names), points=[point]), now)
+
+    def status(self) -> dict:
+        return {**self.core.status(), "backend": "ros2", "ros_node": self.node.node_token,
+                "ros_topics": {"target_pose": self.pose_pub.topic.key, "joint_trajectory": self.traj_pub.topic.key},
+                "poses_sent": self.pose_pub.seq, "trajectories_sent": self.traj_pub.seq}
+
+
+SHELLS = {"rover": Ros2RoverShell, "arm": Ros2ArmShell}
 
 
 def run(kind: str, argv: list[str]) -> int:

@@ -162,3 +162,66 @@ class FakeRos2Robot:
         self._thread.join(2)
         self._sub.undeclare()
         self.session.close()
+
+
+class FakeRos2Arm:
+    """A fake ROS 2 arm: publishes JointState on ``<ns>/joint_states`` at ``hz``, records the
+    PoseStamped on ``<ns>/target_pose`` and JointTrajectory on ``<ns>/joint_trajectory``."""
+
+    NAMES = [f"panda_joint{i}" for i in range(1, 8)]
+
+    def __init__(self, port: int, namespace: str = "/arm1", domain: int = 0, hz: float = 20.0):
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
+        conf.insert_json5("listen/endpoints", '["tcp/127.0.0.1:0"]')
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        self.session = zenoh.open(conf)
+        self.positions = [0.1, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7]
+        self.lock = threading.Lock()
+        self.poses: list[tuple[int, int, object]] = []          # (rx_ns, attachment t_ns, msg)
+        self.trajectories: list[tuple[int, int, object]] = []
+        self._pub = self.session.declare_publisher(data_key(domain, namespace, "joint_states",
+                                                            "sensor_msgs/msg/JointState"))
+        self._subs = [
+            self.session.declare_subscriber(data_key(domain, namespace, "target_pose", "geometry_msgs/msg/PoseStamped"),
+                                            self._on(self.poses, "geometry_msgs/msg/PoseStamped")),
+            self.session.declare_subscriber(
+                data_key(domain, namespace, "joint_trajectory", "trajectory_msgs/msg/JointTrajectory"),
+                self._on(self.trajectories, "trajectory_msgs/msg/JointTrajectory"))]
+        self.hz = hz
+        self._seq = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _on(self, into: list, ros_type: str):
+        def cb(s: zenoh.Sample) -> None:
+            _seq, t_ns, _n, _gid = unpack_attachment(s.attachment.to_bytes())
+            m = TYPES.deserialize_cdr(s.payload.to_bytes(), ros_type)
+            with self.lock:
+                into.append((time.time_ns(), t_ns, m))
+        return cb
+
+    def _run(self) -> None:
+        import numpy as np
+        T = TYPES.types
+        while not self._stop.wait(1.0 / self.hz):
+            t = time.time_ns()
+            m = T["sensor_msgs/msg/JointState"](
+                header=T["std_msgs/msg/Header"](stamp=_stamp(t), frame_id=""), name=self.NAMES,
+                position=np.asarray(self.positions, np.float64), velocity=np.zeros(0), effort=np.zeros(0))
+            self._seq += 1
+            self._pub.put(bytes(TYPES.serialize_cdr(m, "sensor_msgs/msg/JointState")),
+                          attachment=pack_attachment(self._seq, t, bytes(16)))
+
+    def recorded(self):
+        with self.lock:
+            return list(self.poses), list(self.trajectories)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2)
+        for sub in self._subs:
+            sub.undeclare()
+        self.session.close()
