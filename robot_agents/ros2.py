@@ -144,7 +144,7 @@ class RosNode:
         self.zid = str(session.info.zid())
         self.node_id = 0
         self._ids = itertools.count(1)
-        self._decls: list[Any] = []
+        self._decls: list[Any] = []   # tokens, publishers, subscribers: alive as long as the node
         self._subscribe_raw = subscribe_raw or (
             lambda key, fn: self._decls.append(session.declare_subscriber(key, fn)))
         self.node_token = self._token(self.node_id, "NN")
@@ -194,16 +194,6 @@ class RosNode:
         self._decls.append(self.session.liveliness().declare_token(token))
         return t
 
-    def message(self, ros_type: str, **fields) -> Any:
-        return self.types.types[ros_type](**fields)
-
-    def close(self) -> None:
-        for d in reversed(self._decls):
-            try:
-                d.undeclare()
-            except Exception:
-                pass
-        self._decls.clear()
 
 
 class RosPublisher:

@@ -54,13 +54,23 @@ def core_class(kind: str):
     return getattr(importlib.import_module(module), name)
 
 
+def _env_domain() -> int:
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not text:
+        return 0
+    try:
+        return int(text)
+    except ValueError:
+        raise SystemExit(f"sleevelink robot: ROS_DOMAIN_ID={text!r} is not a number") from None
+
+
 def build_parser(kind: str) -> argparse.ArgumentParser:
     cls = core_class(kind)
     p = service_parser(f"sleevelink robot {kind} --backend ros2",
                        f"run a {kind} robot agent for a real robot over ROS 2 (rmw_zenoh)")
     p.add_argument("--backend", choices=("ros2",), default="ros2")
     p.add_argument("--ros-namespace", required=True, metavar="/NS", help="the robot's ROS 2 namespace")
-    p.add_argument("--ros-domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
+    p.add_argument("--ros-domain", type=int, default=_env_domain(),
                    help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 0)")
     p.add_argument("--ros-distro", choices=tuple(DISTROS), default=DEFAULT_DISTRO,
                    help=f"the robot's ROS 2 distribution: its message type hashes (default {DEFAULT_DISTRO})")
