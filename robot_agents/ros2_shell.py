@@ -43,7 +43,8 @@ ROS2_KINDS: dict[str, str] = {"rover": "robot_agents.rover_ros2:Ros2RoverCore",
 
 
 # robot kind -> its topic flags and default names
-TOPICS = {"rover": (("--scan-topic", "scan"), ("--odom-topic", "odom"), ("--cmd-vel-topic", "cmd_vel")),
+TOPICS = {"rover": (("--scan-topic", "scan"), ("--odom-topic", "odom"), ("--cmd-vel-topic", "cmd_vel"),
+                    ("--cliff-front-topic", ""), ("--cliff-back-topic", "")),
           "arm": (("--joint-states-topic", "joint_states"), ("--target-pose-topic", "target_pose"),
                   ("--trajectory-topic", "joint_trajectory"))}
 
@@ -98,6 +99,9 @@ class Ros2RoverShell(RobotShell):
         self.cmd_vel = self.node.publisher(args.cmd_vel_topic, "geometry_msgs/msg/Twist")
         self.node.subscribe(args.scan_topic, "sensor_msgs/msg/LaserScan", self.on_scan)
         self.node.subscribe(args.odom_topic, "nav_msgs/msg/Odometry", self.on_odom)
+        for side, topic in (("front", args.cliff_front_topic), ("back", args.cliff_back_topic)):
+            if topic:  # sensor_msgs/Range looking down at the edge: the ledge guard
+                self.node.subscribe(topic, "sensor_msgs/msg/Range", self._on_cliff(side))
         self.last_scan_stamp_ns = 0
         self._vec = self.node.types.types["geometry_msgs/msg/Vector3"]
         self._twist = self.node.types.types["geometry_msgs/msg/Twist"]
@@ -105,6 +109,11 @@ class Ros2RoverShell(RobotShell):
     def on_scan(self, m, _t_ns: int, _sample) -> None:
         self.last_scan_stamp_ns = stamp_ns(m.header)
         self.core.scan(m.ranges, m.angle_min, m.angle_increment, m.range_min, m.range_max, time.time_ns())
+
+    def _on_cliff(self, side: str):
+        def on_range(m, _t_ns: int, _sample) -> None:
+            self.core.cliff(side, m.range, time.time_ns())
+        return on_range
 
     def on_odom(self, m, _t_ns: int, _sample) -> None:
         p, t = m.pose.pose, m.twist.twist

@@ -13,6 +13,11 @@ what changes is where the readings come from and where the velocity goes.
   NaN and out-of-range values are ignored. No scan yet, or none for
   ``scan_timeout_ms``: the guard is blind and refuses motion it cannot see
   (forward and back).
+- ``cliff(side, range, ...)``: a downward ``sensor_msgs/Range`` at the front or
+  back edge (optional topics; a planar LaserScan cannot see a drop): a range
+  beyond the floor distance plus LEDGE_DROP (or ``+inf``: no floor in range) is a
+  ledge on that side, as the simulated ledge rays see it; a cliff sensor that
+  went silent for ``scan_timeout_ms`` reads as a ledge.
 - ``odometry(...)``: a ``nav_msgs/Odometry`` pose and twist: the pose the
   procedures and the planner close on. The scan's returns are mapped into the
   occupancy grid at that pose while a procedure or goal runs.
@@ -42,7 +47,7 @@ from .base import DEFAULT_DEADMAN_MS, RobotCore
 from .rover import RoverCore, stop_distance
 from .rover_map import OccupancyGrid
 from .rover_odometry import wrap
-from .rover_sensors import DECK_HALF_WIDTH, Reading
+from .rover_sensors import DECK_HALF_WIDTH, LEDGE_DROP, Reading
 
 CONTROL_HZ = 50.0
 ZERO_TAIL_S = 0.5
@@ -103,6 +108,8 @@ class Ros2RoverCore(RoverCore):
         self._scan: tuple[np.ndarray, np.ndarray] | None = None
         self._scan_rx_ns: int | None = None
         self.scans = self.odoms = 0
+        self.cliff_floor_m = 0.1
+        self._cliffs: dict[str, tuple[bool, int]] = {}   # side -> (drop seen, receipt ns), sides in use
         self.true_pos, self.true_rpy = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.reading = self._blind()
 
@@ -116,6 +123,8 @@ class Ros2RoverCore(RoverCore):
                        help="guard distance from the laser added to the braking distance (default 0.35 m)")
         g.add_argument("--half-width", type=float, default=DECK_HALF_WIDTH, metavar="M",
                        help=f"half the body's width: the corridor the guard watches (default {DECK_HALF_WIDTH})")
+        g.add_argument("--cliff-floor-m", type=float, default=0.1, metavar="M",
+                       help="what a cliff Range sensor reads on flat floor (default 0.1)")
         g.add_argument("--scan-timeout-ms", type=float, default=500.0,
                        help="no LaserScan for this long: the guard is blind and blocks motion")
         g.add_argument("--odom-timeout-ms", type=float, default=500.0,
@@ -130,9 +139,13 @@ class Ros2RoverCore(RoverCore):
         for flag, v in (("--scan-timeout-ms", args.scan_timeout_ms), ("--odom-timeout-ms", args.odom_timeout_ms)):
             if not v > 0:
                 raise ValueError(f"{flag}: {v} must be > 0")
-        return cls(rid, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
+        if not 0 < args.cliff_floor_m <= 2:
+            raise ValueError(f"--cliff-floor-m: {args.cliff_floor_m} must be in (0, 2]")
+        core = cls(rid, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
                    max_angular=args.max_angular, stop_zone=args.stop_zone, half_width=args.half_width,
                    scan_timeout_ms=args.scan_timeout_ms, odom_timeout_ms=args.odom_timeout_ms)
+        core.cliff_floor_m = args.cliff_floor_m
+        return core
 
     # -- inputs from the robot ----------------------------------------------
     def scan(self, ranges, angle_min: float, angle_increment: float, range_min: float,
@@ -140,6 +153,12 @@ class Ros2RoverCore(RoverCore):
         self._scan = scan_points(ranges, angle_min, angle_increment, range_min, range_max)
         self._scan_rx_ns = now_ns
         self.scans += 1
+        self.reading = self._read(now_ns)
+
+    def cliff(self, side: str, range_m: float, now_ns: int) -> None:
+        """A downward range at the ``front`` or ``back`` edge."""
+        drop = not math.isfinite(range_m) or range_m > self.cliff_floor_m + LEDGE_DROP
+        self._cliffs[side] = (drop if not math.isnan(range_m) else True, now_ns)
         self.reading = self._read(now_ns)
 
     def odometry(self, x: float, y: float, yaw: float, v: float, w: float, now_ns: int) -> None:
@@ -156,7 +175,14 @@ class Ros2RoverCore(RoverCore):
         near = pts[hits & (np.abs(pts[:, 1]) <= self.half_width)]
         ahead, behind = near[near[:, 0] >= 0, 0], -near[near[:, 0] < 0, 0]
         return Reading(float(ahead.min()) if len(ahead) else math.inf,
-                       float(behind.min()) if len(behind) else math.inf, False, False, [])
+                       float(behind.min()) if len(behind) else math.inf,
+                       self._ledge("front", now_ns), self._ledge("back", now_ns), [])
+
+    def _ledge(self, side: str, now_ns: int) -> bool:
+        if side not in self._cliffs:
+            return False          # no cliff sensor on this side
+        drop, t = self._cliffs[side]
+        return drop or now_ns - t > self.scan_timeout_ns
 
     # -- RoverCore's world hooks ----------------------------------------------
     def _stop_distance(self, v: float) -> float:

@@ -109,3 +109,20 @@ def test_rep117_scan_values():
     pts, hit = scan_points([1.0, math.inf, -math.inf, math.nan, 0.01], 0.0, 0.1, 0.12, 12.0)
     assert len(pts) == 3 and list(hit) == [True, False, True]
     assert pts[1][0] == pytest.approx(12.0 * math.cos(0.1))
+
+
+def test_cliff_range_sensors_feed_the_ledge_guard():
+    r = Robot(5.0)
+    r.core.cliff("front", 0.1, r.t)          # flat floor
+    for i in range(20):
+        r.core.handle(vj(i + 1, r.t, 0.5), r.t)
+        r.core.cliff("front", 0.1, r.t)
+        r.step(2)
+    assert r.core.twist[0] > 0
+    r.core.cliff("front", math.inf, r.t)     # no floor in range ahead: a drop
+    r.core.handle(vj(99, r.t, 0.5), r.t)
+    r.step(1)
+    assert r.core.twist[0] == 0.0 and r.core.guard == "ledge_front"
+    r.core.handle(vj(100, r.t, -0.2), r.t)   # backing away from the edge is allowed
+    r.step(1)
+    assert r.core.twist[0] < 0
