@@ -27,10 +27,20 @@ import numpy as np
 import rerun as rr
 from tqdm import tqdm
 
-from protocol.keys import Keys
+from protocol.frames import direction
+from protocol.keys import CALIBRATION, Keys, parse_key
 from protocol.messages import (
-    EmgBlock, Estop, Feedback, GestureDecision, ImuSample, InterpreterState, Perception,
-    RobotCommand, RobotEvent, RobotState, decode,
+    EmgBlock,
+    Estop,
+    Feedback,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
+    decode,
 )
 from protocol.schema import ProtocolError
 
@@ -43,12 +53,6 @@ WARN_EVENTS = ("guard_tripped", "deadman", "estop", "procedure_failed", "goal_fa
 
 def _ts(ns: int) -> np.datetime64:
     return np.datetime64(int(ns), "ns")
-
-
-def pointing_ray(pitch_deg: float, yaw_deg: float) -> tuple[float, float, float]:
-    """Unit vector of the forearm: yaw about z from x forward, pitch up from the ground plane."""
-    p, y = math.radians(pitch_deg), math.radians(yaw_deg)
-    return (math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p))
 
 
 def rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
@@ -73,10 +77,10 @@ class Visualizer:
         self._robots: set[str] = set()
 
     def feed(self, topic: str, data: bytes, log_ns: int) -> None:
-        parts = topic[len(self.keys.namespace) + 1:].split("/")
-        if parts[-1] == "calibration":
+        parts = parse_key(topic)
+        if parts is not None and parts.stream == CALIBRATION:
             self._time(log_ns, log_ns)
-            self.rr.log(f"sleeve/{parts[1]}/calibration", rr.TextLog(data.decode("utf-8", "replace")[:4000]))
+            self.rr.log(f"sleeve/{parts.id}/calibration", rr.TextLog(data.decode("utf-8", "replace")[:4000]))
             self.logged += 1
             return
         try:
@@ -84,7 +88,7 @@ class Visualizer:
         except ProtocolError:
             self.skipped[topic] += 1
             return
-        owner = parts[1] if len(parts) == 3 else ""
+        owner = parts.id if parts is not None else ""
         self._time(log_ns, msg.t_ns)
         handler = getattr(self, f"_{msg.TYPE}", None)
         if handler is None:
@@ -114,9 +118,9 @@ class Visualizer:
     def _imu(self, sid: str, m: ImuSample, _log_ns: int) -> None:
         self.rr.log(f"sleeve/{sid}/forearm", rr.Scalars(m.forearm))
         self.rr.log(f"sleeve/{sid}/upper_arm", rr.Scalars(m.upper_arm))
-        d = pointing_ray(m.forearm[1], m.forearm[2])
+        d = direction(m.forearm[1], m.forearm[2])
         self.rr.log(f"field/sleeve/{sid}/pointing",
-                    rr.Arrows3D(origins=[SHOULDER], vectors=[[RAY_M * c for c in d]], labels=[sid]))
+                    rr.Arrows3D(origins=[SHOULDER], vectors=[RAY_M * d], labels=[sid]))
 
     def _gesture(self, sid: str, m: GestureDecision, _log_ns: int) -> None:
         base = f"sleeve/{sid}/gesture"
@@ -186,6 +190,7 @@ def from_file(path: str, stream: rr.RecordingStream) -> Visualizer:
 def live(args, stream: rr.RecordingStream) -> Visualizer:
     """Subscribe to the namespace and log what arrives until Ctrl-C / SIGTERM."""
     import zenoh
+
     from runtime.service import open_agent
     agent = open_agent("viz", args)
     viz = Visualizer(stream, agent.keys)

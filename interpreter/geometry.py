@@ -13,11 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-
-def direction(pitch_deg: float, yaw_deg: float) -> np.ndarray:
-    """Unit vector u_h along a link with that pitch and yaw (seed 000 §IV-D)."""
-    p, y = math.radians(pitch_deg), math.radians(yaw_deg)
-    return np.array([math.cos(p) * math.cos(y), math.cos(p) * math.sin(y), math.sin(p)])
+from protocol.frames import direction  # noqa: F401 (the ray of the IMU's angles, part of the contract)
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,20 @@ import subprocess
 
 import numpy as np
 
-from fleet.viz import pointing_ray, rpy_quaternion
-from protocol.messages import (EmgBlock, Estop, GestureDecision, ImuSample, InterpreterState, Perception,
-                               RobotCommand, RobotEvent, RobotState, encode)
-
+from fleet.viz import rpy_quaternion
+from protocol.frames import direction
+from protocol.messages import (
+    EmgBlock,
+    Estop,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
+    encode,
+)
 from tests.fleet.conftest import RERUN, sleevelink
 from tests.fleet.recordings import write_recording
 
@@ -62,9 +72,9 @@ def test_viz_writes_an_rrd_that_rerun_verifies(tmp_path):
 
 
 def test_pointing_ray_and_pose_rotation():
-    assert np.allclose(pointing_ray(0.0, 0.0), (1.0, 0.0, 0.0))
-    assert np.allclose(pointing_ray(90.0, 0.0), (0.0, 0.0, 1.0), atol=1e-12)
-    assert np.allclose(pointing_ray(0.0, 90.0), (0.0, 1.0, 0.0), atol=1e-12)
+    assert np.allclose(direction(0.0, 0.0), (1.0, 0.0, 0.0))
+    assert np.allclose(direction(90.0, 0.0), (0.0, 0.0, 1.0), atol=1e-12)
+    assert np.allclose(direction(0.0, 90.0), (0.0, 1.0, 0.0), atol=1e-12)
     x, y, z, w = rpy_quaternion(0.0, 0.0, math.pi / 2)  # a quarter turn about z
     assert np.allclose((x, y, z, w), (0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)))
 
