@@ -10,7 +10,7 @@ import re
 from dataclasses import dataclass
 
 DEFAULT_NAMESPACE = "sleevelink"
-AGENT_KINDS = ("sleeve", "interpreter", "robot", "recorder", "router", "replay", "viz", "test")
+CALIBRATION = "calibration"  # last chunk of a sleeve's JSON calibration report
 _ID_RE = re.compile(r"^[A-Za-z0-9_\-\.]+$")
 
 
@@ -19,6 +19,24 @@ def check_id(value: str, what: str = "id") -> str:
     if not isinstance(value, str) or not _ID_RE.match(value):
         raise ValueError(f"{what} {value!r} must be letters, digits, '_', '-' or '.', and not empty")
     return value
+
+
+@dataclass(frozen=True)
+class KeyParts:
+    """``<namespace>/<kind>/<id>/<stream>``: who owns a key and what it carries."""
+    namespace: str
+    kind: str
+    id: str
+    stream: str
+
+
+def parse_key(key: str) -> KeyParts | None:
+    """Split a stream key of any namespace (a recording's may not be ours), from the right:
+    the last three chunks are kind, id and stream. None for a key with fewer chunks."""
+    parts = key.split("/")
+    if len(parts) < 4 or not all(parts):
+        return None
+    return KeyParts("/".join(parts[:-3]), *parts[-3:])
 
 
 @dataclass(frozen=True)
@@ -50,6 +68,10 @@ class Keys:
         """Queryable on the sleeve agent: start / report a calibration."""
         return self._k("sleeve", sid, "calibrate")
 
+    def sleeve_calibration_report(self, sid: str) -> str:
+        """A calibration report put as JSON (the recorder keeps each as an attachment)."""
+        return self._k("sleeve", sid, CALIBRATION)
+
     # interpreter
     def interpreter_state(self, iid: str) -> str:
         return self._k("interpreter", iid, "state")
@@ -67,6 +89,12 @@ class Keys:
     def robot_perception(self, rid: str) -> str:
         return self._k("robot", rid, "perception")
 
+    def all_robot_states(self) -> str:
+        return self._k("robot", "*", "state")
+
+    def all_robot_cmds(self) -> str:
+        return self._k("robot", "*", "cmd")
+
     # fleet-wide
     def estop(self) -> str:
         return self._k("estop")
@@ -79,6 +107,14 @@ class Keys:
 
     def all(self) -> str:
         return self._k("**")
+
+    def all_of(self, kind: str) -> str:
+        """Every key of one agent kind: ``<ns>/<kind>/**``."""
+        return self._k(kind, "**")
+
+    def bench(self, *chunks: str) -> str:
+        """Keys of benchmarks and probes, outside every agent's streams: ``<ns>/bench/...``."""
+        return self._k("bench", *chunks)
 
     def all_status(self) -> str:
         return self._k("**", "status")
@@ -94,16 +130,17 @@ class Keys:
         rest = key[len(prefix):].split("/")
         return (rest[0], rest[1]) if len(rest) == 2 else None
 
+    def parse(self, key: str) -> KeyParts | None:
+        """``<ns>/<kind>/<id>/<stream>`` of this namespace -> its parts, or None for another key."""
+        parts = parse_key(key)
+        return parts if parts is not None and parts.namespace == self.namespace else None
+
     def stream_of(self, key: str) -> str | None:
         """The message type name carried on a key (for the recorder, replay and viz)."""
-        if not key.startswith(self.namespace + "/"):
-            return None
-        parts = key[len(self.namespace) + 1:].split("/")
-        if parts == ["estop"]:
+        if key == self.estop():
             return "estop"
-        if len(parts) == 3 and parts[0] in ("sleeve", "interpreter", "robot"):
-            return STREAM_TYPES.get((parts[0], parts[2]))
-        return None
+        parts = self.parse(key)
+        return None if parts is None else STREAM_TYPES.get((parts.kind, parts.stream))
 
 
 # (agent kind, last key chunk) -> message type name in protocol.messages

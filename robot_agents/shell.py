@@ -74,17 +74,14 @@ class PhysicsLoop(threading.Thread):
         wall = time.perf_counter() - self.wall_start
         return round(self.sim_steps * self.core.dt / wall, 3) if wall > 0 else 0.0
 
+    def step(self) -> None:
+        self.publish_events(self.core.control_step(time.time_ns()))
+
     def run(self) -> None:
         period = self.core.dt / self.factor if self.factor > 0 else 0.0
         self.wall_start = nxt = time.perf_counter()
         while not self.agent.stopping:
-            try:
-                with self.agent.lock:
-                    self.publish_events(self.core.control_step(time.time_ns()))
-            except Exception as e:  # a bug in one step must not stop the robot's loop
-                self.agent.handler_errors += 1
-                self.agent.last_error = f"physics: {type(e).__name__}: {e}"
-                self.agent.rlog.warning("physics", f"physics step failed: {self.agent.last_error}")
+            self.agent.guarded(self.step, what="physics")  # a bug in one step must not stop the loop
             self.sim_steps += 1
             nxt += period
             delay = nxt - time.perf_counter()
@@ -115,7 +112,7 @@ class RobotShell:
         self.publish_events(self.core.estop(msg, time.time_ns()))
 
     def on_peer_state(self, msg: RobotState, key: str) -> None:
-        peer = key.split("/")[-2]
+        peer = self.agent.keys.parse(key).id
         if peer != self.core.id:
             self.peer_seen[peer] = time.monotonic()
             self.core.set_peer(peer, msg.kind, msg.pose)
@@ -145,7 +142,7 @@ class RobotShell:
         a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd)
         a.subscribe(k.estop(), Estop, self.on_estop)
         if self.core.mirrors_peers:  # every robot's state at 30 Hz: only for a core that uses it
-            a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
+            a.subscribe(k.all_robot_states(), RobotState, self.on_peer_state)
         a.status_extra = self.status
         a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state")
         a.every(0.5, self.publish_perception, name="perception")

@@ -23,9 +23,7 @@ from pathlib import Path
 import yaml
 
 from protocol.keys import Keys
-from runtime.session import ZenohSettings
-
-from fleet.bench import free_port
+from runtime.session import ZenohSettings, free_port, loopback
 
 NAMESPACE = "golden"
 SLEEVE, INTERPRETER = "s1", "i1"
@@ -39,7 +37,8 @@ SCRIPT = {
         {"gesture": "rest", "duration_s": 0.5, "force": 0.5},
     ],
 }
-RECORDED = [f"{NAMESPACE}/sleeve/**", f"{NAMESPACE}/interpreter/**", f"{NAMESPACE}/robot/*/cmd"]
+KEYS = Keys(NAMESPACE)
+RECORDED = [KEYS.all_of("sleeve"), KEYS.all_of("interpreter"), KEYS.all_robot_cmds()]
 
 
 def _start(*args: str) -> subprocess.Popen:
@@ -64,8 +63,7 @@ def _wait(what: str, pred, timeout: float) -> None:
 
 def record(out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    ep = f"tcp/127.0.0.1:{free_port()}"
-    keys = Keys(NAMESPACE)
+    ep, keys = loopback(free_port()), KEYS
     common = ["--namespace", NAMESPACE, "--connect", ep]
     with tempfile.TemporaryDirectory(prefix="sleevelink-golden-") as tmp:
         script = Path(tmp) / "script.yaml"

@@ -7,12 +7,13 @@ forearm, upper_arm). The agent shell paces and stamps them.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
+from protocol.keys import parse_key
 from protocol.messages import EmgBlock, ImuSample, decode
 from protocol.schema import ProtocolError
 
@@ -127,10 +128,10 @@ class McapSource:
         try:
             with open(self.path, "rb") as f:
                 for _schema, channel, message in make_reader(f).iter_messages():
-                    parts = channel.topic.split("/")
-                    if len(parts) < 4 or parts[-3] != "sleeve" or parts[-1] not in ("emg", "imu"):
+                    parts = parse_key(channel.topic)  # the recording's namespace may not be ours
+                    if parts is None or parts.kind != "sleeve" or parts.stream not in ("emg", "imu"):
                         continue
-                    if self.sleeve and parts[-2] != self.sleeve:
+                    if self.sleeve and parts.id != self.sleeve:
                         continue
                     try:
                         yield decode(message.data)

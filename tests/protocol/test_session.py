@@ -79,3 +79,16 @@ def test_keys_namespace_and_ids():
     assert k.stream_of("lab2/estop") == "estop"
     with pytest.raises(ValueError):
         Keys("bad/*")
+
+
+def test_keys_parse_what_they_build():
+    from protocol.keys import KeyParts, parse_key
+    k = Keys("lab2/site")
+    assert k.parse(k.robot_state("rover2")) == KeyParts("lab2/site", "robot", "rover2", "state")
+    assert k.parse(k.sleeve_calibration_report("s1")).stream == "calibration"
+    assert k.parse("other/robot/rover2/state") is None              # another namespace
+    assert parse_key("other/robot/rover2/state").namespace == "other"  # a recording's, whatever it is
+    assert parse_key("lab2/estop") is None and parse_key("a//b/c") is None
+    assert k.all_robot_states() == "lab2/site/robot/*/state" and k.all_robot_cmds() == "lab2/site/robot/*/cmd"
+    assert k.all_of("sleeve") == "lab2/site/sleeve/**" and k.bench("hop", "1") == "lab2/site/bench/hop/1"
+    assert k.stream_of(k.estop()) == "estop" and k.stream_of(k.bench("x", "state")) is None
