@@ -15,7 +15,6 @@ import io
 import json
 import os
 import signal
-import socket
 import struct
 import subprocess
 import sys
@@ -24,7 +23,11 @@ import time
 
 import msgpack
 
-BENCH_KEY = "bench/recorder/feedback"
+from protocol.keys import Keys
+from runtime.session import free_port, loopback
+from runtime.stats import cpu_seconds
+
+BENCH_STREAM = ("recorder", "feedback")  # under Keys.bench: outside every agent's streams
 _PLACEHOLDER = 1 << 40  # packs as a fixed 8-byte uint64 that can be patched in place
 
 
@@ -40,18 +43,13 @@ def template(size: int) -> tuple[bytearray, int, int]:
     return bytearray(data), seq_at, t_at
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def publish(endpoint: str, namespace: str, seconds: float, size: int) -> dict:
     """Publisher side (runs in its own process): put as fast as congestion control allows."""
     import zenoh
+
     from runtime.session import ZenohSettings
     session = ZenohSettings(connect=[endpoint]).validate().open()
-    pub = session.declare_publisher(f"{namespace}/{BENCH_KEY}",
+    pub = session.declare_publisher(Keys(namespace).bench(*BENCH_STREAM),
                                     congestion_control=zenoh.CongestionControl.BLOCK, express=False)
     deadline = time.monotonic() + 10.0
     while not pub.matching_status.matching and time.monotonic() < deadline:
@@ -75,15 +73,6 @@ def publish(endpoint: str, namespace: str, seconds: float, size: int) -> dict:
     return {"published": n, "publish_s": elapsed, "bytes": len(buf)}
 
 
-def cpu_s(pid: int) -> float:
-    """User + system CPU seconds of a process so far (Linux /proc), or nan elsewhere."""
-    try:
-        fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
-    except OSError:
-        return float("nan")
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def bare_writer_rate(n: int, size: int) -> tuple[float, float]:
     """The mcap package's Writer, chunked and zstd as the recorder, fed n messages in memory."""
     from mcap.writer import CompressionType, Writer
@@ -95,7 +84,7 @@ def bare_writer_rate(n: int, size: int) -> tuple[float, float]:
         msgs.append(bytes(buf))
     w = Writer(io.BytesIO(), compression=CompressionType.ZSTD)
     w.start()
-    cid = w.register_channel(BENCH_KEY, "msgpack", 0)
+    cid = w.register_channel(Keys().bench(*BENCH_STREAM), "msgpack", 0)
     t0, c0 = time.perf_counter(), time.process_time()
     for i in range(n):
         m = msgs[i % len(msgs)]
@@ -125,13 +114,13 @@ def main_recorder(argv: list[str]) -> int:
     args = p.parse_args(argv)
     ns = "benchrec"
     port = free_port()
-    ep = f"tcp/127.0.0.1:{port}"
+    ep = loopback(port)
     with tempfile.TemporaryDirectory(prefix="sleevelink-bench-") as out:
         rec = subprocess.Popen([sys.executable, "-m", "fleet.record_cli", "--id", "bench",
                                 "--namespace", ns, "--listen", ep, "--out", out, "--status-timeout", "0.2"],
                                stderr=subprocess.PIPE, text=True)
         try:
-            cpu0 = cpu_s(rec.pid)
+            cpu0 = cpu_seconds(rec.pid)
             pub = subprocess.run([sys.executable, "-m", "fleet.bench", "publish", ep, ns,
                                   str(args.seconds), str(args.size)],
                                  capture_output=True, text=True, timeout=args.seconds + 60)
@@ -140,7 +129,7 @@ def main_recorder(argv: list[str]) -> int:
                 return 1
             sent = json.loads(pub.stdout.strip().splitlines()[-1])
             time.sleep(1.5)  # let the recorder drain and close its last chunk
-            rec_cpu = cpu_s(rec.pid) - cpu0
+            rec_cpu = cpu_seconds(rec.pid) - cpu0
         finally:
             rec.send_signal(signal.SIGTERM)
             _, err = rec.communicate(timeout=60)
@@ -150,7 +139,7 @@ def main_recorder(argv: list[str]) -> int:
             return 1
         n, span = 0, 0.0
         for path in files:
-            k, s = written(path, f"{ns}/{BENCH_KEY}")
+            k, s = written(path, Keys(ns).bench(*BENCH_STREAM))
             n, span = n + k, span + s
     bare, bare_cpu = bare_writer_rate(max(n, 100_000), args.size)
     rate = n / span if span else 0.0

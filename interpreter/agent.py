@@ -14,12 +14,11 @@ import time
 from collections import deque
 from dataclasses import replace
 
-import numpy as np
-
 from protocol.keys import check_id
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
 from runtime.agent import Agent
 from runtime.service import open_agent, service_parser
+from runtime.stats import percentiles
 
 from .config import DEFAULT_FILE, InterpreterConfig, load_config
 from .core import Interpreter
@@ -76,10 +75,7 @@ class InterpreterShell:
     def status(self) -> dict:
         timing = {}
         if self.handle_us:
-            h = np.asarray(self.handle_us)
-            timing = {"decision_handling_us": {"p50": round(float(np.percentile(h, 50)), 1),
-                                               "p99": round(float(np.percentile(h, 99)), 1),
-                                               "n": len(h)}}
+            timing = {"decision_handling_us": percentiles(self.handle_us, digits=1)}
         return {"sleeve": self.core.sleeve, "config": self.core.cfg.path,
                 "vocabulary": self.core.cfg.vocabulary.name, **self.core.status(), **timing}
 

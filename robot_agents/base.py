@@ -35,12 +35,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
-
-import numpy as np
+from typing import Any
 
 from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState
+from runtime.stats import percentiles
 
 CONTROL_HZ = 240.0
 CONTINUOUS = ("VJ", "MM", "FSM")
@@ -80,12 +80,7 @@ class LatencyTracker:
             self._ms.append((applied_t_ns - decision_t_ns) / 1e6)
 
     def summary(self) -> dict[str, Any]:
-        if not self._ms:
-            return {"n": 0}
-        a = np.asarray(self._ms)
-        p50, p95, p99 = np.percentile(a, [50, 95, 99])
-        return {"n": int(a.size), "p50_ms": round(float(p50), 3), "p95_ms": round(float(p95), 3),
-                "p99_ms": round(float(p99), 3), "max_ms": round(float(a.max()), 3)}
+        return percentiles(self._ms)
 
 
 @dataclass
@@ -189,7 +184,7 @@ class RobotCore(ABC):
         """Kind-specific command-line flags."""
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "RobotCore":
+    def from_args(cls, world, rid: str, args) -> RobotCore:
         raise NotImplementedError(f"{cls.__name__} does not build from the command line")
 
     # -- what the shell and tests call --------------------------------------
@@ -285,7 +280,7 @@ class RobotCore(ABC):
             "deadman": self.gate.status(self.now_ns),
             "estop": self.gate.estop_engaged,
             "counters": self.gate.counters.as_dict(),
-            "latency": self.latency.summary(),
+            "latency_ms": self.latency.summary(),
             "sim_steps": self.steps,
             **self.status_fields(),
         }

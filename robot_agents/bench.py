@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -27,14 +26,14 @@ from tqdm import tqdm
 
 from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
-from runtime.session import ZenohSettings
+from runtime.session import ZenohSettings, free_port, loopback
+from runtime.stats import cpu_seconds
 
 from .registry import KINDS, core_class
 from .shell import build_parser
 from .world import World
 
 T0 = 1_000_000_000_000_000_000
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
@@ -65,23 +64,12 @@ def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
     return sim / (time.perf_counter() - start), sim / (time.thread_time() - cpu)
 
 
-def _cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")   # utime + stime
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
     """The real agent at real time: CPU share of one core over ``seconds`` after ``warmup``."""
-    port = _free_port()
+    port = free_port()
     argv = [sys.executable, "-m", "robot_agents.cli", kind, "--id", rid,
-            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING"]
-    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            "--listen", loopback(port), "--log-level", "WARNING"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         session = _connect(port, proc, rid)
         try:
@@ -89,9 +77,9 @@ def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
             for cmd in _commands(core_class(kind), time.time_ns()):
                 session.put(keys.robot_cmd(rid), encode(cmd))
             time.sleep(warmup)
-            cpu0, wall0 = _cpu_seconds(proc.pid), time.monotonic()
+            cpu0, wall0 = cpu_seconds(proc.pid), time.monotonic()
             time.sleep(seconds)
-            cpu, wall = _cpu_seconds(proc.pid) - cpu0, time.monotonic() - wall0
+            cpu, wall = cpu_seconds(proc.pid) - cpu0, time.monotonic() - wall0
             status = _status(session, keys, rid)
         finally:
             session.close()
@@ -107,7 +95,7 @@ def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
 
 
 def _connect(port: int, proc: subprocess.Popen, rid: str):
-    settings = ZenohSettings(mode="peer", connect=[f"tcp/127.0.0.1:{port}"])
+    settings = ZenohSettings(mode="peer", connect=[loopback(port)])
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         if proc.poll() is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from typing import Any
 
 import zenoh
@@ -18,6 +19,18 @@ def alive_agents(session: zenoh.Session, keys: Keys, timeout: float = 1.0) -> li
             if parsed:
                 found.append(parsed)
     return sorted(set(found))
+
+
+def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]],
+               timeout: float) -> set[tuple[str, str]]:
+    """Poll liveliness until every (kind, id) in ``expected`` is up; what is still missing
+    after ``timeout`` seconds (empty when all came up)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        missing = expected - set(alive_agents(session, keys))
+        if not missing or time.monotonic() >= deadline:
+            return missing
+        time.sleep(0.5)
 
 
 def query_status(session: zenoh.Session, keys: Keys, kind: str, aid: str,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +27,18 @@ ENV_NAMESPACE = "SLEEVELINK_NAMESPACE"
 
 class SessionError(RuntimeError):
     """A Zenoh session could not be configured or opened; the message is one line."""
+
+
+def free_port() -> int:
+    """A TCP port on loopback that nothing listens on now (for a test's or a bench's endpoint)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def loopback(port: int) -> str:
+    """The Zenoh endpoint of a loopback port: ``tcp/127.0.0.1:PORT``."""
+    return f"tcp/127.0.0.1:{port}"
 
 
 def check_endpoint(ep: str) -> str:
@@ -48,7 +61,7 @@ class ZenohSettings:
     # (a deployment's client config must not silently become a peer that bypasses the router)
     mode_given: bool = True
 
-    def validate(self) -> "ZenohSettings":
+    def validate(self) -> ZenohSettings:
         if self.mode not in MODES:
             raise SessionError(f"mode {self.mode!r} is not one of {', '.join(MODES)}")
         for ep in (*self.connect, *self.listen):
@@ -58,7 +71,7 @@ class ZenohSettings:
         return self
 
     @classmethod
-    def from_args(cls, args) -> "ZenohSettings":
+    def from_args(cls, args) -> ZenohSettings:
         """CLI flags win over the environment; both over the defaults."""
         env = os.environ
         connect = list(getattr(args, "connect", None) or _split(env.get(ENV_CONNECT)))

@@ -27,21 +27,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import socket
 import string
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
+import psutil
 
+import deploy
+from protocol.keys import parse_key
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
 from runtime.agent import now_ns
 from runtime.service import open_agent, service_parser
+from runtime.session import free_port, loopback
+from runtime.stats import percentiles
 
 EMG_BLOCK_S = 0.010  # the sleeve agent's default --block-ms
 EMG_CHANNELS = 16
@@ -50,13 +54,17 @@ DECISION_PERIOD_S = 0.025
 STATE_PERIOD_S = 1 / 30
 MEMORY_WARMUP_S = 5.0
 DRAIN_S = 3.0
-ROLES = ("sleeve", "interpreter", "robot", "recorder")
-STREAMS = ("/emg", "/imu", "/gesture", "/cmd", "/state")  # what the bench agents publish
+STREAMS = ("emg", "imu", "gesture", "cmd", "state")  # what the bench agents publish
+
+
+def stream(key: str) -> str:
+    """The last chunk of a stream key (``emg``, ``cmd``...), empty for any other key."""
+    parts = parse_key(key)
+    return parts.stream if parts else ""
 
 
 def rss_mb() -> float:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    return psutil.Process().memory_info().rss / 2**20
 
 
 class Window:
@@ -170,7 +178,7 @@ def role_recorder(agent, args, window: Window, out: dict) -> None:
             return
         # count what was sent inside the window: its publisher stamped it there
         t = m.get("t_ns", 0)
-        if isinstance(t, int) and window.contains(t) and key.endswith(STREAMS):
+        if isinstance(t, int) and window.contains(t) and stream(key) in STREAMS:
             received[key] = received.get(key, 0) + 1
             if time.time() > window.end + 0.25:
                 late[0] += 1
@@ -182,20 +190,19 @@ def role_recorder(agent, args, window: Window, out: dict) -> None:
 
 ROLE_FUNCS: dict[str, Callable] = {"sleeve": role_sleeve, "interpreter": role_interpreter,
                                    "robot": role_robot, "recorder": role_recorder}
-ROLE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot", "recorder": "recorder"}
 
 
 def run_role(argv: list[str]) -> int:
     """One agent of a phase; prints its figures as one JSON line when the window ends."""
     p = service_parser("sleevelink bench fleet --role", "one agent of the fleet bench")
-    p.add_argument("--role", choices=ROLES, required=True)
+    p.add_argument("--role", choices=ROLE_FUNCS, required=True)
     p.add_argument("--start", type=float, required=True, help="window start, Unix seconds")
     p.add_argument("--seconds", type=float, required=True)
     p.add_argument("--sleeve", default="", help="interpreter: the sleeve it listens to")
     p.add_argument("--robots", default="", help="interpreter: the robots it commands")
     args = p.parse_args(argv)
     window = Window(args.start, args.seconds)
-    agent = open_agent(ROLE_KIND[args.role], args)
+    agent = open_agent(args.role, args)
     agent.state = "running"
     out: dict = {"role": args.role, "id": args.id}
     with agent.lock:
@@ -277,15 +284,15 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
     lost = {k: n - received.get(k, 0) for k, n in sent.items() if n - received.get(k, 0) != 0}
     per_stream: dict[str, list[int]] = {}
     for k, n in sent.items():
-        s = per_stream.setdefault(k.rsplit("/", 1)[1], [0, 0])
+        s = per_stream.setdefault(stream(k), [0, 0])
         s[0] += n
         s[1] += received.get(k, 0)
     growth = [r["rss_mb"][2] - r["rss_mb"][0] for r in results]
     second_half = [r["rss_mb"][2] - r["rss_mb"][1] for r in results]
-    cmds_expected = sum(n for k, n in sent.items() if k.endswith("/cmd"))
+    cmds_expected = sum(n for k, n in sent.items() if stream(k) == "cmd")
     return {
         "sleeves": sleeves, "robots": robots, "seconds": seconds,
-        "latency_ms": _percentiles(lat),
+        "latency_ms": percentiles(lat),
         "commands_sent": cmds_expected, "commands_applied": int(lat.size),
         "recorder": {"sent": sum(sent.values()), "received": sum(received.get(k, 0) for k in sent),
                      "late": next(r["late"] for r in results if r["role"] == "recorder"),
@@ -300,14 +307,6 @@ def summarise(results: list[dict], sleeves: int, robots: int, seconds: float, la
         "agents_cpu_cores": round(sum(r["cpu_s"] for r in results) / seconds, 3),
         "late_s": late_s,
     }
-
-
-def _percentiles(a: np.ndarray) -> dict:
-    if a.size == 0:
-        return {"n": 0}
-    p50, p99 = np.percentile(a, [50, 99])
-    return {"n": int(a.size), "p50": round(float(p50), 3), "p99": round(float(p99), 3),
-            "max": round(float(a.max()), 3)}
 
 
 def phases(sleeves: int, robots: int, seconds: float, baseline_s: float) -> list[tuple[str, int, int, float]]:
@@ -350,26 +349,12 @@ class LocalHandle:
         return self.log.read_text(errors="replace")
 
 
-def _free_port() -> int:
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
-DEPLOY_ZENOH = Path(__file__).resolve().parents[1] / "deploy" / "zenoh"
-
-
 def deployment_configs(port: int, out: Path) -> tuple[list[str], list[str]]:
-    """Router and client flags from the deployment's own templates (deploy/zenoh/), when
-    this is a checkout; Zenoh's defaults otherwise."""
-    ep = f"tcp/127.0.0.1:{port}"
-    if not (DEPLOY_ZENOH / "router.json5").exists():
-        return ["--listen", ep], ["--mode", "client", "--connect", ep]
+    """Router and client flags from the deployment's own templates (deploy/zenoh/, installed)."""
+    ep = loopback(port)
     values = {"ROUTER_ADDR": "127.0.0.1", "ROUTER_PORT": str(port)}
     for name in ("router", "client"):
-        text = string.Template((DEPLOY_ZENOH / f"{name}.json5").read_text()).substitute(values)
+        text = string.Template((deploy.folder("zenoh") / f"{name}.json5").read_text()).substitute(values)
         (out / f"{name}.json5").write_text(text)
     return (["--zenoh-config", str(out / "router.json5"), "--listen", ep],
             ["--zenoh-config", str(out / "client.json5")])
@@ -381,8 +366,8 @@ def report(result: dict) -> str:
     for name in ("unloaded", "loaded", "unloaded_after"):
         ph = result[name]
         lat = ph["latency_ms"]
-        lines.append(f"  {name:14s} decision->actuation p50 {lat.get('p50', 0):.3f} ms  p99 {lat.get('p99', 0):.3f} ms"
-                     f"  max {lat.get('max', 0):.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
+        lines.append(f"  {name:14s} decision->actuation p50 {lat['p50'] or 0:.3f} ms  p99 {lat['p99'] or 0:.3f} ms"
+                     f"  max {lat['max'] or 0:.3f} ms  (n={lat['n']});  recorder lost {ph['recorder']['lost']}"
                      f" of {ph['recorder']['sent']};  memory growth max {ph['memory_mb']['max_growth']:.2f} MB"
                      f" ({ph['memory_mb']['max_growth_second_half']:.2f} MB in the second half);"
                      f"  agents' CPU {ph['agents_cpu_cores']:.2f} cores")
@@ -409,7 +394,7 @@ def main(argv: list[str]) -> int:
         p.error(f"need at least 1 sleeve, 1 robot and more than {MEMORY_WARMUP_S:.0f} s")
     logs = Path(args.logs)
     logs.mkdir(parents=True, exist_ok=True)
-    router_args, zargs = deployment_configs(_free_port(), logs)
+    router_args, zargs = deployment_configs(free_port(), logs)
     router = subprocess.Popen([sys.executable, "-m", "sleevelink.cli", "router", *router_args],
                               stdout=open(logs / "router.log", "wb"), stderr=subprocess.STDOUT)
     try:

@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import socket
 import struct
 import subprocess
 import sys
@@ -27,19 +25,21 @@ from typing import Any
 import yaml
 import zenoh
 
+import deploy
 from protocol.keys import Keys
-from sleevelink.launcher import LaunchError, Launcher
-from runtime.logs import setup_logging
-from sleevelink.manifest import load_manifest
 from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
 from protocol.schema import ProtocolError
-from runtime.session import SessionError, ZenohSettings
+from runtime.discovery import wait_alive
+from runtime.logs import setup_logging
+from runtime.session import SessionError, ZenohSettings, free_port, loopback
+from runtime.stats import percentiles
+from sleevelink.launcher import Launcher, LaunchError
+from sleevelink.manifest import load_manifest
 
 from .demo_checks import CHECKS, Evidence, Record
 from .scenario import Scenario, ScenarioError, load_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
+DEFAULT_SCENARIO = "field-day"
 PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
 
@@ -48,25 +48,9 @@ class DemoError(RuntimeError):
     """The deployment did not come up; the message says which part, agents.log says why."""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def percentiles(values_ms: list[float]) -> dict[str, float | int]:
-    if not values_ms:
-        return {"n": 0, "p50": None, "p95": None, "p99": None}
-    v = sorted(values_ms)
-
-    def q(p: float) -> float:  # nearest-rank percentile
-        return round(v[min(len(v) - 1, max(0, math.ceil(p / 100 * len(v)) - 1))], 3)
-    return {"n": len(v), "p50": q(50), "p95": q(95), "p99": q(99), "max": round(v[-1], 3)}
-
-
 def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> Path:
     """The deployment: one process per agent, all peers of the recorder's listening port."""
-    hub = f"tcp/127.0.0.1:{port}"
+    hub, keys = loopback(port), Keys(namespace)
     operator = out / "operator.yaml"
     operator.write_text(yaml.safe_dump(scenario.operator_script(), sort_keys=False))
     extra = scenario.agent_args
@@ -88,8 +72,7 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
     relay = [sys.executable, "-m", "sleevelink.relay"]
     for i in (1, 2):  # the bare three-hop path: demo -> relay1 -> relay2 -> demo
         agents.append({"command": relay, "id": f"relay{i}",
-                       "args": ["--from-key", f"{namespace}/bench/hop{i - 1}", "--to-key",
-                                f"{namespace}/bench/hop{i}"]})
+                       "args": ["--from-key", keys.bench(f"hop{i - 1}"), "--to-key", keys.bench(f"hop{i}")]})
     doc = {"name": f"demo-{scenario.name}", "namespace": namespace,
            "zenoh": {"mode": "peer", "connect": [hub]}, "agents": agents}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -107,7 +90,7 @@ class Observer:
         self.hop_ms: list[float] = []
         self._lock = threading.Lock()
         self._subs = [session.declare_subscriber(keys.all(), self._on_sample),
-                      session.declare_subscriber(f"{keys.namespace}/bench/hop2", self._on_hop)]
+                      session.declare_subscriber(keys.bench("hop2"), self._on_hop)]
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -138,7 +121,7 @@ class Observer:
 
 
 def ping_loop(session: zenoh.Session, keys: Keys, stop: threading.Event) -> None:
-    pub = session.declare_publisher(f"{keys.namespace}/bench/hop0", express=True)
+    pub = session.declare_publisher(keys.bench("hop0"), express=True)
     period = 1.0 / PING_HZ
     while not stop.wait(period):
         pub.put(struct.pack("<q", time.time_ns()) + bytes(56))
@@ -170,21 +153,10 @@ def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> d
             "counts": {t: dict(c) for t, c in sorted(counts.items())}}
 
 
-def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    missing = expected
-    while time.monotonic() < deadline:
-        alive = set()
-        for reply in session.liveliness().get(keys.all_alive(), timeout=1.0):
-            if reply.ok is not None:
-                parsed = keys.parse_alive(str(reply.ok.key_expr))
-                if parsed:
-                    alive.add(parsed)
-        missing = expected - alive
-        if not missing:
-            return
-        time.sleep(0.5)
-    raise DemoError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
+def require_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
+    missing = wait_alive(session, keys, expected, timeout)
+    if missing:
+        raise DemoError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
 
 
 def judge(scenario: Scenario, records: list[Record], keys: Keys, t0_ns: int) -> list[dict[str, Any]]:
@@ -216,14 +188,14 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     stop = threading.Event()
     report: dict[str, Any] = {"scenario": scenario.name, "ok": False}
     try:
-        settings = ZenohSettings(mode="peer", connect=[f"tcp/127.0.0.1:{port}"])
+        settings = ZenohSettings(mode="peer", connect=[loopback(port)])
         session = _open_retrying(settings)
         with session:
             observer = Observer(session, keys)
             expected = {("robot", a.id) for a in manifest.agents if a.service == "robot"}
             expected |= {("sleeve", "s1"), ("interpreter", "i1"), ("recorder", "rec1")}
             _say(log, f"waiting for {len(expected)} agents")
-            wait_alive(session, keys, expected, STARTUP_TIMEOUT_S)
+            require_alive(session, keys, expected, STARTUP_TIMEOUT_S)
             threading.Thread(target=ping_loop, args=(session, keys, stop), daemon=True).start()
             _say(log, "agents up; the sleeve calibrates from its operator script")
             t0_ns = _wait_timeline_start(observer, launcher)
@@ -336,7 +308,9 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
 
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="sleevelink demo", description=__doc__.splitlines()[0])
-    p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario file (default field-day)")
+    p.add_argument("--scenario", default=DEFAULT_SCENARIO,
+                   help=f"scenario file, or an installed one by name: {', '.join(deploy.names('scenarios'))}"
+                        f" (default {DEFAULT_SCENARIO})")
     p.add_argument("--out", default="out/demo", help="folder for the recording, the .rrd and logs")
     p.add_argument("--json", metavar="FILE", help="write the report as JSON")
     p.add_argument("--spawn-viewer", action="store_true", help="open rerun on the recording (needs a display)")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -12,18 +11,11 @@ from pathlib import Path
 
 import pytest
 
+from runtime.session import free_port  # noqa: F401 (tests import these two from here)
+from runtime.session import loopback as endpoint  # noqa: F401
+
 ROOT = Path(__file__).resolve().parents[1]
 SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def endpoint(port: int) -> str:
-    return f"tcp/127.0.0.1:{port}"
 
 
 class Procs:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -14,17 +13,14 @@ import pytest
 import zenoh
 
 from runtime.agent import Agent
-from runtime.session import ZenohSettings
+from runtime.session import (
+    ZenohSettings,
+    free_port,  # noqa: F401 (the fixtures' tests import it from here)
+)
 from tests.conftest import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 RERUN = str(Path(sys.executable).parent / "rerun")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Proc:

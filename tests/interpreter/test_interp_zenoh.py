@@ -2,7 +2,6 @@
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -12,15 +11,9 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, InterpreterState, decode, encode
-from runtime.session import ZenohSettings
+from runtime.session import ZenohSettings, free_port
 
 NS = f"itest{os.getpid()}"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from deployment import Deployment, applied, sleevelink, wait_for
 from scenarios import ROUTERS, chain_manifest, fleet_manifest
 
@@ -27,8 +26,8 @@ def test_agents_on_separate_hosts_drive_and_answer_status_via_zenoh_cli(net, tmp
     wait_for("both rovers driven", lambda: all(applied(d.status_of(r)) > 20 for r in ROBOTS), 20)
     st = d.statuses()
     for r in ROBOTS:
-        lat = st[r]["latency"]
-        assert lat["n"] > 20 and 0 < lat["p50_ms"] < 50, lat
+        lat = st[r]["latency_ms"]
+        assert lat["n"] > 20 and 0 < lat["p50"] < 50, lat
         assert st[r]["counters"]["stale"] == 0 and st[r]["counters"]["out_of_order"] == 0, st[r]["counters"]
         assert abs(st[r]["vj"][1]) > 0.5, st[r]["vj"]
 
@@ -57,6 +56,6 @@ def test_short_scenario_sleeve_to_rover_across_hosts_over_tls(net, tmp_path, fig
     assert rover["counters"]["stale"] == 0 and rover["counters"]["rejected"] == 0, rover["counters"]
     assert sleeve["host"] == "sleeve-host" and interp["host"] == "interp" and rover["host"] == "h-rover1"
     assert st["recorder"]["received"] > 0
-    lat = rover["latency"]
-    figures["chain_decision_to_actuation_p99_ms"] = lat["p99_ms"]
-    assert lat["p99_ms"] < 50, lat
+    lat = rover["latency_ms"]
+    figures["chain_decision_to_actuation_p99_ms"] = lat["p99"]
+    assert lat["p99"] < 50, lat

@@ -6,7 +6,6 @@ import re
 import time
 
 import pytest
-
 from deployment import Deployment, applied, is_moving, sleevelink, wait_for, watched
 from scenarios import ROUTERS, chain_manifest, fleet_manifest
 
@@ -114,7 +113,7 @@ def test_killed_recorder_leaves_a_repairable_file_and_the_rest_runs_on(net, tmp_
     wait_for("rover-1 obeying on", lambda: applied(d.status_of("rover-1")) > before + 40, 10)
     st = d.statuses()
     assert "recorder" not in st and {"interp-1", "rover-1"} <= set(st)
-    assert st["rover-1"]["latency"]["p99_ms"] < 50, st["rover-1"]["latency"]
+    assert st["rover-1"]["latency_ms"]["p99"] < 50, st["rover-1"]["latency_ms"]
     [damaged] = sorted((tmp_path / "recording").glob("*.mcap"))
     fixed = tmp_path / "fixed.mcap"
     r = d.net.run("rec", [*sleevelink(), "record", "repair", str(damaged), "-o", str(fixed)], timeout=60)

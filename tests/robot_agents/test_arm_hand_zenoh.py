@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -14,14 +13,8 @@ import pytest
 import zenoh
 
 from protocol.messages import Perception, RobotCommand, RobotState, decode, encode
+from runtime.session import free_port
 from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
-
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def start_agent(kind: str, rid: str, port: int, *extra: str) -> subprocess.Popen:
@@ -72,7 +65,7 @@ def test_arm_scan_over_zenoh_publishes_perception_and_status(arm_agent):
         st = status(s, "arm-z")
         assert st["camera_renders"] >= 1 and st["counters"]["applied"] == 1
         assert st["perceived"] == ["block", "can", "cube"]
-        assert st["latency"]["n"] == 1
+        assert st["latency_ms"]["n"] == 1
     finally:
         sub.undeclare()
         s.close()

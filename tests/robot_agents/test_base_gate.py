@@ -121,9 +121,9 @@ def test_latency_is_applied_time_minus_decision_time():
         t = T0 + i * 50 * MS
         clock = iter([t + (i % 10) * MS // 10]).__next__   # applied 0.0 .. 0.9 ms after receipt
         core.handle(cmd(i + 1, t, decision_t_ns=t - 2 * MS), t, clock=clock)
-    s = core.status()["latency"]
+    s = core.status()["latency_ms"]
     assert s["n"] == 100
-    assert 2.4 <= s["p50_ms"] <= 2.5 and 2.85 <= s["p99_ms"] <= 2.9
+    assert 2.4 <= s["p50"] <= 2.5 and 2.85 <= s["p99"] <= 2.9
     st = core.state()
     assert st.applied_t_ns - st.applied_decision_t_ns == 2 * MS + 9 * MS // 10
     assert core.status()["counters"]["applied"] == 100

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -18,17 +17,12 @@ import pytest
 import zenoh
 
 from protocol.messages import Estop, RobotCommand, decode, encode
+from runtime.session import free_port
 from tests.conftest import wait_for
 from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
 
 ROOT = Path(__file__).resolve().parents[2]
 ZENOH_CLI = Path(sys.executable).with_name("zenoh")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def start_rover(rid: str, port: int, *extra: str) -> subprocess.Popen:
@@ -128,8 +122,8 @@ def test_vj_moves_the_rover_then_the_deadman_stops_it(rover1):
     assert info["counters"]["deadman_trips"] == 1 and info["counters"]["applied"] >= 20
     # publish -> applied over loopback (about 0.5 ms here when the host is quiet; the
     # tail is the host's scheduling when six test suites share its two cores)
-    lat = info["latency"]
-    assert lat["n"] >= 20 and lat["p50_ms"] < 5.0 and lat["p99_ms"] < 25.0
+    lat = info["latency_ms"]
+    assert lat["n"] >= 20 and lat["p50"] < 5.0 and lat["p99"] < 25.0
     assert info["robot_kind"] == "rover" and info["deadman"]["deadman_ms"] == 300
     assert 20 <= len(lis.states) / (time.monotonic() - lis.states[0][0]) <= 60   # state >= 20 Hz
 
@@ -170,7 +164,7 @@ def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
                              capture_output=True, text=True, timeout=20)
         line = next(ln for ln in out.stdout.splitlines() if "robot_kind" in ln)
         info = json.loads(line[line.index("{"):])
-        assert info["robot_kind"] == "rover" and "latency" in info and "rover2" in info["peers"]
+        assert info["robot_kind"] == "rover" and "latency_ms" in info and "rover2" in info["peers"]
     finally:
         stop(proc2)
 
@@ -221,10 +215,10 @@ def test_one_estop_stops_every_robot_kind():
             t_ns = time.time_ns()
             s.put(KEYS.estop(), encode(Estop(t_ns=t_ns, engaged=True, source="test", reason="all")))
             for kind, lis in listeners.items():
-                wait_for(lambda: "estop" in lis.event_names(), 3.0, f"{kind} estop event")
+                wait_for(lambda lis=lis: "estop" in lis.event_names(), 3.0, f"{kind} estop event")
                 ev = next(m for _, m in lis.events if m.event == "estop")
                 assert ev.t_ns - t_ns < 50_000_000, kind           # handled on receipt
-                wait_for(lambda: lis.state() is not None and lis.state().estop, 3.0, f"{kind} estop state")
+                wait_for(lambda lis=lis: lis.state() is not None and lis.state().estop, 3.0, f"{kind} estop state")
                 assert status(s, f"{kind}-x")["estop"] is True
         finally:
             s.close()
