@@ -107,7 +107,7 @@ def drain(subs: list, rec: Recorder, limit: int) -> int:
                 break
             data = s.payload.to_bytes()
             if data:  # a delete carries no payload
-                rec.on_sample(str(s.key_expr), data, time.time_ns())
+                rec.on_sample(str(s.key_expr), data, time.time_ns(), s.encoding)
             n += 1
     return n
 
@@ -170,9 +170,14 @@ def main(argv: list[str]) -> int:
     rec = Recorder(cfg, agent.log)
     agent.status_extra = rec.status
     try:
-        subs = [agent.session.declare_subscriber(k, zenoh.handlers.FifoChannel(args.fifo)) for k in keys]
+        subs = [zenoh.ext.declare_advanced_subscriber(agent.session, k, zenoh.handlers.FifoChannel(args.fifo))
+                for k in keys]
+        misses = [sub.sample_miss_listener(lambda m: rec.on_miss(f"{m.source.zid}/{m.source.eid}", m.nb))
+                  for sub in subs]
         rec.start(start_metadata(agent, args, keys))
         run(agent, rec, subs, args.fifo)
+        for m in misses:
+            m.undeclare()
     finally:
         rec.finish()
         agent.close()

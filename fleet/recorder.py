@@ -11,7 +11,8 @@ instead of loss.
 
 One MCAP channel per key, message encoding ``msgpack`` (the MCAP registry's
 well-known name) with schema id 0: msgpack is self-describing and the message
-type travels in the channel metadata (``type``). Keys ending in
+type travels in the channel metadata (``type``), taken from the first sample's
+Zenoh encoding (``application/msgpack;<type>``) or else from the key. Keys ending in
 ``/calibration`` carry a JSON calibration report: it is recorded as a message
 on a ``json`` channel and also kept as an attachment.
 """
@@ -31,12 +32,11 @@ from typing import Any
 
 from mcap.records import Channel
 
-from protocol.keys import Keys
+from protocol.encoding import type_of
+from protocol.keys import CALIBRATION, Keys, parse_key
 
 from .envelope import seq_and_time
 from .mcap_out import ChunkBuilder, McapFile
-
-CALIBRATION_CHUNK = "calibration"
 
 
 @dataclass
@@ -68,6 +68,7 @@ class Recorder:
         self.flushed = 0                         # messages in finished chunks on disk
         self.flushed_by_key: dict[str, int] = defaultdict(int)
         self.attachments = 0
+        self.missed: dict[str, int] = defaultdict(int)  # publisher -> samples lost before they came
         self.files: list[str] = []
         self.file: McapFile | None = None
         self.file_started = 0.0
@@ -106,13 +107,15 @@ class Recorder:
         self._writer.join()
 
     # -- hot path (receive thread) ------------------------------------------
-    def on_sample(self, key: str, data: bytes, recv_ns: int) -> None:
+    def on_sample(self, key: str, data: bytes, recv_ns: int, encoding: object = None) -> None:
+        """One sample as received; ``encoding`` (the sample's Zenoh encoding) is read only for
+        the first sample on a key: it names the message type the channel carries."""
         if self.stopped.is_set():
             self.not_recorded += 1
             return
         cid = self.cids.get(key)
         if cid is None:
-            cid = self._declare(key, data, recv_ns)
+            cid = self._declare(key, data, recv_ns, encoding)
             if cid is None:
                 return
         st = seq_and_time(data)
@@ -124,6 +127,12 @@ class Recorder:
         self.received += 1
         if self.builder.size >= self.cfg.chunk_bytes:
             self._close_chunk()
+
+    def on_miss(self, publisher: str, n: int) -> None:
+        """Zenoh's sample-miss detection saw ``n`` samples of one publisher lost on the way
+        (its sequence numbers jumped): called on Zenoh's thread."""
+        with self._lock:
+            self.missed[publisher] += n
 
     def tick(self, now_ns: int) -> None:
         """Close a chunk that holds chunk_s of data; rotate the file when it is due."""
@@ -147,20 +156,21 @@ class Recorder:
         if self.builder.n:
             self._ops.put(("chunk", self.builder.take()))
 
-    def _declare(self, key: str, data: bytes, recv_ns: int) -> int | None:
+    def _declare(self, key: str, data: bytes, recv_ns: int, encoding: object = None) -> int | None:
         """First message on a key in this file: declare its channel (and keep calibrations)."""
         ch = self.channels.get(key)
-        calibration = key.rsplit("/", 1)[-1] == CALIBRATION_CHUNK
+        parts = parse_key(key)
+        calibration = parts is not None and parts.stream == CALIBRATION
         if ch is None:
-            encoding = "json" if calibration else "msgpack"
-            ch = Channel(id=len(self.channels) + 1, topic=key, message_encoding=encoding,
-                         schema_id=0, metadata={"type": self.keys.stream_of(key) or ""})
+            mtype = type_of(encoding) or self.keys.stream_of(key) or ""  # the sample's word first
+            ch = Channel(id=len(self.channels) + 1, topic=key, message_encoding="json" if calibration else "msgpack",
+                         schema_id=0, metadata={"type": mtype})
             self.channels[key] = ch
         if key not in self._in_file:
             self.builder.add_channel(ch)
             self._in_file.add(key)
         if calibration:
-            self._attach_calibration(key, data, recv_ns)
+            self._attach_calibration(key, parts.id, data, recv_ns)
             self.builder.add(ch.id, 0, recv_ns, recv_ns, data)
             self.received += 1
             return None  # never cached: every calibration report becomes an attachment
@@ -175,13 +185,12 @@ class Recorder:
         self._ops.put(("attachment", name, media_type, bytes(data), log_ns))
         self.attachments += 1
 
-    def _attach_calibration(self, key: str, data: bytes, recv_ns: int) -> None:
+    def _attach_calibration(self, key: str, sid: str, data: bytes, recv_ns: int) -> None:
         try:
             report = json.loads(data)
         except (ValueError, UnicodeDecodeError):
             self.log.warning("calibration report on %s is not JSON; recorded as a message only", key)
             return
-        sid = key.split("/")[-2]
         model = report.get("model_id", "") if isinstance(report, dict) else ""
         self.attach(f"calibration/{sid}/{model or recv_ns}.json", "application/json", data, recv_ns)
 
@@ -245,8 +254,12 @@ class Recorder:
         with self._lock:
             return dict(self.flushed_by_key)
 
+    def _missed(self) -> dict[str, int]:
+        with self._lock:
+            return dict(self.missed)
+
     def status(self) -> dict[str, Any]:
-        f = self.file
+        f, missed = self.file, self._missed()
         return {
             "recording": not self.stopped.is_set(),
             "error": self.error,
@@ -261,4 +274,7 @@ class Recorder:
             "attachments": self.attachments,
             "publish_time_fallbacks": self.undecoded,
             "drops": self.not_recorded,
+            # lost between a publisher and the recorder (zenoh.ext sample-miss detection), per publisher
+            "samples_missed": sum(missed.values()),
+            "samples_missed_by_publisher": missed,
         }

@@ -26,14 +26,18 @@ import threading
 import time
 import traceback
 from collections import defaultdict
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import zenoh
+import zenoh.ext
 
 from protocol import __version__
+from protocol.encoding import MEDIA_TYPE, encoding_for
 from protocol.keys import Keys, check_id
 from protocol.messages import Message, decode, encode
 from protocol.schema import ProtocolError
+
 from .logs import RateLimitedLog
 from .session import ZenohSettings
 
@@ -42,15 +46,32 @@ def now_ns() -> int:
     return time.time_ns()
 
 
+_ENCODINGS: dict[str, zenoh.Encoding] = {}
+
+
+def zenoh_encoding(type_name: str | None) -> zenoh.Encoding:
+    """``application/msgpack;<type>`` (plain ``application/msgpack`` for no type), built once per type."""
+    key = type_name or ""
+    enc = _ENCODINGS.get(key)
+    if enc is None:
+        enc = _ENCODINGS[key] = zenoh.Encoding(encoding_for(type_name) if type_name else MEDIA_TYPE)
+    return enc
+
+
 class Publisher:
-    def __init__(self, agent: "Agent", key: str, express: bool = True, block: bool = False):
+    def __init__(self, agent: Agent, key: str, express: bool = True, block: bool = False):
         # express: send at once rather than batch (commands and decisions are latency-bound);
         # block: wait rather than drop under congestion (bulk streams that must not lose data).
         self.agent = agent
         self.key = key
         self._seq = 0
+        self._type = agent.keys.stream_of(key)  # the type the key carries sets the publisher's encoding
         cc = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
-        self._pub = agent.session.declare_publisher(key, congestion_control=cc, express=express)
+        # sample-miss detection: each sample carries the publisher's own sequence number, so a
+        # subscriber that asks (the recorder) learns of every sample lost on the way (zenoh.ext)
+        self._pub = zenoh.ext.declare_advanced_publisher(
+            agent.session, key, congestion_control=cc, express=express, encoding=zenoh_encoding(self._type),
+            sample_miss_detection=zenoh.ext.MissDetectionConfig())
 
     def next_seq(self) -> int:
         self._seq += 1
@@ -60,10 +81,10 @@ class Publisher:
         """Stamp the sequence number (if unset) and send."""
         if msg.seq == 0:
             msg.seq = self.next_seq()
-        self.put_bytes(encode(msg))
-
-    def put_bytes(self, payload: bytes) -> None:
-        self._pub.put(payload)
+        if msg.TYPE == self._type:
+            self._pub.put(encode(msg))
+        else:  # a key whose type the contract does not fix: the sample names its own
+            self._pub.put(encode(msg), encoding=zenoh_encoding(msg.TYPE))
         self.agent.count_out(self.key)
 
     def undeclare(self) -> None:
@@ -97,14 +118,14 @@ class Agent:
         self._stop = threading.Event()
 
     # -- life cycle ---------------------------------------------------------
-    def open(self) -> "Agent":
+    def open(self) -> Agent:
         self.session = self.settings.open()
         self._decls.append(self.session.liveliness().declare_token(self.keys.alive(self.kind, self.id)))
         self._decls.append(self.session.declare_queryable(self.keys.status(self.kind, self.id), self._on_status))
         self.log.info("up: %s %s (%s)", self.kind, self.id, self.settings.mode)
         return self
 
-    def __enter__(self) -> "Agent":
+    def __enter__(self) -> Agent:
         return self.open() if self.session is None else self
 
     def __exit__(self, *exc) -> None:
@@ -189,7 +210,7 @@ class Agent:
             except ProtocolError as e:
                 self.note_decode_error(k, str(e))
                 return
-            self._guarded(handler, msg, k)
+            self.guarded(handler, msg, k)
 
         self._decls.append(self.session.declare_subscriber(key, on_sample))
 
@@ -198,13 +219,13 @@ class Agent:
 
         def on_sample(sample: zenoh.Sample) -> None:
             self.messages_in[str(sample.key_expr)] += 1
-            self._guarded(handler, sample)
+            self.guarded(handler, sample)
 
         self._decls.append(self.session.declare_subscriber(key, on_sample))
 
     def queryable(self, key: str, handler: Callable[[zenoh.Query], Any]) -> None:
         def on_query(q: zenoh.Query) -> None:
-            self._guarded(handler, q)
+            self.guarded(handler, q)
         self._decls.append(self.session.declare_queryable(key, on_query))
 
     def every(self, period_s: float, fn: Callable[[], None], name: str = "timer") -> None:
@@ -214,7 +235,7 @@ class Agent:
             nxt = time.monotonic()
             while not self._stop.is_set():
                 nxt += period_s
-                self._guarded(fn)
+                self.guarded(fn)
                 delay = nxt - time.monotonic()
                 if delay < -period_s:  # fell far behind: do not try to catch up
                     nxt = time.monotonic()
@@ -226,15 +247,24 @@ class Agent:
         self._timers.append(t)
         t.start()
 
-    def _guarded(self, fn: Callable, *args: Any) -> None:
+    def guarded(self, fn: Callable, *args: Any, what: str = "", lock: bool = True) -> Exception | None:
+        """Call fn(*args), under the agent lock unless ``lock`` is False. An exception is
+        counted (``handler_errors``), kept as ``last_error``, logged rate-limited and returned:
+        an agent never dies of a bad message, a bad block or a bug in one step."""
+        what = what or getattr(fn, "__name__", "handler")
         try:
-            with self.lock:
+            if lock:
+                with self.lock:
+                    fn(*args)
+            else:
                 fn(*args)
+            return None
         except Exception as e:  # an agent never dies of a bad message
             self.handler_errors += 1
-            self.last_error = f"{type(e).__name__}: {e}"
-            self.rlog.warning(f"handler:{getattr(fn, '__name__', fn)}:{type(e).__name__}",
-                              f"handler error: {self.last_error}\n{traceback.format_exc(limit=3)}")
+            self.last_error = f"{what}: {type(e).__name__}: {e}"
+            self.rlog.warning(f"{what}:{type(e).__name__}",
+                              f"{what} failed: {type(e).__name__}: {e}\n{traceback.format_exc(limit=3)}")
+            return e
 
     def note_decode_error(self, key: str, err: str) -> None:
         self.decode_errors[key] += 1

@@ -30,7 +30,6 @@ from .sources.live import McapSource, SessionSource, SimSource, open_dataset
 from .sources.recording import LoadError
 from .sources.sim import Nuisances
 
-
 REACTION_S = 0.5  # a prompted recording starts this long after the prompt (human reaction time)
 
 
@@ -180,13 +179,9 @@ class SleeveShell:
         self.last_feedback = msg.text
 
     def _guard(self, fn, *a) -> None:
-        try:
-            fn(*a)
-        except Exception as e:  # a bad block never stops the stream
+        e = self.agent.guarded(fn, *a, what="block", lock=False)  # a bad block never stops the stream
+        if e is not None:
             self.drops[type(e).__name__] += 1
-            self.agent.handler_errors += 1
-            self.agent.last_error = f"{type(e).__name__}: {e}"
-            self.agent.rlog.warning(f"block:{type(e).__name__}", f"block dropped: {e}")
 
     def on_block(self, block, t_first: int) -> None:
         fs = self.source.fs

@@ -23,8 +23,8 @@ def test_envelope_of_every_message_type(name):
         assert seq_and_time(encode(msg)) == (seq, T + seq)
 
 
-def test_envelope_falls_back_to_a_full_decode_then_to_none():
-    late = msgpack.packb({"text": "x" * 80, "seq": 5, "t_ns": 9})  # keys beyond the envelope span
+def test_envelope_is_read_by_name_in_any_order_else_none():
+    late = msgpack.packb({"text": "x" * 80, "seq": 5, "t_ns": 9})  # another order, a long field first
     assert seq_and_time(late) == (5, 9)
     assert seq_and_time(b"\x01 not msgpack") is None
     assert seq_and_time(msgpack.packb([1, 2, 3])) is None

@@ -12,10 +12,8 @@ import pytest
 from mcap.reader import make_reader
 
 from fleet.mcap_read import Recording, RecordingError
-from protocol.messages import EmgBlock, ImuSample, decode, encode
-
-from tests.fleet.conftest import (blocking_publisher, mcap_files, query_status, rerun_mcap, sleevelink,
-                                 wait_status)
+from protocol.messages import EmgBlock, Feedback, ImuSample, RobotState, decode, encode
+from tests.fleet.conftest import blocking_publisher, mcap_files, query_status, rerun_mcap, sleevelink, wait_status
 
 SID = "s1"
 
@@ -227,3 +225,48 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
 def test_bad_command_lines_are_named(args, words):
     r = sleevelink("record", *args)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_the_message_type_travels_in_the_zenoh_encoding(procs, net, test_agent, tmp_path):
+    """A stranger's subscriber reads the type off each sample; the recorder's channel takes it from
+    there, even on a key whose type the contract does not fix."""
+    rec = start_recorder(procs, net, tmp_path / "rec", "--chunk-s", "0.2")
+    probe = test_agent()
+    ready(probe)
+    seen: list[str] = []
+    sub = probe.session.declare_subscriber(f"{net['ns']}/**", lambda s: seen.append(str(s.encoding)))
+    state_key, odd_key = probe.keys.robot_state("r1"), probe.keys.bench("typed")
+    blocking_publisher(probe, state_key).undeclare()  # the recorder's subscription has reached the probe
+    p_state, p_odd = probe.publisher(state_key, block=True), probe.publisher(odd_key, block=True)
+    p_state.put(RobotState(t_ns=time.time_ns(), kind="rover"))
+    p_odd.put(Feedback(t_ns=time.time_ns(), cue="text", text="hello"))
+    wait_status(probe, "recorder", "rec", lambda s: s["flushed"] == 2)
+    sub.undeclare()
+    assert sorted(seen) == ["application/msgpack;feedback", "application/msgpack;robot_state"]
+    rec.signal(signal.SIGTERM)
+    assert rec.wait()[0] == 0
+    [path] = mcap_files(tmp_path / "rec")
+    got = read_back(path)
+    assert got[state_key][0][0].metadata["type"] == "robot_state"
+    assert got[odd_key][0][0].metadata["type"] == "feedback"  # no key rule knows this one
+
+
+def test_samples_lost_on_the_way_are_counted_by_the_recorder(procs, net, test_agent, tmp_path):
+    """A publisher that drops under congestion bursts 64 kB blocks at a recorder with a one-sample
+    queue: zenoh.ext's sample-miss detection counts what never came, so received + missed is
+    exactly what was published."""
+    start_recorder(procs, net, tmp_path / "rec", "--fifo", "1", "--no-fsync")
+    probe = test_agent()
+    ready(probe)
+    key = probe.keys.sleeve_emg(SID)
+    blocking_publisher(probe, key).undeclare()
+    pub = probe.publisher(key, express=False, block=False)  # congestion control DROP
+    block = EmgBlock(t_ns=time.time_ns(), fs=1000.0, samples=np.zeros((1000, 16), np.float32))
+    n = 2000
+    for _ in range(n):
+        pub.put(block)
+    time.sleep(1.0)
+    pub.put(block)  # one after the burst: a gap at the burst's end shows too
+    st = wait_status(probe, "recorder", "rec", lambda s: s["received"] + s["samples_missed"] == n + 1, timeout=30)
+    assert st["samples_missed"] > 0, st  # the burst overran the queue: the test measured something
+    assert list(st["samples_missed_by_publisher"].values()) == [st["samples_missed"]]  # one publisher
