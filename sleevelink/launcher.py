@@ -17,6 +17,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+import deploy
+
 from .manifest import AgentSpec, Manifest, ManifestError, load_manifest
 
 EXECUTABLE = [sys.executable, "-m", "sleevelink.cli"]
@@ -148,11 +150,12 @@ def _signal_group(proc: subprocess.Popen, sig: int) -> None:
 
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="sleevelink up", description=__doc__.splitlines()[0])
-    p.add_argument("manifest", help="deployment manifest (YAML), e.g. deploy/manifests/local.yaml")
+    p.add_argument("manifest", help="deployment manifest (YAML), or an installed one by name: "
+                   + ", ".join(deploy.names("manifests")))
     p.add_argument("--dry-run", action="store_true", help="print each agent's command line and exit")
     args = p.parse_args(argv)
     try:
-        manifest = load_manifest(args.manifest)
+        manifest = load_manifest(deploy.find("manifests", args.manifest))
     except ManifestError as e:
         print(f"sleevelink up: {e}", file=sys.stderr)
         return 2

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import deploy
 from protocol.yamlfile import YamlFileError, read_yaml
 
 
@@ -62,12 +63,14 @@ class Scenario:
 
 
 def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
-    path = Path(path)
+    """A scenario file, or the name of one installed in deploy/scenarios/ (``field-day-short``)."""
+    path = deploy.find("scenarios", path)
     where = f"scenario {path}"
     try:
         doc = read_yaml(path, "scenario")
     except YamlFileError as e:
-        raise ScenarioError(str(e)) from None
+        known = ", ".join(deploy.names("scenarios"))
+        raise ScenarioError(f"{e} (installed scenarios: {known})" if not path.exists() else str(e)) from None
     if not isinstance(doc, dict):
         raise ScenarioError(f"{where}: expected a map with operator and steps")
     op = doc.get("operator")

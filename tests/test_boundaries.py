@@ -4,7 +4,9 @@
 - ``runtime`` imports only the contract;
 - a service imports only the contract and the runtime, never another service nor
   the composition root;
-- only ``sleevelink`` (the composition root) may know every service.
+- only ``sleevelink`` (the composition root) may know every service;
+- ``deploy`` (the deployment files, installed as package data) is read by the
+  composition root only, and knows no service.
 
 Imports are checked statically (``import`` statements) and dynamically: any string
 that names one of our modules (``importlib.import_module("fleet.viz")``,
@@ -22,14 +24,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CONTRACT, RUNTIME, COMPOSITION = "protocol", "runtime", "sleevelink"
+CONTRACT, RUNTIME, COMPOSITION, DEPLOY = "protocol", "runtime", "sleevelink", "deploy"
 SERVICES = ("sleeve_edge", "interpreter", "robot_agents", "fleet")
-OURS = (CONTRACT, RUNTIME, COMPOSITION, *SERVICES)
+OURS = (CONTRACT, RUNTIME, COMPOSITION, DEPLOY, *SERVICES)
 ALLOWED = {
     CONTRACT: {CONTRACT},
     RUNTIME: {CONTRACT, RUNTIME},
     **{s: {CONTRACT, RUNTIME, s} for s in SERVICES},
     COMPOSITION: set(OURS),
+    DEPLOY: {CONTRACT, RUNTIME, COMPOSITION, DEPLOY},
 }
 MODULE_STRING = re.compile(rf"^({'|'.join(OURS)})(\.[a-z_][a-z0-9_]*)*$")
 

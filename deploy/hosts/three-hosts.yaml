@@ -1,6 +1,6 @@
 # Three machines (docs/deploy.md): the operator's sleeve host, the operator
 # station (router, interpreter, recorder, status) and a robot host.
-# This is a `sleevelink up` manifest (protocol/manifest.py) with a host on every
+# This is a `sleevelink up` manifest (sleevelink/manifest.py) with a host on every
 # agent; deploy/render.py turns it into each host's configs, manifest and units:
 #   python deploy/render.py deploy/hosts/three-hosts.yaml --out build/deploy
 name: field-day

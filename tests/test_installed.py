@@ -1,0 +1,51 @@
+"""It works installed, not only from a checkout: `pip install .` (not editable) into a fresh
+venv, then the shortened field day run from a directory that knows nothing of the checkout.
+
+The new venv reads its dependencies from this environment's site-packages through one
+``.pth`` line (the packages are the same; only sleevelink itself is built and installed),
+so the test takes seconds to install instead of minutes. A ``.pth`` line adds a folder to
+the path without running the ``.pth`` files inside it, so this environment's editable
+install of the checkout does not leak in; the test checks where every package comes from.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+
+import pytest
+
+from tests.conftest import ROOT
+
+PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "interpreter", "robot_agents", "fleet")
+
+
+@pytest.mark.slow
+def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
+    venv, elsewhere = tmp_path / "venv", tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    [site] = (venv / "lib").glob("python*/site-packages")
+    (site / "zz_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    py, env = venv / "bin" / "python", {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    pip = subprocess.run([py, "-m", "pip", "install", "-q", "--no-deps", str(ROOT)], cwd=elsewhere, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert pip.returncode == 0, pip.stderr[-3000:]
+
+    code = f"import importlib, json; print(json.dumps([importlib.import_module(p).__file__ for p in {PACKAGES!r}]))"
+    where = subprocess.run([py, "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True, check=True)
+    files = json.loads(where.stdout)
+    assert all(f.startswith(str(site)) for f in files), files  # the installed copy, not the checkout
+
+    out = tmp_path / "demo"
+    done = subprocess.run([venv / "bin" / "sleevelink", "demo", "--scenario", "field-day-short", "--out", str(out),
+                           "--json", str(out / "report.json")],
+                          cwd=elsewhere, env=env, capture_output=True, text=True, timeout=600)
+    log = (out / "agents.log").read_text() if (out / "agents.log").exists() else ""
+    assert done.returncode == 0, f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}\n{log[-3000:]}"
+    report = json.loads((out / "report.json").read_text())
+    assert report["ok"] and len(report["steps"]) == 12 and all(s["ok"] for s in report["steps"]), report["steps"]
+    assert report["mcap"] and all(p.startswith(str(out)) for p in report["mcap"])
