@@ -11,8 +11,7 @@ import argparse
 import math
 
 import numpy as np
-
-from protocol.png import write_png
+from PIL import Image
 
 from .rover import AXLE_HEIGHT, URDF
 from .world import World
@@ -39,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--world", default="field_day.yaml")
     ap.add_argument("-o", "--out", default="docs/field-day.png")
     args = ap.parse_args(argv)
-    write_png(args.out, render(args.world))
+    Image.fromarray(render(args.world)).save(args.out)
     print(f"wrote {args.out}")
     return 0
 

@@ -17,12 +17,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from runtime.logs import setup_logging
 from protocol.keys import Keys
+from runtime.logs import setup_logging
 from runtime.session import ZenohSettings, add_zenoh_args
 
 from .calibration import report_text
-from .png import confusion_png
+from .figures import confusion_figure
 
 
 class CalibrationError(RuntimeError):
@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     report = done["report"]
     print(f"model {done['model_id']} stored on the sleeve host at {done['path']}")
     print(report_text(report))
-    confusion_png(args.png, report["confusion"])
+    confusion_figure(args.png, report["confusion"], report["classes"], report.get("cv_accuracy"))
     print(f"confusion matrix saved to {args.png}")
     if args.json:
         args.json.write_text(json.dumps(done, indent=2))
