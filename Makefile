@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 PYTEST_ARGS ?=
 
-.PHONY: demo test bench clean
+.PHONY: demo test lint bench clean
 $(VENV): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
@@ -14,7 +14,11 @@ $(VENV): pyproject.toml
 demo: $(VENV)
 	$(BIN)/sleevelink demo --out out/demo --json out/demo/report.json
 
-test: $(VENV)
+lint: $(VENV)
+	$(BIN)/ruff check .
+
+# a lint error fails the build before any test runs
+test: lint
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 bench: $(VENV)

@@ -68,7 +68,8 @@ class ManifestError(ValueError):
 
 def load_manifest(path: str | Path) -> dict:
     """The launcher checks the agent list (sleevelink.manifest); this adds the host sections."""
-    from sleevelink.manifest import ManifestError as LaunchError, load_manifest as load_launch
+    from sleevelink.manifest import ManifestError as LaunchError
+    from sleevelink.manifest import load_manifest as load_launch
 
     path = Path(path)
     try:

@@ -94,7 +94,7 @@ class Recording:
     def close(self) -> None:
         self._f.close()
 
-    def __enter__(self) -> "Recording":
+    def __enter__(self) -> Recording:
         return self
 
     def __exit__(self, *exc) -> None:

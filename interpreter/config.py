@@ -156,7 +156,7 @@ class InterpreterConfig:
     initial_set: str
     feedback: Feedback
 
-    def with_robot_ids(self, renames: dict[str, str]) -> "InterpreterConfig":
+    def with_robot_ids(self, renames: dict[str, str]) -> InterpreterConfig:
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
         for old in renames:
             if old not in self.robots:

@@ -15,8 +15,16 @@ from typing import Any
 import numpy as np
 
 from protocol.messages import (
-    EmgBlock, Feedback, GestureDecision, ImuSample, InterpreterState, Message, Perception,
-    RobotCommand, RobotEvent, RobotState,
+    EmgBlock,
+    Feedback,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Message,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
 )
 
 from .config import CommandSet, InterpreterConfig, RobotConfig

@@ -69,7 +69,7 @@ class Node:
     def is_map(self) -> bool:
         return isinstance(self.raw, _Lined) and isinstance(self.raw.items, dict)
 
-    def mapping(self, allowed: tuple[str, ...] | None = None) -> "Node":
+    def mapping(self, allowed: tuple[str, ...] | None = None) -> Node:
         if not self.is_map():
             raise self.error(f"expected a mapping, got {_kind(self.raw)}")
         if allowed is not None:
@@ -84,22 +84,22 @@ class Node:
     def has(self, key: str) -> bool:
         return key in self.mapping().raw.items
 
-    def child(self, key: str) -> "Node":
+    def child(self, key: str) -> Node:
         value, line = self.raw.items[key]
         return Node(value, self.file, line, f"{self.field}.{key}" if self.field else str(key))
 
-    def req(self, key: str) -> "Node":
+    def req(self, key: str) -> Node:
         if not self.has(key):
             raise self.error(f"missing field {key!r}")
         return self.child(key)
 
-    def opt(self, key: str) -> "Node | None":
+    def opt(self, key: str) -> Node | None:
         return self.child(key) if self.has(key) and self.raw.items[key][0] is not None else None
 
-    def items(self) -> list[tuple[str, "Node"]]:
+    def items(self) -> list[tuple[str, Node]]:
         return [(str(k), self.child(k)) for k in self.mapping().raw.items]
 
-    def seq(self) -> list["Node"]:
+    def seq(self) -> list[Node]:
         if not (isinstance(self.raw, _Lined) and isinstance(self.raw.items, list)):
             raise self.error(f"expected a list, got {_kind(self.raw)}")
         return [Node(v, self.file, line, f"{self.field}[{i}]") for i, (v, line) in enumerate(self.raw.items)]

@@ -15,10 +15,7 @@ from typing import Any, ClassVar
 import msgpack
 import numpy as np
 
-from .schema import (
-    Array, Bool, Float, FloatList, Int, Map, Optional, ProtocolError, Str, Struct, Vec,
-    encode_array, spec,
-)
+from .schema import Array, Bool, Float, FloatList, Int, Map, Optional, ProtocolError, Str, Struct, Vec, encode_array, spec
 
 SCHEMA_VERSION = 1
 MAX_PAYLOAD = 16 * 1024 * 1024
@@ -56,7 +53,7 @@ class Message:
         return out
 
     @classmethod
-    def from_wire(cls, m: dict[str, Any]) -> "Message":
+    def from_wire(cls, m: dict[str, Any]) -> Message:
         kw = {}
         for f in dataclasses.fields(cls):
             s = f.metadata["spec"]

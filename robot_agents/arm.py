@@ -20,8 +20,9 @@ or an object other than the one being picked or held).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -353,7 +354,7 @@ class ArmCore(RobotCore):
                             help="arm joint speed limit (default 1.5 rad/s)")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "ArmCore":
+    def from_args(cls, world, rid: str, args) -> ArmCore:
         return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
                    max_joint_speed=getattr(args, "max_joint_speed", 1.5))
 

@@ -9,7 +9,7 @@ is just a sequence of ``yield from`` primitives and its timing is in steps.
 from __future__ import annotations
 
 import math
-from typing import Generator
+from collections.abc import Generator
 
 import numpy as np
 

@@ -9,8 +9,8 @@ a second failure raises :class:`ProcedureFailed` with the reason.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -170,7 +170,7 @@ class HandCore(RobotCore):
                             help="per-finger force limit in N (default: the world file's, else 4)")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "HandCore":
+    def from_args(cls, world, rid: str, args) -> HandCore:
         return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
                    force_limit_n=getattr(args, "force_limit", None))
 

@@ -138,7 +138,7 @@ class RoverCore(RobotCore):
                        help="odometry heading drift per metre driven")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "RoverCore":
+    def from_args(cls, world, rid: str, args) -> RoverCore:
         for flag, v in (("--max-linear", args.max_linear), ("--max-angular", args.max_angular)):
             if not 0 < v <= 5:
                 raise ValueError(f"{flag}: {v} must be in (0, 5]")

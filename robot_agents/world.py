@@ -270,7 +270,7 @@ class World:
         self.names = {v: k for k, v in self.body.items()}
 
     @classmethod
-    def load(cls, path: str | Path) -> "World":
+    def load(cls, path: str | Path) -> World:
         return cls(load_spec(path))
 
     def _add_box(self, center, size, yaw_deg, color, mass, friction) -> int:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from .logs import setup_logging
 from .agent import Agent
+from .logs import setup_logging
 from .session import ZenohSettings, add_zenoh_args
 
 

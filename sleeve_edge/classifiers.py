@@ -15,7 +15,7 @@ import numpy as np
 class Classifier:
     name = ""
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> "Classifier":
+    def fit(self, X: np.ndarray, y: np.ndarray) -> Classifier:
         raise NotImplementedError
 
     def predict(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -37,7 +37,7 @@ class Standardiser:
     def __init__(self, mean: np.ndarray | None = None, scale: np.ndarray | None = None):
         self.mean, self.scale = mean, scale
 
-    def fit(self, X: np.ndarray) -> "Standardiser":
+    def fit(self, X: np.ndarray) -> Standardiser:
         self.mean = X.mean(axis=0)
         sd = X.std(axis=0)
         self.scale = np.where(sd > 1e-12, sd, 1.0)
@@ -61,7 +61,7 @@ class RbfSvm(Classifier):
     def __init__(self, C: float = 1.0, gamma: float | str = "scale"):
         self.C, self.gamma = C, gamma
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> "RbfSvm":
+    def fit(self, X: np.ndarray, y: np.ndarray) -> RbfSvm:
         from sklearn.svm import SVC
 
         self.std = Standardiser().fit(X)
@@ -115,7 +115,7 @@ class RbfSvm(Classifier):
         return arrays, {"C": self.C, "gamma": self.gamma_}
 
     @classmethod
-    def from_arrays(cls, a: dict[str, np.ndarray], meta: dict[str, Any]) -> "RbfSvm":
+    def from_arrays(cls, a: dict[str, np.ndarray], meta: dict[str, Any]) -> RbfSvm:
         m = cls(C=meta["C"], gamma=meta["gamma"])
         m.std = Standardiser(a["mean"], a["scale"])
         m.classes, m.gamma_ = a["classes"], float(meta["gamma"])
@@ -135,7 +135,7 @@ class Lda(Classifier):
     def __init__(self, shrinkage: float = 1e-3):
         self.shrinkage = shrinkage
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> "Lda":
+    def fit(self, X: np.ndarray, y: np.ndarray) -> Lda:
         self.classes = np.unique(y)
         means = np.stack([X[y == c].mean(axis=0) for c in self.classes])
         resid = X - means[np.searchsorted(self.classes, y)]
@@ -157,7 +157,7 @@ class Lda(Classifier):
             {"shrinkage": self.shrinkage}
 
     @classmethod
-    def from_arrays(cls, a, meta) -> "Lda":
+    def from_arrays(cls, a, meta) -> Lda:
         m = cls(meta["shrinkage"])
         m.classes, m.coef, m.intercept = a["classes"], a["coef"], a["intercept"]
         return m
@@ -174,7 +174,7 @@ class L1Template(Classifier):
 
     name = "l1"
 
-    def fit(self, X: np.ndarray, y: np.ndarray) -> "L1Template":
+    def fit(self, X: np.ndarray, y: np.ndarray) -> L1Template:
         self.classes = np.unique(y)
         self.std = Standardiser().fit(X)
         Z = self.std(X)
@@ -193,7 +193,7 @@ class L1Template(Classifier):
                 "templates": self.templates}, {}
 
     @classmethod
-    def from_arrays(cls, a, meta) -> "L1Template":
+    def from_arrays(cls, a, meta) -> L1Template:
         m = cls()
         m.classes, m.templates = a["classes"], a["templates"]
         m.std = Standardiser(a["mean"], a["scale"])

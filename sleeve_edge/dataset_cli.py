@@ -20,12 +20,12 @@ from typing import Any
 from tqdm import tqdm
 
 from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
-from .training import train
 from .settings import DEFAULTS, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders
 from .sources.recording import LoadError, Session
 from .sources.reps import load_reps
+from .training import train
 
 FORMATS = ("myo-readings", "reps")
 _PEER = dict(vote=1, reject_threshold=0.0, onset_detect=False)

@@ -23,10 +23,10 @@ import numpy as np
 
 from .features import extract
 from .filters import StreamingFilter, filter_offline
+from .model_store import EdgeModel
 from .postprocess import vote_sequence
 from .settings import Settings
 from .sources.recording import Session
-from .model_store import EdgeModel
 from .training import Part, train, window_features
 from .windows import to_samples
 

@@ -8,8 +8,8 @@ are chosen by name (FEATURE_SETS or a comma-separated list).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
-from typing import Callable
 
 import numpy as np
 

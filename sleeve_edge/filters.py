@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-
 # A stream (and every calibration recording) starts from zero filter state; the band-pass
 # rings on the first samples' offset for a few of its 20 Hz periods. Windows that start
 # inside this time carry that transient rather than muscle activity, so neither training

@@ -35,7 +35,7 @@ class ForceRange:
         self._by_label = {int(c): (float(lo), float(hi)) for c, lo, hi in zip(self.classes, self.rho_min, self.rho_max)}
 
     @classmethod
-    def fit(cls, rhos: np.ndarray, y: np.ndarray) -> "ForceRange":
+    def fit(cls, rhos: np.ndarray, y: np.ndarray) -> ForceRange:
         classes = np.unique(y)
         lo = np.array([rhos[y == c].min() for c in classes])
         hi = np.array([rhos[y == c].max() for c in classes])

@@ -56,7 +56,7 @@ class Settings:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Settings":
+    def from_dict(cls, d: dict[str, Any]) -> Settings:
         f = dict(d.get("filter") or {})
         if f.get("band_hz") is not None:
             f["band_hz"] = tuple(f["band_hz"])
@@ -64,7 +64,7 @@ class Settings:
         kw["features"] = tuple(kw.get("features", cls.features))
         return cls(**kw, filter=FilterSettings(**f))
 
-    def with_(self, **kw: Any) -> "Settings":
+    def with_(self, **kw: Any) -> Settings:
         return replace(self, **{k: v for k, v in kw.items() if v is not None})
 
 

@@ -12,8 +12,8 @@ import importlib
 import sys
 
 from protocol import __version__
-from runtime.session import SessionError
 from protocol.schema import ProtocolError
+from runtime.session import SessionError
 
 # subcommand -> (module with main(argv), one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {

@@ -9,12 +9,11 @@ turn error); detail says in words why a step failed.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
-from protocol.messages import (
-    InterpreterState, Message, Perception, RobotCommand, RobotEvent, RobotState,
-)
+from protocol.messages import InterpreterState, Message, Perception, RobotCommand, RobotEvent, RobotState
 
 
 @dataclass
@@ -204,7 +203,8 @@ def fingers(ev: Evidence, robot: str, closure: list[float], tolerance: float = 0
     sts = [st for st in ev.states(robot) if len(st.joints) >= 4]
     if not sts:
         return False, {}, "no hand state"
-    err = lambda st: max(abs(float(g) - w) for g, w in zip(st.joints[:4], closure))
+    def err(st) -> float:
+        return max(abs(float(g) - w) for g, w in zip(st.joints[:4], closure))
     best = min(sts, key=err)
     got = [round(float(x), 3) for x in best.joints[:4]]
     ok = err(best) <= tolerance

@@ -8,6 +8,7 @@ import time
 from protocol.keys import Keys
 from protocol.messages import Estop, encode
 from runtime.session import ZenohSettings, add_zenoh_args
+
 from .status import DEFAULT_CONNECT
 
 

@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from protocol.keys import check_id
-from runtime.session import MODES, SessionError, check_endpoint
 from protocol.yamlfile import YamlFileError, read_yaml
+from runtime.session import MODES, SessionError, check_endpoint
 
 SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")

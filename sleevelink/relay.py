@@ -12,6 +12,7 @@ import os
 import signal
 import threading
 
+import zenoh
 
 from runtime.session import ZenohSettings, add_zenoh_args
 

@@ -14,8 +14,9 @@ import time
 
 from protocol.keys import Keys
 from runtime.discovery import alive_agents, all_statuses, query_status
-from .fleet_view import fleet_lines, fleet_view
 from runtime.session import ENV_CONFIG, ENV_CONNECT, SessionError, ZenohSettings, add_zenoh_args
+
+from .fleet_view import fleet_lines, fleet_view
 
 DEFAULT_CONNECT = "tcp/127.0.0.1:7447"
 COLUMNS = ("KIND", "ID", "STATE", "HOST", "PID", "UPTIME_S", "IN", "OUT", "DECODE_ERR", "DETAIL")

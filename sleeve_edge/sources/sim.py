@@ -38,7 +38,7 @@ class Nuisances:
     yaw_drift_deg_s: float = 0.05
 
     @classmethod
-    def off(cls) -> "Nuisances":
+    def off(cls) -> Nuisances:
         return cls(0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 

@@ -11,7 +11,6 @@ import zenoh
 
 from fleet.replay import Remap, parse_speed
 from protocol.messages import EmgBlock, GestureDecision, encode
-
 from tests.conftest import wait_for
 from tests.fleet.conftest import sleevelink
 from tests.fleet.recordings import write_recording
@@ -108,7 +107,8 @@ def test_bad_files_give_a_clear_error_and_non_zero_exit(cmd, tmp_path):
     trunc.write_bytes(open(good, "rb").read()[:-100])
     r = sleevelink(*cmd, str(trunc), *out)
     if cmd[0] == "record":
-        assert r.returncode == 0 and "63 messages" in r.stdout and "ends inside a record" in r.stdout, r.stderr  # repair is for exactly this
+        # repair is for exactly this
+        assert r.returncode == 0 and "63 messages" in r.stdout and "ends inside a record" in r.stdout, r.stderr
     else:
         assert r.returncode == 2 and "truncated MCAP file" in r.stderr and "Traceback" not in r.stderr
 

@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from protocol.messages import ImuSample, encode, decode
-from protocol.schema import ProtocolError
 from interpreter.config import DEFAULT_FILE, ConfigError, load_config
+from protocol.messages import ImuSample, decode, encode
+from protocol.schema import ProtocolError
 
 SHIPPED = DEFAULT_FILE.read_text()
 

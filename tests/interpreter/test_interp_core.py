@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from protocol.messages import GestureDecision, ImuSample, Perception, RobotEvent, RobotState, decode, encode
 from interpreter.config import load_config
 from interpreter.core import Interpreter
+from protocol.messages import GestureDecision, ImuSample, Perception, RobotEvent, RobotState, decode, encode
 from tests.interpreter.interp_stream import T0, commands, feedback, run, seg, stream
 
 UP = (0.0, 80.0, 0.0)  # forearm vertical: the CS pose
@@ -164,7 +164,8 @@ def test_mm_end_effector_follows_the_arm_relative_to_the_entry_pose(cfg):
 
 def test_grasp_force_becomes_vibration_intensity(cfg):
     core = Interpreter(cfg)
-    hand = lambda t, f: RobotState(t_ns=t, kind="hand", extra={"finger_force_n": f})
+    def hand(t, f):
+        return RobotState(t_ns=t, kind="hand", extra={"finger_force_n": f})
     assert feedback(core.step(hand(T0, [2.0, 2.0, 1.0, 1.0]), "hand1")) == []   # not the selected robot
     core.set_name = "hand1"
     core._enter_set()

@@ -30,7 +30,7 @@ def cfg():
 def test_cs_table(cfg):
     rows = table("CS (forearm pitch > 60°")
     assert {r[0]: r[2] for r in rows} == cfg.select
-    for gesture, code, name, _robot in rows:
+    for gesture, code, _name, _robot in rows:
         assert cfg.vocabulary.by_code(code) == gesture
 
 

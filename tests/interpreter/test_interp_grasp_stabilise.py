@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from protocol.messages import EmgBlock
 from interpreter.config import Channel, GraspConfig, load_config
 from interpreter.core import Interpreter
 from interpreter.grasp import RULES, GraspController, fuzzy_position, mav2, normalise, rms
 from interpreter.stabilise import Stabiliser
+from protocol.messages import EmgBlock
 from tests.interpreter.interp_stream import T0, commands
 
 
@@ -46,7 +46,7 @@ def _emg(fs, ms, flex_amp, ext_amp, t0, channels=16):
 def _positions(g, phases, fs=1000.0):
     t, out = T0, []
     for ms, flex, ext in phases:
-        for k in range(ms // 50):  # 50-sample blocks, as the sleeve streams them
+        for _ in range(ms // 50):  # 50-sample blocks, as the sleeve streams them
             b = _emg(fs, 50, flex, ext, t)
             out.append([p for _t, p in g.feed(b.samples, b.fs, b.t_ns)])
             t += 50_000_000
@@ -85,7 +85,8 @@ def test_hand_grasp_set_sends_finger_closures_from_emg():
 def test_stabilisation_mean_rate_limit_deadband_clamp_and_hold():
     s = Stabiliser(3, 0.03, 0.005, (-1, -1, -1), (1, 1, 1))
     ms = 1_000_000
-    v = lambda x: np.array([x, 0.0, 0.0])
+    def v(x):
+        return np.array([x, 0.0, 0.0])
     assert s.step(v(0.0), 0)[0] == 0.0
     assert s.step(v(0.03), 10 * ms) is None                               # 10 ms < 30 ms: wait
     assert s.step(v(0.06), 40 * ms)[0] == pytest.approx(0.03)             # mean of 0, 0.03, 0.06

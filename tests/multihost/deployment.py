@@ -14,11 +14,11 @@ import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import yaml
-
 from netns import Network, Proc
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -20,6 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from deployment import render  # noqa: E402
 from netns import Network, Proc, have_netns, sweep_stale  # noqa: E402
+
 from sleevelink import bench_fleet  # noqa: E402
 
 ROUTER_PORT = 7447

@@ -97,7 +97,7 @@ class Network:
     def ns(self, host: str) -> str:
         return f"{PREFIX}{self.tag}-{host}"
 
-    def __enter__(self) -> "Network":
+    def __enter__(self) -> Network:
         self.logdir.mkdir(parents=True, exist_ok=True)
         try:
             self._add_ns(self.switch)

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from deployment import agent_command, zenohd_path
 
 # Both routers of docs/deploy.md: the embedded one always, zenohd where it is installed.

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 import load
+import pytest
 
 pytestmark = [pytest.mark.multihost, pytest.mark.slow]
 

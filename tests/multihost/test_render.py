@@ -9,8 +9,8 @@ import string
 import pytest
 import yaml
 import zenoh
-
 from deployment import ROOT, render
+
 from sleevelink.manifest import load_manifest as load_launch_manifest
 
 MANIFEST = ROOT / "deploy" / "hosts" / "three-hosts.yaml"

@@ -6,7 +6,6 @@ import json
 import time
 
 import pytest
-
 from deployment import Deployment, agent_command, applied, make_certs, wait_for
 from scenarios import ROUTERS, fleet_manifest
 

@@ -3,11 +3,24 @@ import math
 import msgpack
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from protocol.messages import (
-    COMMAND_ARGS, MESSAGE_TYPES, EmgBlock, Estop, Feedback, GestureDecision, ImuSample,
-    InterpreterState, Perception, RobotCommand, RobotEvent, RobotState, decode, encode,
+    COMMAND_ARGS,
+    MESSAGE_TYPES,
+    EmgBlock,
+    Estop,
+    Feedback,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
+    decode,
+    encode,
 )
 from protocol.schema import ProtocolError
 

@@ -8,7 +8,6 @@ import pytest
 from protocol.messages import Estop
 from robot_agents.arm import ArmCore
 from robot_agents.world import WORLDS_DIR, WorldError
-
 from tests.robot_agents.arm_helpers import T0, named, run_until, send
 
 IDS = ("block", "can", "cube")

@@ -8,7 +8,6 @@ import pytest
 from protocol.messages import Estop
 from robot_agents.hand import HandCore
 from robot_agents.world import WorldError
-
 from tests.robot_agents.arm_helpers import T0, named, send
 
 

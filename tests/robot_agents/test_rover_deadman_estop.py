@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from protocol.messages import Estop
-
 from tests.robot_agents.rover_helpers import body_speed, hold_vj, rover, send, wheel_speed
 
 MS = 1_000_000

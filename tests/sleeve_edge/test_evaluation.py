@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from sleeve_edge.dataset_cli import main as dataset_main, parse_candidates
+from sleeve_edge.dataset_cli import main as dataset_main
+from sleeve_edge.dataset_cli import parse_candidates
 from sleeve_edge.evaluation import myo_split, reps_split, splits, training_folds
 from sleeve_edge.settings import DEFAULTS
 from sleeve_edge.sources.recording import Session

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
+from protocol.messages import EmgBlock
 from sleeve_edge.calibration import calibrate
 from sleeve_edge.core import EdgeCore
 from sleeve_edge.settings import DEFAULTS
 from sleeve_edge.sources import script as scripts
 from sleeve_edge.sources.script import ScriptSegment
 from sleeve_edge.sources.sim import Nuisances, SimSleeve
-from protocol.messages import EmgBlock
 
 SIX = [0, 1, 2, 6, 9, 14]  # rest, fist, open_hand, point, wrist_extension, wrist_flexion
 Z = (0.0, 0.0, 0.0)
@@ -29,7 +29,8 @@ def session(gestures, hold_s=6.0, seed=0):
 
 
 def test_six_gesture_subset_is_at_least_99_percent():
-    from sleeve_edge.sim_eval import SIX as subset, held_out_accuracy
+    from sleeve_edge.sim_eval import SIX as subset
+    from sleeve_edge.sim_eval import held_out_accuracy
 
     assert subset == tuple(SIX)
     assert held_out_accuracy(subset, DEFAULTS) >= 0.99
