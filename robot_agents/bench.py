@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
+from runtime.children import stop
 from runtime.session import ZenohSettings, free_port, loopback
 from runtime.stats import cpu_seconds
 
@@ -84,12 +85,7 @@ def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
         finally:
             session.close()
     finally:
-        proc.terminate()
-        try:
-            proc.wait(5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(5)
+        stop(proc)
     return {"cpu_share": cpu / wall, "paced_realtime_factor": status.get("realtime_factor_achieved"),
             "mode": status.get("mode")}
 

@@ -43,6 +43,7 @@ import deploy
 from protocol.keys import parse_key
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, RobotCommand, RobotState, decode_map
 from runtime.agent import now_ns
+from runtime.children import stop
 from runtime.service import open_agent, service_parser
 from runtime.session import free_port, loopback
 from runtime.stats import percentiles
@@ -405,11 +406,7 @@ def main(argv: list[str]) -> int:
             figures[name] = run_phase(lambda a, argv, n=name: LocalHandle(argv, logs / f"{n}-{a.id}.log"),
                                      lambda a: zargs, s, r, secs, args.startup)
     finally:
-        router.terminate()
-        try:
-            router.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            router.kill()
+        stop(router)
     result = {**figures, "verdict": compare(figures), "router": "embedded, loopback"}
     print(report(result))
     if args.json:

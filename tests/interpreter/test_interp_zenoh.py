@@ -11,6 +11,7 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, InterpreterState, decode, encode
+from runtime.children import stop
 from runtime.session import ZenohSettings, free_port
 
 NS = f"itest{os.getpid()}"
@@ -26,12 +27,7 @@ def interpreter():
     try:
         yield ep
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=5)
+        stop(proc)
 
 
 def test_interpreter_process_turns_gestures_into_robot_commands(interpreter):

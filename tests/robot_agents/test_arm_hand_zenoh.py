@@ -13,6 +13,7 @@ import pytest
 import zenoh
 
 from protocol.messages import Perception, RobotCommand, RobotState, decode, encode
+from runtime.children import stop
 from runtime.session import free_port
 from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
 
@@ -22,15 +23,6 @@ def start_agent(kind: str, rid: str, port: int, *extra: str) -> subprocess.Popen
            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
-
-
-def stop(proc: subprocess.Popen) -> None:
-    proc.terminate()
-    try:
-        proc.wait(5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
 
 
 def command(s: zenoh.Session, rid: str, seq: int, ctype: str, name: str, **args) -> None:
