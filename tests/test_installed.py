@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -20,18 +21,21 @@ import pytest
 
 from tests.conftest import ROOT
 
+# what a fresh clone does not have: a build from a copy without them cannot pick up stale files
+NOT_SOURCE = (".git", ".venv", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis")
 PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "interpreter", "robot_agents", "fleet")
 
 
 @pytest.mark.slow
 def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
-    venv, elsewhere = tmp_path / "venv", tmp_path / "elsewhere"
+    venv, elsewhere, src = tmp_path / "venv", tmp_path / "elsewhere", tmp_path / "src"
     elsewhere.mkdir()
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*NOT_SOURCE))
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     [site] = (venv / "lib").glob("python*/site-packages")
     (site / "zz_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     py, env = venv / "bin" / "python", {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    pip = subprocess.run([py, "-m", "pip", "install", "-q", "--no-deps", str(ROOT)], cwd=elsewhere, env=env,
+    pip = subprocess.run([py, "-m", "pip", "install", "-q", "--no-deps", str(src)], cwd=elsewhere, env=env,
                          capture_output=True, text=True, timeout=600)
     assert pip.returncode == 0, pip.stderr[-3000:]
 
