@@ -53,3 +53,15 @@ def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["ok"] and len(report["steps"]) == 12 and all(s["ok"] for s in report["steps"]), report["steps"]
     assert report["mcap"] and all(p.startswith(str(out)) for p in report["mcap"])
+
+
+def test_deployment_files_are_found_by_name_or_path(tmp_path):
+    import deploy
+    assert deploy.find("scenarios", "field-day-short") == deploy.folder("scenarios") / "field-day-short.yaml"
+    assert deploy.find("manifests", "local.yaml").is_file()
+    own = tmp_path / "mine.yaml"
+    own.write_text("name: mine\n")
+    assert deploy.find("scenarios", own) == own                          # a path is taken as given
+    assert deploy.find("scenarios", "no-such") == deploy.Path("no-such")  # and so is an unknown name
+    assert {"field-day", "field-day-short"} <= set(deploy.names("scenarios"))
+    assert (deploy.folder("zenoh") / "router.json5").is_file()
