@@ -34,6 +34,7 @@ from mcap.records import Channel
 
 from protocol.encoding import type_of
 from protocol.keys import CALIBRATION, Keys, parse_key
+from runtime.drops import DropCounter
 
 from .envelope import seq_and_time
 from .mcap_out import ChunkBuilder, McapFile
@@ -64,6 +65,7 @@ class Recorder:
         self._lock = threading.Lock()            # flushed_by_key: written by the writer, read by status
         self.received = 0
         self.undecoded = 0                       # publish time fell back to receive time
+        self.gaps = DropCounter(self.keys)       # samples a drop stream lost before they got here
         self.not_recorded = 0                    # arrived after recording stopped
         self.flushed = 0                         # messages in finished chunks on disk
         self.flushed_by_key: dict[str, int] = defaultdict(int)
@@ -124,6 +126,7 @@ class Recorder:
             self.builder.add(cid, 0, recv_ns, recv_ns, data)
         else:
             self.builder.add(cid, st[0], recv_ns, st[1], data)
+            self.gaps.note(key, st[0])
         self.received += 1
         if self.builder.size >= self.cfg.chunk_bytes:
             self._close_chunk()
@@ -274,7 +277,10 @@ class Recorder:
             "attachments": self.attachments,
             "publish_time_fallbacks": self.undecoded,
             "drops": self.not_recorded,
-            # lost between a publisher and the recorder (zenoh.ext sample-miss detection), per publisher
+            # protocol/qos.py: what the recording lacks of the streams that may drop under load
+            "dropped": self.gaps.total(),
+            "dropped_by_key": self.gaps.by_key(),
+            # the same loss seen by Zenoh (zenoh.ext sample-miss detection), per publisher, on every stream
             "samples_missed": sum(missed.values()),
             "samples_missed_by_publisher": missed,
         }

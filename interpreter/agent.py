@@ -20,9 +20,8 @@ from runtime.agent import Agent
 from runtime.service import open_agent, service_parser
 from runtime.stats import percentiles
 
-from .config import DEFAULT_FILE, InterpreterConfig, load_config
+from .config import DEFAULT_FILE, ConfigError, InterpreterConfig, load_config
 from .core import Interpreter
-from .yamlnode import ConfigError
 
 
 class InterpreterShell:
