@@ -32,9 +32,8 @@ from protocol.keys import Keys
 from protocol.messages import MESSAGE_TYPES, Message, decode
 from protocol.schema import ProtocolError
 
-SHOULDER = (0.0, 0.0, 1.4)   # m: where the pointing ray starts (as in fleet/viz.py)
-RAY_M = 3.0
-WARN_EVENTS = ("guard_tripped", "deadman", "estop", "procedure_failed", "goal_failed", "cmd_rejected")
+from .viz import RAY_M, SHOULDER, WARN_EVENTS, rpy_quaternion
+
 WORLD = "world"
 
 # -- Foxglove's well-known schemas (JSON Schema form) ------------------------
@@ -163,12 +162,9 @@ def message_json(msg: Message) -> dict[str, Any]:
 
 
 # -- geometry ------------------------------------------------------------------
-def rpy_quaternion(roll: float, pitch: float, yaw: float) -> dict[str, float]:
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return {"x": sr * cp * cy - cr * sp * sy, "y": cr * sp * cy + sr * cp * sy,
-            "z": cr * cp * sy - sr * sp * cy, "w": cr * cp * cy + sr * sp * sy}
+def quaternion(roll: float, pitch: float, yaw: float) -> dict[str, float]:
+    x, y, z, w = rpy_quaternion(roll, pitch, yaw)
+    return {"x": x, "y": y, "z": z, "w": w}
 
 
 def stamp(ns: int) -> dict[str, int]:
@@ -223,7 +219,7 @@ class Converter:
 
     def _robot_state(self, rid: str, m, t: int):
         x, y, z, roll, pitch, yaw = m.pose
-        q = rpy_quaternion(roll, pitch, yaw)
+        q = quaternion(roll, pitch, yaw)
         yield (f"robot/{rid}/tf", "foxglove.FrameTransform",
                {"timestamp": stamp(t), "parent_frame_id": WORLD, "child_frame_id": rid,
                 "translation": _xyz((x, y, z)), "rotation": q})
@@ -250,7 +246,7 @@ class Converter:
 
     def _imu(self, sid: str, m, t: int):
         pitch, yaw = math.radians(m.forearm[1]), math.radians(m.forearm[2])
-        arrow = {"pose": {"position": _xyz(SHOULDER), "orientation": rpy_quaternion(0.0, -pitch, yaw)},
+        arrow = {"pose": {"position": _xyz(SHOULDER), "orientation": quaternion(0.0, -pitch, yaw)},
                  "shaft_length": RAY_M * 0.9, "shaft_diameter": 0.02, "head_length": RAY_M * 0.1,
                  "head_diameter": 0.06, "color": {"r": 1.0, "g": 0.6, "b": 0.0, "a": 1.0}}
         yield (f"sleeve/{sid}/pointing", "foxglove.SceneUpdate",

@@ -20,14 +20,15 @@ or an object other than the one being picked or held).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pybullet as p
 
 from protocol.messages import Perception, RobotCommand, RobotEvent
-from protocol.schema import ProtocolError, Vec
+from protocol.schema import ProtocolError, Vec, check
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
@@ -190,7 +191,7 @@ class ArmCore(RobotCore):
             spot = self.last_pick_spot
         else:
             try:
-                spot = np.array(Vec(3, -10.0, 10.0).check("args.position", position))
+                spot = np.array(check("args.position", position, Vec(3, -10.0, 10.0)))
             except ProtocolError as e:
                 raise Rejected(str(e)) from None
             spot[2] = self.world.table_top + TABLE_CLEARANCE
@@ -353,7 +354,7 @@ class ArmCore(RobotCore):
                             help="arm joint speed limit (default 1.5 rad/s)")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "ArmCore":
+    def from_args(cls, world, rid: str, args) -> ArmCore:
         return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
                    max_joint_speed=getattr(args, "max_joint_speed", 1.5))
 
