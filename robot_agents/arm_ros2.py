@@ -77,7 +77,7 @@ class Ros2ArmCore(RobotCore):
         g.add_argument("--home-s", type=float, default=3.0, help="seconds to reach home")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "Ros2ArmCore":
+    def from_args(cls, world, rid: str, args) -> Ros2ArmCore:
         if not 0 < args.home_s <= 60:
             raise ValueError(f"--home-s: {args.home_s} must be in (0, 60]")
         return cls(rid, deadman_ms=args.deadman_ms, workspace=_floats(args.workspace, 6, "--workspace"),

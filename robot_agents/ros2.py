@@ -31,8 +31,9 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import xxhash
 import zenoh
@@ -171,7 +172,7 @@ class RosNode:
         key = "/".join((str(self.domain), fq.strip("/"), type_name, type_hash))
         return Topic(fq, ros_type, key, type_name, type_hash)
 
-    def publisher(self, name: str, ros_type: str, qos: str = RELIABLE_KEEP_LAST_10) -> "RosPublisher":
+    def publisher(self, name: str, ros_type: str, qos: str = RELIABLE_KEEP_LAST_10) -> RosPublisher:
         t = self.topic(name, ros_type)
         token = self._token(next(self._ids), "MP", t, qos)
         pub = RosPublisher(self, t, gid_of(token))

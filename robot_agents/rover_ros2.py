@@ -131,7 +131,7 @@ class Ros2RoverCore(RoverCore):
                        help="no Odometry for this long: a running procedure or goal fails")
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "Ros2RoverCore":
+    def from_args(cls, world, rid: str, args) -> Ros2RoverCore:
         for flag, v, hi in (("--max-linear", args.max_linear, 5), ("--max-angular", args.max_angular, 5),
                             ("--stop-zone", args.stop_zone, 5), ("--half-width", args.half_width, 2)):
             if not 0 < v <= hi:

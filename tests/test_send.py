@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from sleevelink.send import SendError, Sender, parse_command_args
+from sleevelink.send import Sender, SendError, parse_command_args
 from tests.conftest import ROOT, free_port
 
 

@@ -6,9 +6,7 @@ import struct
 
 import pytest
 
-from robot_agents.ros2 import (
-    RosError, attachment, check_namespace, dds_type_name, fully_qualified, gid_of, mangle, read_attachment,
-)
+from robot_agents.ros2 import RosError, attachment, check_namespace, dds_type_name, fully_qualified, gid_of, mangle, read_attachment
 
 
 def test_names_as_the_design_document_writes_them():
