@@ -23,7 +23,10 @@ from .schema import (
 SCHEMA_VERSION = 1
 MAX_PAYLOAD = 16 * 1024 * 1024
 ROBOT_KINDS = ("rover", "arm", "hand")
-COMMAND_TYPES = ("MM", "VJ", "SP", "PG", "CS", "FSM", "STOP")
+# CTL: control of the command stream itself, never motion: the lease (acquire, renew, release,
+# take_over) and confirmation before autonomy (confirm, cancel).
+COMMAND_TYPES = ("MM", "VJ", "SP", "PG", "CS", "FSM", "STOP", "CTL")
+CONTROL_COMMANDS = ("acquire", "renew", "release", "take_over", "confirm", "cancel")
 # Stored procedures every robot understands the name of (each robot runs its own subset).
 PROCEDURES = (
     "u_turn", "turn_left_90", "turn_right_90", "straight", "dance", "stop",
@@ -34,6 +37,8 @@ EVENTS = (
     "procedure_started", "procedure_done", "procedure_failed",
     "goal_accepted", "goal_progress", "goal_reached", "goal_failed",
     "grasp_result", "placed", "cmd_rejected", "contact", "mode",
+    "pending", "pending_expired", "confirmed", "cancelled",
+    "lease_granted", "lease_refused", "lease_released", "lease_expired", "lease_taken_over",
 )
 # Degrees, as the papers state arm angles (seed 000 §III, §IV-C).
 ROLL_YAW = (-180.0, 180.0)
@@ -194,6 +199,7 @@ COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
     ("FSM", "delta"): {"dp": Vec(3, -1.0, 1.0), "drot": Vec(3, -3.2, 3.2)},
     ("FSM", "gripper"): {"closure": Float(0.0, 1.0)},
     ("STOP", "stop"): {},
+    **{("CTL", name): {} for name in CONTROL_COMMANDS},
 }
 
 

@@ -42,6 +42,9 @@ import numpy as np
 
 from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState
 
+from .lease import CONTROL, Lease, expire
+from .pending import Pending
+
 CONTROL_HZ = 240.0
 CONTINUOUS = ("VJ", "MM", "FSM")
 DEFAULT_DEADMAN_MS = 300
@@ -64,6 +67,7 @@ class Counters:
     rejected: int = 0
     deadman_trips: int = 0
     estops: int = 0
+    lease_refused: int = 0
 
     def as_dict(self) -> dict[str, int]:
         return dict(self.__dict__)
@@ -139,9 +143,11 @@ class RobotCore(ABC):
     # (ctype, name, args) the bench sends first so the world is as busy as in use
     bench_commands: tuple = ()
 
-    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS):
+    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS, lease_ms: float = 0.0):
         self.id = rid
         self.gate = CommandGate(deadman_ms=deadman_ms)
+        self.lease = Lease(lease_ms)      # robot_agents/lease.py; the shell turns it on (--lease-ms)
+        self.pending = Pending()          # robot_agents/pending.py: autonomy waiting for a confirm
         self.latency = LatencyTracker()
         self.now_ns = 0
         self.steps = 0
@@ -205,7 +211,36 @@ class RobotCore(ABC):
         why = self.gate.check(cmd, now_ns)
         if why is not None:
             return []
+        accepted, notes = self.lease.check(cmd.source, cmd.ctype, cmd.name, now_ns)
+        events = [self.event(e, detail, **data) for e, detail, data in notes]
+        if not accepted:
+            self.gate.counters.lease_refused += 1
+            return events
+        if cmd.ctype == CONTROL:
+            cmd = self._control(cmd, now_ns, events)
+            if cmd is None:
+                return events
+        elif cmd.ctype in ("SP", "PG") and cmd.args.get("confirm") == "pending":
+            e, detail, data = self.pending.hold(cmd, now_ns)
+            return events + [self.event(e, detail, **data)]
+        return events + self._execute(cmd, now_ns, clock)
+
+    def _control(self, cmd: RobotCommand, now_ns: int, events: list[RobotEvent]) -> RobotCommand | None:
+        """CTL: the lease's own commands are done; confirm returns the command to start, cancel halts."""
+        if cmd.name == "confirm":
+            start, (e, detail, data) = self.pending.confirm(cmd.source, now_ns)
+            events.append(self.event(e, detail, **data))
+            return start
+        if cmd.name == "cancel":
+            self.pending.drop()
+            self.halt("cancel")
+            self.gate.last_continuous_ns = None
+            events.append(self.event("cancelled", f"by {cmd.source}", source=cmd.source))
+        return None
+
+    def _execute(self, cmd: RobotCommand, now_ns: int, clock: Callable[[], int] | None) -> list[RobotEvent]:
         if cmd.ctype == "STOP":
+            self.pending.drop()
             self.halt("stop")
             events = [self.event("mode", "stopped by STOP", mode="stopped")]
         else:
@@ -229,6 +264,7 @@ class RobotCore(ABC):
         """Engage (halt now, latch) or clear the e-stop."""
         self.now_ns = max(self.now_ns, now_ns)
         if msg.engaged:
+            self.pending.drop()
             self.halt("estop")
             self.gate.last_continuous_ns = None
             if self.gate.estop_engaged:
@@ -244,7 +280,8 @@ class RobotCore(ABC):
     def control_step(self, now_ns: int) -> list[RobotEvent]:
         """Deadman check, then one physics step."""
         self.now_ns = max(self.now_ns, now_ns)
-        events: list[RobotEvent] = []
+        events = [self.event(e, detail, **data) for e, detail, data in expire(self.lease, now_ns)
+                  + self.pending.expire(now_ns)]
         if self.gate.deadman_due(now_ns):
             age_ms = (now_ns - self.gate.last_continuous_ns) / 1e6
             self.gate.last_continuous_ns = None
@@ -270,6 +307,7 @@ class RobotCore(ABC):
 
     def state(self, now_ns: int | None = None) -> RobotState:
         fields = self.state_fields()
+        fields["extra"] = {**fields.get("extra", {}), **self.intent_state(self.now_ns if now_ns is None else now_ns)}
         return RobotState(t_ns=self.now_ns if now_ns is None else now_ns, kind=self.kind,
                           estop=self.gate.estop_engaged, last_cmd_seq=self.last_cmd_seq,
                           applied_decision_t_ns=self.applied_decision_t_ns,
@@ -287,5 +325,14 @@ class RobotCore(ABC):
             "counters": self.gate.counters.as_dict(),
             "latency": self.latency.summary(),
             "sim_steps": self.steps,
+            **self.intent_state(self.now_ns),
             **self.status_fields(),
         }
+
+    def intent_state(self, now_ns: int) -> dict[str, Any]:
+        """Who holds the lease, and the command waiting for a confirm (a viewer draws its goal)."""
+        out: dict[str, Any] = {"lease": self.lease.state(now_ns)}
+        pending = self.pending.state(now_ns)
+        if pending is not None:
+            out["pending"] = pending
+        return out

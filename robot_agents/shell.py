@@ -20,6 +20,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import threading
 import time
@@ -28,9 +29,12 @@ from protocol.messages import Estop, RobotCommand, RobotState
 from runtime.service import open_agent, service_parser
 
 from .base import DEFAULT_DEADMAN_MS, RobotCore
+from .lease import DEFAULT_LEASE_MS, Lease
 from .registry import core_class
 from .world import World, WorldError
 
+LOGGED_EVENTS = {"lease_taken_over": logging.WARNING, "lease_granted": logging.INFO,
+                 "lease_released": logging.INFO, "lease_expired": logging.INFO}
 PEER_TIMEOUT_S = 2.0          # a peer silent this long is no longer mirrored
 SWITCH_INTERVAL_S = 0.0005    # hand the GIL to a command callback quickly (LATENCY)
 
@@ -45,6 +49,9 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
     p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
                    help="stop when no fresh continuous command came for N ms (default 300)")
     p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
+    p.add_argument("--lease-ms", type=float, default=DEFAULT_LEASE_MS, metavar="N",
+                   help=f"one operator at a time: a lease expires after N ms without a command from its "
+                        f"holder (default {DEFAULT_LEASE_MS:g}; 0 = no leases)")
     cls.add_arguments(p)
     return p
 
@@ -55,8 +62,12 @@ def build_core(kind: str, args: argparse.Namespace) -> RobotCore:
         raise WorldError(f"--realtime-factor: {args.realtime_factor} must be >= 0")
     if args.deadman_ms <= 0:
         raise WorldError(f"--deadman-ms: {args.deadman_ms} must be > 0")
+    if args.lease_ms < 0:
+        raise WorldError(f"--lease-ms: {args.lease_ms} must be >= 0")
     world = World.load(args.world)
-    return core_class(kind).from_args(world, args.id, args)
+    core = core_class(kind).from_args(world, args.id, args)
+    core.lease = Lease(args.lease_ms)
+    return core
 
 
 class PhysicsLoop(threading.Thread):
@@ -107,6 +118,8 @@ class RobotShell:
     def publish_events(self, events) -> None:
         for e in events:
             self.pub_event.put(e)
+            if e.event in LOGGED_EVENTS:  # who commands the robot is in its log, take-overs loudest
+                self.agent.log.log(LOGGED_EVENTS[e.event], "%s: %s", e.event, e.detail)
 
     def on_cmd(self, msg: RobotCommand, _key: str) -> None:
         self.publish_events(self.core.handle(msg, time.time_ns(), clock=time.time_ns))
