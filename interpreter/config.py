@@ -15,6 +15,8 @@ from protocol.keys import check_id
 from protocol.messages import PROCEDURES
 from protocol.vocabulary import Vocabulary, load_vocabulary
 
+from .clutch import Controls, parse_controls
+from .intent import IntentConfig, parse_intent
 from .yamlnode import ConfigError, Node, load_yaml
 
 HERE = Path(__file__).parent
@@ -34,6 +36,7 @@ class Safety:
     debounce_windows: int = 3            # consecutive windows before CS / SP / PG / FSM steps fire
     ttl_ms: int = 500                    # time-to-live stamped on every command
     min_confidence: float = 0.0          # below it a decision counts as rest
+    lease_renew_ms: float = 1000.0       # an idle interpreter renews its robot's lease this often
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,7 @@ class CommandSet:
     rules: tuple = ()
     fsm: FsmConfig | None = None
     grasp: GraspConfig | None = None
+    controls: Controls = field(default_factory=Controls)  # clutch, confirm, take-over poses (clutch.py)
     line: int = 0
 
     def rule_for(self, gesture: str, pitch: float | None) -> tuple[int, Rule] | None:
@@ -155,6 +159,7 @@ class InterpreterConfig:
     sets: dict                            # name -> CommandSet
     initial_set: str
     feedback: Feedback
+    intent: IntentConfig = field(default_factory=IntentConfig)
 
     def with_robot_ids(self, renames: dict[str, str]) -> "InterpreterConfig":
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
@@ -177,7 +182,7 @@ class InterpreterConfig:
 
 def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     root = load_yaml(path).mapping(("vocabulary", "safety", "robots", "select", "initial_set",
-                                    "sets", "feedback", "note"))
+                                    "sets", "feedback", "intent", "note"))
     vnode = root.req("vocabulary")
     try:
         vocab = load_vocabulary(vnode.string())
@@ -207,6 +212,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
         path=str(path), vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
         select_min_pitch_deg=_num(sel, "min_pitch_deg", 60.0, -90.0, 90.0), select=select,
         sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")),
+        intent=parse_intent(root.opt("intent"), vocab.names),
     )
 
 
@@ -235,7 +241,8 @@ def _gesture(node: Node, name: object, vocab: Vocabulary) -> str:
 def _safety(n: Node | None) -> Safety:
     if n is None:
         return Safety()
-    n.mapping(("max_decision_age_ms", "max_imu_age_ms", "debounce_windows", "ttl_ms", "min_confidence"))
+    n.mapping(("max_decision_age_ms", "max_imu_age_ms", "debounce_windows", "ttl_ms", "min_confidence",
+               "lease_renew_ms"))
     d = Safety()
     return Safety(
         max_decision_age_ms=_num(n, "max_decision_age_ms", d.max_decision_age_ms, 1.0, 60_000.0),
@@ -243,6 +250,7 @@ def _safety(n: Node | None) -> Safety:
         debounce_windows=_int(n, "debounce_windows", d.debounce_windows, 1, 100),
         ttl_ms=_int(n, "ttl_ms", d.ttl_ms, 1, 600_000),
         min_confidence=_num(n, "min_confidence", d.min_confidence, 0.0, 1.0),
+        lease_renew_ms=_num(n, "lease_renew_ms", d.lease_renew_ms, 10.0, 600_000.0),
     )
 
 
@@ -295,7 +303,7 @@ def _mimic(n: Node | None) -> MimicConfig:
 
 
 def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: dict) -> CommandSet:
-    n.mapping(("robot", "rules", "like", "fsm", "grasp", "note"))
+    n.mapping(("robot", "rules", "like", "fsm", "grasp", "clutch", "confirm", "lease", "note"))
     rnode = n.req("robot")
     rid = rnode.string()
     if rid not in robots:
@@ -317,7 +325,8 @@ def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: d
     grasp = _grasp(n.child("grasp"), robot) if n.opt("grasp") is not None else None
     if not rules and fsm is None and grasp is None:
         raise n.error("a command set needs rules, like, fsm or grasp")
-    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=n.line)
+    controls = parse_controls(n.opt("clutch"), n.opt("confirm"), n.opt("lease"), vocab.names, vocab.rest)
+    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, controls=controls, line=n.line)
 
 
 def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:

@@ -19,10 +19,12 @@ from protocol.messages import (
     RobotCommand, RobotEvent, RobotState,
 )
 
+from .clutch import Clutch
 from .config import CommandSet, InterpreterConfig, RobotConfig
 from .fsm import FsmTeleop
 from .geometry import choose_object, direction, hand_position, ray_ground, rpy_matrix
 from .grasp import GraspController
+from .intent import IntentFilter
 from .speed import decision_speed
 from .stabilise import Stabiliser
 
@@ -33,6 +35,10 @@ VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
 FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
 FORCE_CUE_S = 0.5                     # each force cue lasts this long ...
 FORCE_RENEW_NS = 400_000_000          # ... and is renewed this often while the grip holds
+MOTION_TYPES = ("MM", "VJ", "SP", "PG", "FSM")
+LEASE_CUE_S = 0.3
+LEASE_STATES = {"lease_granted": "held", "lease_taken_over": "held", "lease_released": "released",
+                "lease_expired": "expired"}
 
 
 class Interpreter:
@@ -56,6 +62,10 @@ class Interpreter:
         self.mm_ref: tuple | None = None         # (hand position, end-effector position) at MM entry
         self.force_cue: tuple = (0.0, 0)         # (intensity, t_ns) of the last grasp-force cue
         self._emitted_state: tuple | None = None
+        self.intent = IntentFilter(cfg.intent, cfg.vocabulary.rest, cfg.safety.min_confidence)
+        self.pending: dict[str, dict] = {}       # robot -> the autonomous command waiting for a confirm
+        self.leases: dict[str, str] = {}         # robot -> what its lease is for this interpreter
+        self.last_cmd_ns: dict[str, int] = {}    # robot -> stamp of the last command sent to it
         self._enter_set()
 
     # -- public -------------------------------------------------------------
@@ -76,6 +86,7 @@ class Interpreter:
         try:
             if isinstance(msg, GestureDecision):
                 self._on_gesture(msg, out)
+                self._renew_lease(out)
             elif isinstance(msg, ImuSample):
                 self._on_imu(msg)
             elif isinstance(msg, EmgBlock):
@@ -91,6 +102,8 @@ class Interpreter:
                 self._reject("unexpected_message", f"{type(msg).__name__} is not an interpreter input")
         except ValueError as e:
             self._reject("bad_input", f"{type(msg).__name__}: {e}")
+        if not self.clutch.engaged:
+            out = self._clutch_guard(out)
         self._state_if_changed(msg.t_ns, out)
         return out
 
@@ -103,7 +116,9 @@ class Interpreter:
         return {"command_set": self.set_name, "selected_robot": self.active.robot,
                 "fsm_state": self.fsm_label(), "counts": dict(self.counts),
                 "commands_by_robot": dict(self.cmd_seq), "last_command": dict(self.last_command),
-                "interpreter_error": self.last_error}
+                "clutch": self.clutch.state, "clutch_blocked": self.clutch.blocked,
+                "pending": {r: dict(p) for r, p in self.pending.items()}, "leases": dict(self.leases),
+                "intent": self.intent.status(), "interpreter_error": self.last_error}
 
     # -- inputs -------------------------------------------------------------
     def _reject(self, what: str, why: str) -> None:
@@ -156,13 +171,18 @@ class Interpreter:
         self.last_decision_t_ns = d.t_ns
         self.counts["decisions"] += 1
         s = self.cfg.safety
-        gesture = d.class_name
-        if d.rejected or d.confidence < s.min_confidence:
-            gesture = self.cfg.vocabulary.rest  # an unsure window commands nothing: safe
+        gesture = self.intent.step(d.class_name, d.confidence, d.rejected, d.t_ns, d.rho_norm)  # unsure: rest
         angles = self._angles(d.t_ns)
         pitch = angles.forearm[1] if angles is not None else None
+        if self._control_pose(gesture, pitch, d, out):
+            return
         if pitch is not None and pitch > self.cfg.select_min_pitch_deg:
             self._select_pose(gesture, d, out)
+            return
+        if not self.clutch.engaged:  # nothing but the control poses and set selection
+            self._hold(("disengaged", gesture, None))
+            if self.continuous:
+                self._end_continuous(d, out)
             return
         cs = self.active
         if cs.fsm is not None:
@@ -204,12 +224,16 @@ class Interpreter:
         self.counts["set_switches"] += 1
         if self.active.robot != old:
             out.append(self._cmd(old, "STOP", "stop", {}, d.t_ns))  # stop the robot left behind
+            out.append(self._cmd(old, "CTL", "release", {}, d.t_ns))  # ... and free it for others
+            self.last_cmd_ns.pop(old, None)
+            self.leases.pop(old, None)
         self._enter_set()
         out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s,
                                   f"command set {name}: robot {self.active.robot}"))
 
     def _enter_set(self) -> None:
         cs = self.active
+        self.clutch = Clutch(cs.controls)
         self.continuous = None
         self.mm_ref = None
         self.fsm = FsmTeleop(cs.fsm) if cs.fsm is not None else None
@@ -271,7 +295,7 @@ class Interpreter:
 
     # -- SP -------------------------------------------------------------------
     def _sp(self, rule, d: GestureDecision, out: Output) -> None:
-        out.append(self._cmd(self.active.robot, "SP", rule.command, dict(rule.args), d.t_ns))
+        out.append(self._autonomy(self.active.robot, "SP", rule.command, dict(rule.args), d, out))
 
     # -- PG, seed 000 §IV-D, eqs. 3-5 --------------------------------------
     def _pg(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
@@ -286,7 +310,7 @@ class Interpreter:
             if hit.goal is None:
                 self._pg_rejected(d, hit.reason, out)
                 return
-            out.append(self._cmd(robot.id, "PG", "goal", {"position": hit.goal.tolist()}, d.t_ns))
+            out.append(self._autonomy(robot.id, "PG", "goal", {"position": hit.goal.tolist()}, d, out))
             return
         objects = self.objects.get(robot.id, ())
         j, score = choose_object(origin, u, np.array([o["position"] for o in objects]).reshape(-1, 3),
@@ -296,7 +320,90 @@ class Interpreter:
             out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"no object: best cosine {score:.3f} "
                                       f"is not above cos({robot.gamma_deg:g} deg) among {len(objects)}"))
             return
-        out.append(self._cmd(robot.id, "PG", "pick", {"object_id": objects[j]["id"]}, d.t_ns))
+        out.append(self._autonomy(robot.id, "PG", "pick", {"object_id": objects[j]["id"]}, d, out))
+
+    def _autonomy(self, robot: str, ctype: str, name: str, args: dict, d: GestureDecision, out: Output) -> tuple:
+        """An SP or PG command; sent pending when the set wants a confirm first (clutch.py)."""
+        c = self.active.controls
+        if ctype not in c.confirm_types:
+            return self._cmd(robot, ctype, name, args, d.t_ns)
+        args = {**args, "confirm": "pending", "confirm_timeout_ms": c.confirm_timeout_ms}
+        self.pending[robot] = {"ctype": ctype, "name": name, "t_ns": d.t_ns,
+                               "expires_t_ns": d.t_ns + int(c.confirm_timeout_ms * 1e6)}
+        pose = c.pose_of("confirm")
+        out.append(self._feedback(d.t_ns, "vibration", 0.5, LEASE_CUE_S,
+                                  f"{ctype} {name} pending: confirm with {pose.describe() if pose else '?'} "
+                                  f"within {c.confirm_timeout_ms / 1000:g} s"))
+        return self._cmd(robot, ctype, name, args, d.t_ns)
+
+    # -- control poses: clutch, confirm, cancel, take over (clutch.py) -------
+    def _control_pose(self, gesture: str, pitch: float | None, d: GestureDecision, out: Output) -> bool:
+        action = self.active.controls.action(gesture, pitch, self.clutch.engaged)
+        if action is None:
+            return False
+        count = self._hold(("control", gesture, None))
+        if self.continuous:
+            self._end_continuous(d, out)
+        if count == self.cfg.safety.debounce_windows:
+            CONTROL_ACTIONS[action](self, d, out)
+        return True
+
+    def _clutch_to(self, engaged: bool, d: GestureDecision, out: Output) -> None:
+        if self.clutch.set(engaged):
+            self.counts["clutch_changes"] += 1
+            out.append(self._feedback(d.t_ns, "vibration", 1.0 if engaged else 0.4, self.cfg.feedback.switch_cue_s,
+                                      f"clutch {self.clutch.state}: {self.active.robot}"))
+
+    def _confirm(self, d: GestureDecision, out: Output) -> None:
+        robot = self.active.robot
+        p = self.pending.pop(robot, None)
+        if p is None or d.t_ns > p["expires_t_ns"]:
+            out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"{robot}: nothing to confirm"))
+            return
+        out.append(self._cmd(robot, "CTL", "confirm", {}, d.t_ns))
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s,
+                                  f"{robot}: {p['ctype']} {p['name']} confirmed"))
+
+    def _cancel(self, d: GestureDecision, out: Output) -> None:
+        robot = self.active.robot
+        self.pending.pop(robot, None)
+        out.append(self._cmd(robot, "CTL", "cancel", {}, d.t_ns))
+        out.append(self._feedback(d.t_ns, "vibration", 0.4, self.cfg.feedback.switch_cue_s, f"{robot}: cancelled"))
+
+    def _take_over(self, d: GestureDecision, out: Output) -> None:
+        robot = self.active.robot
+        out.append(self._cmd(robot, "CTL", "take_over", {}, d.t_ns))
+        out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"{robot}: take-over requested"))
+
+    def _clutch_guard(self, out: Output) -> Output:
+        """While disengaged no motion command leaves, whichever path made it (rules, grasp, FSM)."""
+        kept = []
+        for target, msg in out:
+            if target[0] == "cmd" and msg.ctype in MOTION_TYPES and msg.name != "stop":
+                self.clutch.blocked += 1
+                continue
+            kept.append((target, msg))
+        return kept
+
+    def _renew_lease(self, out: Output) -> None:
+        """An operator who only rests keeps the robot: the lease expires on silence otherwise."""
+        robot = self.active.robot
+        last = self.last_cmd_ns.get(robot)
+        if last is not None and self.now_ns - last >= self.cfg.safety.lease_renew_ms * 1e6:
+            out.append(self._cmd(robot, "CTL", "renew", {}, self.now_ns))
+
+    def _on_lease(self, e: RobotEvent, origin: str, out: Output) -> None:
+        holder, me = e.data.get("holder", ""), self.iid
+        if e.event == "lease_refused" and e.data.get("refused") == me:
+            self.leases[origin] = f"refused: leased by {holder}"
+            self.counts["lease_refused"] += 1
+            out.append(self._feedback(e.t_ns, "vibration", 1.0, LEASE_CUE_S,
+                                      f"{origin} is leased by {holder}: not yours to command"))
+        elif e.event == "lease_taken_over" and e.data.get("previous") == me:
+            self.leases[origin] = f"taken over by {holder}"
+            out.append(self._feedback(e.t_ns, "vibration", 1.0, LEASE_CUE_S, f"{origin} taken over by {holder}"))
+        elif holder == me and e.event in LEASE_STATES:
+            self.leases[origin] = LEASE_STATES[e.event]
 
     def _pg_rejected(self, d: GestureDecision, reason: str, out: Output) -> None:
         self.counts["pg_rejected"] += 1
@@ -335,7 +442,13 @@ class Interpreter:
 
     # -- robot events -------------------------------------------------------
     def _on_event(self, e: RobotEvent, origin: str, out: Output) -> None:
-        if e.event == "grasp_result" and "grasp_force_n" in e.data:
+        if e.event.startswith("lease_"):
+            self._on_lease(e, origin, out)
+        elif e.event in ("confirmed", "pending_expired", "cancelled"):
+            self.pending.pop(origin, None)
+            if e.event == "pending_expired":
+                out.append(self._feedback(e.t_ns, "text", 0.0, 0.0, f"{origin}: {e.detail}"))
+        elif e.event == "grasp_result" and "grasp_force_n" in e.data:
             self._on_force(float(e.data["grasp_force_n"]), origin, e.t_ns, out, force_cue=True)
         elif e.event in FAILURE_EVENTS:
             out.append(self._feedback(e.t_ns, "text", 0.0, 0.0, f"{origin}: {e.event} {e.detail}".strip()))
@@ -365,6 +478,7 @@ class Interpreter:
                            ttl_ms=self.cfg.safety.ttl_ms, source=self.iid, decision_t_ns=decision_t_ns)
         cmd.validate()
         self.counts["commands"] += 1
+        self.last_cmd_ns[robot] = decision_t_ns
         self.last_command = {"robot": robot, "ctype": ctype, "name": name, "seq": seq, "t_ns": decision_t_ns}
         return (("cmd", robot), cmd)
 
@@ -378,6 +492,15 @@ class Interpreter:
         if key != self._emitted_state:
             self._emitted_state = key
             out.append((("state", self.iid), self.state_message(t_ns)))
+
+
+CONTROL_ACTIONS = {
+    "engage": lambda self, d, out: self._clutch_to(True, d, out),
+    "disengage": lambda self, d, out: self._clutch_to(False, d, out),
+    "confirm": Interpreter._confirm,
+    "cancel": Interpreter._cancel,
+    "take_over": Interpreter._take_over,
+}
 
 
 def _continuous_kind(rule) -> str | None:

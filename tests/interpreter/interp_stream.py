@@ -32,7 +32,7 @@ def stream(segments: list[dict], t0: int = T0) -> list:
             rho = s["rho"][0] + (s["rho"][1] - s["rho"][0]) * frac
             out.append((t, 1, GestureDecision(
                 t_ns=t, class_name=s["gesture"], rho=rho, rho_min=s["rho_range"][0],
-                rho_max=s["rho_range"][1], confidence=s.get("confidence", 1.0),
+                rho_max=s["rho_range"][1], rho_norm=s.get("rho_norm", 0.0), confidence=s.get("confidence", 1.0),
                 rejected=s.get("rejected", False))))
             t += STEP_MS * 1_000_000
         start = end
