@@ -43,10 +43,20 @@ def _is_rest_file(source: str) -> bool:
     return source.replace("\\", "/").rsplit("/", 1)[-1] == "0.txt"
 
 
-def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool) -> tuple[list[Part], list[Part]]:
+def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
+              rest_between_ms: float | None = None) -> tuple[list[Part], list[Part]]:
+    """SOURCE.md's split. ``rest_between_ms`` (the stream calibration): also train rest on the
+    rests between the training repetitions of files 1..7, each without its first and last
+    ``rest_between_ms`` (the operator still releasing the last gesture, or already starting
+    the next one: people lag and lead the prompts)."""
     train_parts, test_parts = [], []
     for seg in session.segments:
         x = sig[seg.source][seg.start:seg.stop]
+        if rest_between_ms is not None and seg.label == 0 and not _is_rest_file(seg.source):
+            if 1 < seg.rep <= 5:  # rest rep r precedes gesture rep r: 2..5 follow a training repetition
+                trim = int(rest_between_ms * session.fs / 1000)
+                train_parts.append((x[trim:len(x) - trim], 0))
+            continue
         if _is_rest_file(seg.source):
             cut = int(round(len(x) * 2 / 3))
             head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:cut]
@@ -184,3 +194,34 @@ def compute_ms_per_window(model: EdgeModel, x: np.ndarray, n_windows: int = 300)
         model.classifier.predict(extract(buf[None], s.features))
         times.append(time.perf_counter() - t0)
     return float(np.median(times) * 1000.0)
+
+
+@dataclass
+class StreamPart:
+    """One gesture file's test part as recorded: raw samples and each sample's label."""
+
+    source: str
+    samples: np.ndarray   # (n, n_channels), unfiltered: a live core filters as it streams
+    labels: np.ndarray    # (n,) int
+
+
+def myo_stream_parts(session: Session) -> list[StreamPart]:
+    """Each gesture file (1..7) from the onset of its repetition 5 to its end, rests and
+    transitions between repetitions included, in the recorded order of the files.
+
+    This is the test part of SOURCE.md's split as a continuous stream (``--protocol stream``):
+    the windows a live classifier sees, not only the ones inside a labelled repetition.
+    """
+    out = []
+    for source, x in session.signals.items():
+        if _is_rest_file(source):
+            continue
+        segs = [g for g in session.segments if g.source == source]
+        first = next((g for g in segs if g.label != 0 and g.rep >= 5), None)
+        if first is None:
+            continue
+        labels = np.zeros(len(x), dtype=np.int64)
+        for g in segs:
+            labels[g.start:g.stop] = g.label
+        out.append(StreamPart(source, x[first.start:], labels[first.start:]))
+    return out

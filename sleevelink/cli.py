@@ -29,7 +29,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "up": ("sleevelink.launcher", "start a deployment manifest as separate processes"),
     "estop": ("sleevelink.estop", "engage or clear the fleet-wide emergency stop"),
     "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
-    "dataset": ("sleeve_edge.dataset_cli", "offline evaluation on recorded EMG datasets"),
+    "dataset": ("sleevelink.dataset", "offline evaluation on recorded EMG datasets (--protocol stream: with the interpreter)"),
     "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
 }
 

@@ -9,6 +9,17 @@ safety:
   debounce_windows: 3
   ttl_ms: 500
 
+# What the operator means, from the per-window decisions (interpreter/intent.py). Chosen from
+# `sleevelink dataset eval ../shared/data/myo-readings --protocol stream --sweep` (docs/interpreter.md,
+# "Intent safety"): a new gesture starts when 4 of the last 5 sure windows agree; a window with
+# barely active muscles (under 5 % of the class's calibrated force range) is unsure; a held
+# gesture survives 75 ms of doubt. Releasing to rest is never delayed.
+intent:
+  min_force: 0.05
+  onset_k: 4
+  onset_n: 5
+  hold_ms: 75
+
 robots:
   rover1:
     kind: rover
