@@ -22,18 +22,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .yamlnode import Node
+import msgspec
+
+from protocol.schema import Float, ListOf, Name, OneOf, Str
+from protocol.yamlfile import Where
 
 ACTIONS = ("engage", "disengage", "confirm", "cancel", "take_over")
 CLUTCH_STATES = ("engaged", "disengaged")
 CONFIRMABLE = ("SP", "PG")
+Pitch = Float(-90.0, 90.0)
 
 
-@dataclass(frozen=True)
-class Pose:
-    gesture: str
-    pitch_above: float | None = None
-    pitch_at_or_below: float | None = None
+class _Doc(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True):
+    pass
+
+
+class Pose(_Doc):
+    gesture: Name(64)
+    pitch_above: Pitch | None = None
+    pitch_at_or_below: Pitch | None = None
 
     def matches(self, gesture: str, pitch: float | None) -> bool:
         if gesture != self.gesture:
@@ -50,6 +57,32 @@ class Pose:
         cond = [f"pitch > {self.pitch_above:g}" if self.pitch_above is not None else "",
                 f"pitch <= {self.pitch_at_or_below:g}" if self.pitch_at_or_below is not None else ""]
         return " ".join([self.gesture, *[c for c in cond if c]])
+
+
+class ClutchDoc(_Doc):
+    """``clutch:`` of a command set: one pose for both toggles."""
+
+    engage: Pose
+    disengage: Pose
+    start: OneOf(CLUTCH_STATES) = "engaged"
+    note: Str(4096) = ""
+
+
+class ConfirmDoc(_Doc):
+    """``confirm:`` of a command set: which autonomy waits, for which pose, how long."""
+
+    types: ListOf(OneOf(CONFIRMABLE), 2, 1)
+    confirm: Pose
+    cancel: Pose | None = None
+    timeout_ms: Float(100.0, 60_000.0) = 3000.0
+    note: Str(4096) = ""
+
+
+class LeaseDoc(_Doc):
+    """``lease:`` of a command set: the pose that takes a robot over from another operator."""
+
+    take_over: Pose
+    note: Str(4096) = ""
 
 
 @dataclass(frozen=True)
@@ -93,41 +126,24 @@ class Clutch:
         return changed
 
 
-def parse_pose(n: Node, names: tuple[str, ...], rest: str) -> Pose:
-    n.mapping(("gesture", "pitch_above", "pitch_at_or_below"))
-    g = n.req("gesture")
-    if g.raw not in names:
-        raise g.error(f"gesture {g.raw!r} is not in the vocabulary ({', '.join(names)})")
-    if g.raw == rest:
-        raise g.error(f"{rest!r} is rest, which must never act")
-    above = n.child("pitch_above").number(-90.0, 90.0) if n.opt("pitch_above") is not None else None
-    below = n.child("pitch_at_or_below").number(-90.0, 90.0) if n.opt("pitch_at_or_below") is not None else None
-    return Pose(g.raw, above, below)
-
-
-def parse_controls(clutch: Node | None, confirm: Node | None, lease: Node | None, names: tuple[str, ...],
-                   rest: str) -> Controls:
-    poses: list[tuple[Pose, str]] = []
-    start = "engaged"
-    types: tuple = ()
-    timeout = Controls.confirm_timeout_ms
+def controls(clutch: ClutchDoc | None, confirm: ConfirmDoc | None, lease: LeaseDoc | None,
+             names: tuple[str, ...], rest: str, where: Where) -> Controls:
+    """A set's control poses, each a gesture of the vocabulary and never rest."""
+    poses: list[tuple[Pose, str, list]] = []
     if clutch is not None:
-        clutch.mapping(("engage", "disengage", "start", "note"))
-        poses.append((parse_pose(clutch.req("engage"), names, rest), "engage"))
-        poses.append((parse_pose(clutch.req("disengage"), names, rest), "disengage"))
-        start = clutch.child("start").string(CLUTCH_STATES) if clutch.opt("start") is not None else start
+        poses += [(clutch.engage, "engage", ["clutch", "engage"]),
+                  (clutch.disengage, "disengage", ["clutch", "disengage"])]
     if confirm is not None:
-        confirm.mapping(("types", "confirm", "cancel", "timeout_ms", "note"))
-        tnode = confirm.req("types")
-        types = tuple(t.string(CONFIRMABLE) for t in tnode.seq())
-        if not types:
-            raise tnode.error(f"list the command types that wait for a confirm ({', '.join(CONFIRMABLE)})")
-        poses.append((parse_pose(confirm.req("confirm"), names, rest), "confirm"))
-        if confirm.opt("cancel") is not None:
-            poses.append((parse_pose(confirm.child("cancel"), names, rest), "cancel"))
-        if confirm.opt("timeout_ms") is not None:
-            timeout = confirm.child("timeout_ms").number(100.0, 60_000.0)
+        poses.append((confirm.confirm, "confirm", ["confirm", "confirm"]))
+        if confirm.cancel is not None:
+            poses.append((confirm.cancel, "cancel", ["confirm", "cancel"]))
     if lease is not None:
-        lease.mapping(("take_over", "note"))
-        poses.append((parse_pose(lease.req("take_over"), names, rest), "take_over"))
-    return Controls(tuple(poses), start, types, timeout)
+        poses.append((lease.take_over, "take_over", ["lease", "take_over"]))
+    for pose, _action, path in poses:
+        if pose.gesture not in names:
+            raise where.error([*path, "gesture"], f"gesture {pose.gesture!r} is not in the vocabulary "
+                                                  f"({', '.join(names)})")
+        if pose.gesture == rest:
+            raise where.error([*path, "gesture"], f"{rest!r} is rest, which must never act")
+    return Controls(tuple((p, a) for p, a, _ in poses), clutch.start if clutch else "engaged",
+                    tuple(confirm.types) if confirm else (), confirm.timeout_ms if confirm else 3000.0)

@@ -24,21 +24,36 @@ myo-readings (docs/interpreter.md, "Intent safety" has the trade-off curve).
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, field
 
-from .yamlnode import Node
+import msgspec
+
+from protocol.schema import Float, Int, Name, Str
+from protocol.yamlfile import Where
 
 
-@dataclass(frozen=True)
-class IntentConfig:
-    class_min_confidence: dict = field(default_factory=dict)  # gesture -> threshold, above the global one
-    min_force: float = 0.0                # rho_norm below it: uncertain (never for rest)
-    onset_k: int = 1                      # certain windows that must agree on a new gesture ...
-    onset_n: int = 1                      # ... among the last onset_n
-    hold_ms: float = 0.0                  # hold-last latch over uncertain windows
+class IntentConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True):
+    """The ``intent:`` section of a command-set file (docs/interpreter.md)."""
+
+    class_min_confidence: dict[Name(64), Float(0.0, 1.0)] = {}  # gesture -> threshold, above the global one
+    min_force: Float(0.0, 1.0) = 0.0          # rho_norm below it: uncertain (never for rest)
+    onset_k: Int(1, 100) = 1                  # certain windows that must agree on a new gesture ...
+    onset_n: Int(1, 100) = 1                  # ... among the last onset_n
+    hold_ms: Float(0.0, 10_000.0) = 0.0       # hold-last latch over uncertain windows
+    note: Str(4096) = ""
 
     def threshold(self, gesture: str, global_min: float) -> float:
         return max(global_min, self.class_min_confidence.get(gesture, 0.0))
+
+
+def check_intent(c: IntentConfig, names: tuple[str, ...], where: Where) -> IntentConfig:
+    """What the schema cannot say: k within n, and gestures of the vocabulary."""
+    if c.onset_k > c.onset_n:
+        raise where.error(["onset_k"], f"onset_k {c.onset_k} cannot exceed onset_n {c.onset_n}")
+    for g in c.class_min_confidence:
+        if g not in names:
+            raise where.error(["class_min_confidence", g], f"gesture {g!r} is not in the vocabulary "
+                                                            f"({', '.join(names)})")
+    return c
 
 
 class IntentFilter:
@@ -85,24 +100,3 @@ class IntentFilter:
         return {"onset": f"{self.cfg.onset_k} of {self.cfg.onset_n}", "hold_ms": self.cfg.hold_ms,
                 "min_force": self.cfg.min_force,
                 "class_min_confidence": dict(self.cfg.class_min_confidence), **self.counts}
-
-
-def parse_intent(n: Node | None, names: tuple[str, ...]) -> IntentConfig:
-    """The ``intent:`` section of a command-set file (docs/interpreter.md)."""
-    d = IntentConfig()
-    if n is None:
-        return d
-    n.mapping(("class_min_confidence", "min_force", "onset_k", "onset_n", "hold_ms", "note"))
-    thresholds = {}
-    if n.opt("class_min_confidence") is not None:
-        for g, c in n.child("class_min_confidence").items():
-            if g not in names:
-                raise c.error(f"gesture {g!r} is not in the vocabulary ({', '.join(names)})")
-            thresholds[g] = c.number(0.0, 1.0)
-    k = n.child("onset_k").integer(1, 100) if n.opt("onset_k") is not None else d.onset_k
-    size = n.child("onset_n").integer(1, 100) if n.opt("onset_n") is not None else max(d.onset_n, k)
-    if k > size:
-        raise n.child("onset_k").error(f"onset_k {k} cannot exceed onset_n {size}")
-    hold = n.child("hold_ms").number(0.0, 10_000.0) if n.opt("hold_ms") is not None else d.hold_ms
-    force = n.child("min_force").number(0.0, 1.0) if n.opt("min_force") is not None else d.min_force
-    return IntentConfig(class_min_confidence=thresholds, min_force=force, onset_k=k, onset_n=size, hold_ms=hold)

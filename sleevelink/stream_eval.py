@@ -33,13 +33,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 from tqdm import tqdm
 
-from interpreter.config import DEFAULT_FILE, CommandSet, InterpreterConfig, load_config
+from interpreter.config import DEFAULT_FILE, CommandSet, ConfigError, InterpreterConfig, load_config
 from interpreter.core import VJ_SIGNS, Interpreter
 from interpreter.intent import IntentConfig
-from interpreter.yamlnode import ConfigError
 from protocol.messages import EmgBlock, GestureDecision, ImuSample
 from sleeve_edge.core import EdgeCore
 from sleeve_edge.evaluation import filtered, myo_split, myo_stream_parts
@@ -153,8 +153,9 @@ def sleeve_decisions(session, s: Settings, rest_between_ms: float | None = None)
 
 
 def interpreter_config(cfg: InterpreterConfig, st: Setting) -> InterpreterConfig:
-    return replace(cfg, intent=st.intent,
-                   safety=replace(cfg.safety, min_confidence=st.min_confidence, debounce_windows=st.debounce_windows))
+    safety = msgspec.structs.replace(cfg.safety, min_confidence=st.min_confidence,
+                                     debounce_windows=st.debounce_windows)
+    return replace(cfg, intent=st.intent, safety=safety)
 
 
 def interpret(cfg: InterpreterConfig, set_name: str, dec: Decisions, pitch: float) -> list[list[tuple | None]]:

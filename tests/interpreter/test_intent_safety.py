@@ -7,10 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from interpreter.config import load_config
+from interpreter.config import ConfigError, load_config
 from interpreter.core import MOTION_TYPES, Interpreter
 from interpreter.intent import IntentConfig, IntentFilter
-from interpreter.yamlnode import ConfigError
 from protocol.messages import RobotEvent
 from tests.interpreter.interp_stream import STEP_MS, T0, commands, feedback, run, stream
 from tests.interpreter.interp_stream import seg as plain_seg

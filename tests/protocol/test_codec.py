@@ -1,13 +1,27 @@
 import math
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from protocol.messages import (
-    COMMAND_ARGS, MESSAGE_TYPES, EmgBlock, Estop, Feedback, GestureDecision, ImuSample,
-    InterpreterState, Perception, RobotCommand, RobotEvent, RobotState, decode, encode,
+    COMMAND_ARGS,
+    MESSAGE_TYPES,
+    EmgBlock,
+    Estop,
+    Feedback,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
+    decode,
+    encode,
 )
 from protocol.schema import ProtocolError
 
@@ -42,7 +56,7 @@ def test_every_message_type_has_an_example():
 def test_round_trip(msg):
     back = decode(encode(msg))
     assert type(back) is type(msg)
-    for name, value in vars(msg).items():
+    for name, value in msgspec.structs.asdict(msg).items():
         got = getattr(back, name)
         if isinstance(value, np.ndarray):
             assert got.dtype == value.dtype and got.shape == value.shape
@@ -111,6 +125,11 @@ def test_wrong_schema_version_and_type():
         decode(_wire(EXAMPLES[4], type="nope"))
     with pytest.raises(ProtocolError, match="expected 'gesture'"):
         decode(encode(EXAMPLES[4]), GestureDecision)
+    no_type = msgpack.unpackb(encode(EXAMPLES[4]), raw=False)
+    del no_type["type"]
+    for expected in (None, Feedback):
+        with pytest.raises(ProtocolError, match="type: None is not a known message type"):
+            decode(msgpack.packb(no_type), expected)
 
 
 def test_unknown_command_name_is_rejected():
@@ -119,12 +138,14 @@ def test_unknown_command_name_is_rejected():
 
 
 def test_every_command_in_the_table_round_trips():
-    fill = {"Float": 0.0, "Vec": None, "Str": "x"}
+    def sample(t):
+        info = msgspec.inspect.type_info(t)
+        if isinstance(info, msgspec.inspect.TupleType):
+            return [0.0] * len(info.item_types)
+        return {msgspec.inspect.FloatType: 0.0, msgspec.inspect.StrType: "x"}[type(info)]
+
     for (ctype, name), args in COMMAND_ARGS.items():
-        values = {}
-        for arg, spec in args.items():
-            kind = type(spec).__name__
-            values[arg] = [0.0] * spec.n if kind == "Vec" else fill[kind]
+        values = {arg: sample(t) for arg, t in args.items()}
         back = decode(encode(RobotCommand(ctype=ctype, name=name, args=values)))
         assert (back.ctype, back.name) == (ctype, name)
 
