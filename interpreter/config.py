@@ -21,6 +21,9 @@ from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, Str, Vec
 from protocol.vocabulary import Vocabulary, load_vocabulary
 from protocol.yamlfile import Where, convert, read
 
+from .clutch import ClutchDoc, ConfirmDoc, Controls, LeaseDoc, controls
+from .intent import IntentConfig, check_intent
+
 HERE = Path(__file__).parent
 DEFAULT_FILE = HERE / "command_sets" / "biosleeve16.yaml"
 RULE_TYPES = ("MM", "VJ", "SP", "PG")
@@ -47,6 +50,7 @@ class Safety(_Section):
     debounce_windows: Int(1, 100) = 3                  # consecutive windows before CS / SP / PG / FSM steps fire
     ttl_ms: Int(1, 600_000) = 500                      # time-to-live stamped on every command
     min_confidence: Float(0.0, 1.0) = 0.0              # below it a decision counts as rest
+    lease_renew_ms: Float(10.0, 600_000.0) = 1000.0    # an idle interpreter renews its robot's lease this often
 
 
 class MimicConfig(_Section):
@@ -168,6 +172,9 @@ class CommandSetDoc(_Section):
     like: Name() | None = None
     fsm: FsmDoc | None = None
     grasp: GraspSettings | None = None
+    clutch: ClutchDoc | None = None        # clutch.py: engage / disengage poses
+    confirm: ConfirmDoc | None = None      # clutch.py: SP / PG wait for a confirm pose
+    lease: LeaseDoc | None = None          # clutch.py: the take-over pose
     note: Note = ""
 
 
@@ -189,6 +196,7 @@ class ConfigDoc(_Section):
     sets: dict[Name(), CommandSetDoc]
     safety: Safety = Safety()
     feedback: Feedback = Feedback()
+    intent: IntentConfig = IntentConfig()  # intent.py: onset confirmation, gates, latch
     note: Note = ""
 
 
@@ -199,6 +207,7 @@ class CommandSet:
     rules: tuple = ()
     fsm: FsmConfig | None = None
     grasp: GraspConfig | None = None
+    controls: Controls = Controls()      # clutch, confirm, take-over poses (clutch.py)
     line: int = 0
 
     def rule_for(self, gesture: str, pitch: float | None) -> tuple[int, Rule] | None:
@@ -219,6 +228,7 @@ class InterpreterConfig:
     sets: dict                            # name -> CommandSet
     initial_set: str
     feedback: Feedback
+    intent: IntentConfig = IntentConfig()
 
     def with_robot_ids(self, renames: dict[str, str]) -> InterpreterConfig:
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
@@ -266,6 +276,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
         path=str(path), vocabulary=vocab, safety=doc.safety, robots=robots,
         select_min_pitch_deg=doc.select.min_pitch_deg, select=select,
         sets=sets, initial_set=doc.initial_set, feedback=doc.feedback,
+        intent=check_intent(doc.intent, vocab.names, where.at("intent")),
     )
 
 
@@ -317,7 +328,9 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
     grasp = _grasp(d.grasp, robot, where.at("grasp")) if d.grasp is not None else None
     if not rules and fsm is None and grasp is None:
         raise where.error([], "a command set needs rules, like, fsm or grasp")
-    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=where.line([]) or 0)
+    ctl = controls(d.clutch, d.confirm, d.lease, vocab.names, vocab.rest, where)
+    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, controls=ctl,
+                      line=where.line([]) or 0)
 
 
 def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> Rule:

@@ -31,7 +31,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "estop": ("sleevelink.estop", "engage or clear the fleet-wide emergency stop"),
     "send": ("sleevelink.send", "send one command to a robot by hand: send ROBOT CTYPE NAME [--ARG V]"),
     "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
-    "dataset": ("sleeve_edge.dataset_cli", "offline evaluation on recorded EMG datasets"),
+    "dataset": ("sleevelink.dataset", "offline evaluation on recorded EMG datasets (--protocol stream: with the interpreter)"),
     "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
 }
 
