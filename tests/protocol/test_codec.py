@@ -166,3 +166,16 @@ def test_wrong_typed_fields_are_rejected_or_valid(msg, data):
     else:  # accepted: it must still be a well-formed message of the same type
         assert type(back) is type(msg)
         encode(back)
+
+
+def test_a_field_missing_from_the_map_takes_its_default():
+    wire = msgpack.unpackb(encode(EXAMPLES[3]), raw=False)
+    del wire["label"], wire["rho_min"]
+    back = decode(msgpack.packb(wire, use_bin_type=True), GestureDecision)
+    assert (back.label, back.rho_min, back.confidence) == (-1, 0.0, 0.93)
+
+
+def test_a_plain_msgpack_reader_sees_named_fields_in_envelope_order():
+    wire = msgpack.unpackb(encode(EXAMPLES[6]), raw=False)
+    assert list(wire)[:4] == ["type", "v", "seq", "t_ns"]
+    assert wire["args"] == {"linear": 0.4, "angular": -0.2} and wire["ctype"] == "VJ"
