@@ -107,41 +107,59 @@ def explain(err: msgspec.ValidationError, doc: Any, type_: Any) -> tuple[list, s
         if field[1].startswith("missing"):
             return path, "missing"
         return path, f"unknown field (expected one of {', '.join(_field_names(tp))})"
-    value, found = _value_at(doc, path)
-    return path, _problem(head, value if found else None, _type_at(type_, path), found)
+    value, _found = _value_at(doc, path)
+    return path, _problem(head, value, _type_at(type_, path))
 
 
-def _problem(head: str, value: Any, tp: Any, found: bool) -> str:
-    tp = _member_for(tp, value)
+def _bound(m: re.Match, value: Any, tp: Any) -> str:
+    if m[1] not in ("int", "float"):
+        return m.string
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"{value} is not finite"
     meta = _meta(tp)
-    bound = re.match(r"Expected `(\w+)` ([<>]=?) ", head)
-    if bound and bound[1] in ("int", "float"):
-        if isinstance(value, float) and not math.isfinite(value):
-            return f"{value} is not finite"
-        lo = next((x for x in (meta.get("ge"), meta.get("gt")) if x is not None), -math.inf)
-        hi = next((x for x in (meta.get("le"), meta.get("lt")) if x is not None), math.inf)
-        show = [(-math.inf if lo == -MAX_FLOAT else lo), (math.inf if hi == MAX_FLOAT else hi)]
-        left, right = "(" if "gt" in meta else "[", ")" if "lt" in meta else "]"
-        return f"{value} out of range {left}{show[0]}, {show[1]}{right}"
-    length = re.match(r"Expected `(\w+)` of length (<=|>=)? ?(\d+)(?:, got (\d+))?", head)
-    if length:
-        kind, op, n = length[1], length[2], length[3]
-        unit = "characters" if kind == "str" else "entries" if kind == "object" else "items"
-        if kind == "str" and op == ">=" and n == "1":
-            return "must not be empty"
-        if op == "<=":
-            return f"more than {n} {unit}"
-        if op == ">=":
-            return f"fewer than {n} {unit}"
-        got = length[4] if length[4] is not None else (len(value) if isinstance(value, (list, str)) else "?")
-        return f"expected {n} {unit}, got {got}"
-    typed = re.match(r"Expected `([^`]+)`, got `(\w+)`", head)
-    if typed:
-        words = [_WORDS.get(w.strip(), w.strip()) for w in typed[1].split("|")]
-        want = " or ".join(words) if len(words) < 3 else f"{', '.join(words[:-1])} or {words[-1]}"
-        return f"expected {want}, got {_WORDS.get(typed[2], typed[2])}"
-    if head.startswith("Invalid enum value"):
-        return f"{value!r} is not one of {', '.join(map(str, typing.get_args(_strip(tp))))}"
+    lo = next((x for x in (meta.get("ge"), meta.get("gt")) if x is not None), -math.inf)
+    hi = next((x for x in (meta.get("le"), meta.get("lt")) if x is not None), math.inf)
+    show = [(-math.inf if lo == -MAX_FLOAT else lo), (math.inf if hi == MAX_FLOAT else hi)]
+    left, right = "(" if "gt" in meta else "[", ")" if "lt" in meta else "]"
+    return f"{value} out of range {left}{show[0]}, {show[1]}{right}"
+
+
+def _length(m: re.Match, value: Any, tp: Any) -> str:
+    kind, op, n = m[1], m[2], m[3]
+    unit = {"str": "characters", "object": "entries"}.get(kind, "items")
+    if kind == "str" and op == ">=" and n == "1":
+        return "must not be empty"
+    if op:
+        return f"{'more' if op == '<=' else 'fewer'} than {n} {unit}"
+    got = m[4] if m[4] is not None else (len(value) if isinstance(value, (list, str)) else "?")
+    return f"expected {n} {unit}, got {got}"
+
+
+def _typed(m: re.Match, value: Any, tp: Any) -> str:
+    words = [_WORDS.get(w.strip(), w.strip()) for w in m[1].split("|")]
+    want = " or ".join(words) if len(words) < 3 else f"{', '.join(words[:-1])} or {words[-1]}"
+    return f"expected {want}, got {_WORDS.get(m[2], m[2])}"
+
+
+def _choice(m: re.Match, value: Any, tp: Any) -> str:
+    return f"{value!r} is not one of {', '.join(map(str, typing.get_args(_strip(tp))))}"
+
+
+# msgspec's reason -> our wording; a reason none of these match (a dec_hook's own) is kept
+_PROBLEMS = [
+    (re.compile(r"Expected `(\w+)` ([<>]=?) "), _bound),
+    (re.compile(r"Expected `(\w+)` of length (<=|>=)? ?(\d+)(?:, got (\d+))?"), _length),
+    (re.compile(r"Expected `([^`]+)`, got `(\w+)`"), _typed),
+    (re.compile(r"Invalid enum value"), _choice),
+]
+
+
+def _problem(head: str, value: Any, tp: Any) -> str:
+    tp = _member_for(tp, value)
+    for pattern, say in _PROBLEMS:
+        m = pattern.match(head)
+        if m:
+            return say(m, value, tp)
     return head
 
 
