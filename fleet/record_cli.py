@@ -1,4 +1,4 @@
-"""`sleevelink record`: the recorder agent (and `sleevelink record repair`).
+"""`sleevelink record`: the recorder agent (and `sleevelink record repair|export`).
 
 Samples come through Zenoh FIFO channel handlers (no Python callback per
 sample on Zenoh's threads); the main thread drains them into the recorder.
@@ -22,6 +22,8 @@ from runtime.service import open_agent, service_parser
 from .keyexprs import key_expr
 from .recorder import Recorder, RecorderConfig
 
+# `sleevelink record <tool> ...`: tools on finished recordings
+TOOLS = {"repair": ".repair", "export": ".foxglove_export"}
 BATCH = 4096  # samples drained per FIFO before the chunk timer is checked again
 IDLE_S = 0.002
 
@@ -107,7 +109,7 @@ def drain(subs: list, rec: Recorder, limit: int) -> int:
                 break
             data = s.payload.to_bytes()
             if data:  # a delete carries no payload
-                rec.on_sample(str(s.key_expr), data, time.time_ns())
+                rec.on_sample(str(s.key_expr), data, time.time_ns(), s.encoding)
             n += 1
     return n
 
@@ -152,9 +154,9 @@ def check_args(args) -> str:
 
 def main(argv: list[str]) -> int:
     argv = list(argv)
-    if argv and argv[0] == "repair":
-        from .repair import main as repair_main
-        return repair_main(argv[1:])
+    if argv and argv[0] in TOOLS:
+        import importlib
+        return importlib.import_module(TOOLS[argv[0]], __package__).main(argv[1:])
     args = build_parser().parse_args(argv)
     problem = check_args(args)
     if problem:
@@ -170,9 +172,14 @@ def main(argv: list[str]) -> int:
     rec = Recorder(cfg, agent.log)
     agent.status_extra = rec.status
     try:
-        subs = [agent.session.declare_subscriber(k, zenoh.handlers.FifoChannel(args.fifo)) for k in keys]
+        subs = [zenoh.ext.declare_advanced_subscriber(agent.session, k, zenoh.handlers.FifoChannel(args.fifo))
+                for k in keys]
+        misses = [sub.sample_miss_listener(lambda m: rec.on_miss(f"{m.source.zid}/{m.source.eid}", m.nb))
+                  for sub in subs]
         rec.start(start_metadata(agent, args, keys))
         run(agent, rec, subs, args.fifo)
+        for m in misses:
+            m.undeclare()
     finally:
         rec.finish()
         agent.close()

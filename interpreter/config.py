@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Union
 
 import msgspec
 import numpy as np
@@ -21,6 +20,9 @@ from protocol.messages import PROCEDURES
 from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, Str, Vec
 from protocol.vocabulary import Vocabulary, load_vocabulary
 from protocol.yamlfile import Where, convert, read
+
+from .clutch import ClutchDoc, ConfirmDoc, Controls, LeaseDoc, controls
+from .intent import IntentConfig, check_intent
 
 HERE = Path(__file__).parent
 DEFAULT_FILE = HERE / "command_sets" / "biosleeve16.yaml"
@@ -57,6 +59,7 @@ class Safety(_Section):
     debounce_windows: Int(1, 100) = 3                  # consecutive windows before CS / SP / PG / FSM steps fire
     ttl_ms: Int(1, 600_000) = 500                      # time-to-live stamped on every command
     min_confidence: Float(0.0, 1.0) = 0.0              # below it a decision counts as rest
+    lease_renew_ms: Float(10.0, 600_000.0) = 1000.0    # an idle interpreter renews its robot's lease this often
 
 
 class MimicConfig(_Section):
@@ -105,7 +108,7 @@ class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=T
     speed: Vec(2, 0.0, 10.0) | None = None                   # VJ v_min, v_max (m/s or rad/s)
     # MM gripper (1) or fingers (4). A list, not a Vec: msgspec (<= 0.23) crashes on a union of
     # a constrained number and a fixed-length tuple.
-    closure: Union[Float(0.0, 1.0), ListOf(Float(0.0, 1.0), 4, 4)] | None = None
+    closure: Float(0.0, 1.0) | ListOf(Float(0.0, 1.0), 4, 4) | None = None
     args: Map | None = None
     note: Note = ""
 
@@ -183,6 +186,9 @@ class CommandSetDoc(_Section):
     like: Name() | None = None
     fsm: FsmDoc | None = None
     grasp: GraspSettings | None = None
+    clutch: ClutchDoc | None = None        # clutch.py: engage / disengage poses
+    confirm: ConfirmDoc | None = None      # clutch.py: SP / PG wait for a confirm pose
+    lease: LeaseDoc | None = None          # clutch.py: the take-over pose
     note: Note = ""
 
 
@@ -228,6 +234,7 @@ class ConfigDoc(_Section):
     feedback: Feedback = Feedback()
     pitch_bins: PitchBinsConfig | None = None
     heading: HeadingConfig = HeadingConfig()
+    intent: IntentConfig = IntentConfig()  # intent.py: onset confirmation, gates, latch
     note: Note = ""
 
 
@@ -238,6 +245,7 @@ class CommandSet:
     rules: tuple = ()
     fsm: FsmConfig | None = None
     grasp: GraspConfig | None = None
+    controls: Controls = Controls()      # clutch, confirm, take-over poses (clutch.py)
     line: int = 0
 
     def rule_for(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> tuple[int, Rule] | None:
@@ -260,8 +268,9 @@ class InterpreterConfig:
     feedback: Feedback
     pitch_bins: PitchBinsConfig | None = None
     heading: HeadingConfig = HeadingConfig()
+    intent: IntentConfig = IntentConfig()
 
-    def with_robot_ids(self, renames: dict[str, str]) -> "InterpreterConfig":
+    def with_robot_ids(self, renames: dict[str, str]) -> InterpreterConfig:
         """Map configured robot ids to a deployment's ids (``--robot OLD=NEW``)."""
         for old in renames:
             if old not in self.robots:
@@ -308,6 +317,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
         path=str(path), vocabulary=vocab, safety=doc.safety, robots=robots,
         select_min_pitch_deg=doc.select.min_pitch_deg, select=select,
         sets=sets, initial_set=doc.initial_set, feedback=doc.feedback, pitch_bins=bins,
+        intent=check_intent(doc.intent, vocab.names, where.at("intent")),
         heading=_heading(doc.heading, vocab, where.at("heading")),
     )
 
@@ -379,7 +389,9 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
     grasp = _grasp(d.grasp, robot, where.at("grasp")) if d.grasp is not None else None
     if not rules and fsm is None and grasp is None:
         raise where.error([], "a command set needs rules, like, fsm or grasp")
-    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, line=where.line([]) or 0)
+    ctl = controls(d.clutch, d.confirm, d.lease, vocab.names, vocab.rest, where)
+    return CommandSet(name=name, robot=rid, rules=rules, fsm=fsm, grasp=grasp, controls=ctl,
+                      line=where.line([]) or 0)
 
 
 def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where, bins: PitchBinsConfig | None) -> Rule:

@@ -61,8 +61,8 @@ def time_codec(mod: ModuleType, number: int) -> dict[str, dict[str, float]]:
     for mtype, kw in examples().items():
         msg = mod.MESSAGE_TYPES[mtype](**kw)
         data = mod.encode(msg)
-        out[mtype] = {"bytes": len(data), "encode_us": _per_call_us(lambda: mod.encode(msg), number),
-                      "decode_us": _per_call_us(lambda: mod.decode(data), number)}
+        out[mtype] = {"bytes": len(data), "encode_us": _per_call_us(lambda msg=msg: mod.encode(msg), number),
+                      "decode_us": _per_call_us(lambda data=data: mod.decode(data), number)}
     return out
 
 
@@ -71,8 +71,8 @@ def time_msgpack(number: int) -> dict[str, dict[str, float]]:
     for mtype, kw in examples().items():
         data = messages.encode(messages.MESSAGE_TYPES[mtype](**kw))
         wire = msgpack.unpackb(data, raw=False)
-        out[mtype] = {"encode_us": _per_call_us(lambda: msgpack.packb(wire, use_bin_type=True), number),
-                      "decode_us": _per_call_us(lambda: msgpack.unpackb(data, raw=False), number)}
+        out[mtype] = {"encode_us": _per_call_us(lambda wire=wire: msgpack.packb(wire, use_bin_type=True), number),
+                      "decode_us": _per_call_us(lambda data=data: msgpack.unpackb(data, raw=False), number)}
     return out
 
 

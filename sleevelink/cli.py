@@ -12,8 +12,8 @@ import importlib
 import sys
 
 from protocol import __version__
-from runtime.session import SessionError
 from protocol.schema import ProtocolError
+from runtime.session import SessionError
 
 # subcommand -> (module with main(argv), one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -22,15 +22,17 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "interpreter": ("interpreter.agent", "run an interpreter: gestures + arm angles -> robot commands"),
     "robot": ("robot_agents.cli", "run a robot agent: robot rover|arm|hand --id ID"),
     "hand-tracking": ("hand_tracking.agent", "seed 004: hand landmarks (file, sim, MediaPipe) -> an arm's joints"),
-    "record": ("fleet.record_cli", "record Zenoh traffic to MCAP (and `record repair`)"),
+    "record": ("fleet.record_cli", "record Zenoh traffic to MCAP (and `record repair|export`)"),
     "replay": ("fleet.replay", "republish an MCAP recording as live data"),
     "viz": ("fleet.viz", "turn a recording (or live traffic) into a rerun recording"),
+    "foxglove": ("fleet.foxglove_live", "serve live traffic to the Foxglove app over its WebSocket protocol"),
     "status": ("sleevelink.status", "show every live agent and its status"),
     "router": ("sleevelink.router", "run an embedded Zenoh router"),
     "up": ("sleevelink.launcher", "start a deployment manifest as separate processes"),
     "estop": ("sleevelink.estop", "engage or clear the fleet-wide emergency stop"),
+    "send": ("sleevelink.send", "send one command to a robot by hand: send ROBOT CTYPE NAME [--ARG V]"),
     "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
-    "dataset": ("sleeve_edge.dataset_cli", "offline evaluation on recorded EMG datasets"),
+    "dataset": ("sleevelink.dataset", "offline evaluation on recorded EMG datasets (--protocol stream: with the interpreter)"),
     "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
 }
 

@@ -30,9 +30,11 @@ from typing import Any, Union
 
 import msgspec
 
+import deploy
 from protocol.schema import Float, ListOf, Name, Str
 from protocol.yamlfile import convert, read
-from sleeve_edge.sources.script import ScriptDoc, SegmentDoc, parse as parse_script
+from sleeve_edge.sources.script import ScriptDoc, SegmentDoc
+from sleeve_edge.sources.script import parse as parse_script
 
 
 class ScenarioError(ValueError):
@@ -104,8 +106,14 @@ class Scenario:
 
 
 def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
-    path = Path(path)
-    raw, where = read(path, "scenario", ScenarioError)
+    """A scenario file, or the name of one installed in deploy/scenarios/ (``field-day-short``)."""
+    path = deploy.find("scenarios", path)
+    try:
+        raw, where = read(path, "scenario", ScenarioError)
+    except ScenarioError as e:
+        if path.exists():
+            raise
+        raise ScenarioError(f"{e} (installed scenarios: {', '.join(deploy.names('scenarios'))})") from None
     doc = convert(raw, ScenarioDoc, where)
     parse_script(raw["operator"], where.at("operator"), OperatorDoc)  # gestures of its vocabulary
     spans = _step_spans(doc.operator.timeline, where)

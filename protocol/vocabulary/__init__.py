@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Union
 
 import msgspec
 
@@ -36,7 +35,7 @@ class Vocabulary:
 
 
 class GestureDoc(msgspec.Struct, forbid_unknown_fields=True):
-    code: Union[Name(16), int]
+    code: Name(16) | int
     name: Name(64)
     description: Str(1024) = ""
 

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 import load
+import pytest
 
 pytestmark = [pytest.mark.multihost, pytest.mark.slow]
 
@@ -14,8 +13,9 @@ pytestmark = [pytest.mark.multihost, pytest.mark.slow]
 def test_eight_sleeves_twelve_robots_lose_nothing_and_stay_flat(tmp_path, figures):
     """What must hold whatever else the machine runs: every command applied, the recorder's
     promises of protocol/qos.py kept (docs/ARCHITECTURE.md, "Quality of service": nothing lost
-    of a lossless stream, every drop of a drop stream counted by the receiver), memory flat. The latency ratio under load is a measurement, not a pass/fail: it is written to the
-    figures and printed by `sleevelink bench fleet` (a timed bar here would flake on 2 shared cores)."""
+    of a lossless stream, every drop of a drop stream counted by the receiver), memory flat.
+    The latency ratio under load is a measurement, not a pass/fail: it is written to the figures
+    and printed by `sleevelink bench fleet` (a timed bar here would flake on 2 shared cores)."""
     result = load.run(sleeves=8, robots=12, seconds=60, baseline_s=20, startup_s=15, logdir=tmp_path / "logs")
     (tmp_path / "load.json").write_text(json.dumps(result, indent=2))
     lo, v = result["loaded"], result["verdict"]
