@@ -22,10 +22,10 @@ for one recorded or live sample; the MCAP export (``sleevelink record export
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any
 
+import msgspec
 import numpy as np
 
 from protocol.keys import Keys
@@ -94,44 +94,20 @@ for _s in FOXGLOVE_SCHEMAS.values():
 
 
 # -- sleevelink's own messages as JSON Schemas -----------------------------------
-def _spec_schema(s: Any) -> dict[str, Any]:
-    """A protocol.schema spec as JSON Schema (by the spec's class name; an unknown spec allows anything)."""
-    name = type(s).__name__
-    if name == "Optional":
-        return _spec_schema(s.inner)
-    if name == "Int":
-        return {"type": "integer"}
-    if name == "Float":
-        return {"type": "number"}
-    if name == "Bool":
-        return {"type": "boolean"}
-    if name == "Str":
-        choices = getattr(s, "choices", ())
-        return {"type": "string", **({"enum": list(choices)} if choices else {})}
-    if name in ("Vec", "FloatList"):
-        out: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
-        n = getattr(s, "n", None)
-        if isinstance(n, int):
-            out.update(minItems=n, maxItems=n)
-        return out
-    if name == "Map":
-        return {"type": "object"}
-    if name == "Struct":
-        fields = getattr(s, "fields", {})
-        return {"type": "array", "items": {"type": "object",
-                                           "properties": {k: _spec_schema(v) for k, v in fields.items()},
-                                           "required": list(fields)}}
-    if name == "Array":
+def _array_schema(t: Any) -> dict[str, Any]:
+    if t is np.ndarray:  # EMG blocks: rows of channel values
         return {"type": "array", "items": {"type": "array", "items": {"type": "number"}}}
-    return {}
+    raise NotImplementedError(t)
 
 
 def message_schema(cls: type[Message]) -> dict[str, Any]:
-    props = {"type": {"const": cls.TYPE}, "v": {"type": "integer"}}
-    for f in dataclasses.fields(cls):
-        props[f.name] = _spec_schema(f.metadata.get("spec"))
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema", "title": f"sleevelink.{cls.TYPE}",
-            "type": "object", "properties": props, "required": ["type", "v", "seq", "t_ns"]}
+    """msgspec's JSON Schema of the message type, its own definition at the top (Foxglove reads
+    the top level's properties), nested types under $defs."""
+    (ref,), defs = msgspec.json.schema_components([cls], schema_hook=_array_schema)
+    top = dict(defs[ref["$ref"].rsplit("/", 1)[1]])
+    top.update({"$schema": "https://json-schema.org/draft/2020-12/schema", "title": f"sleevelink.{cls.TYPE}",
+                "$defs": defs})
+    return top
 
 
 MESSAGE_SCHEMAS: dict[str, dict[str, Any]] = {f"sleevelink.{t}": message_schema(c) for t, c in MESSAGE_TYPES.items()}
@@ -140,25 +116,16 @@ RAW_SCHEMA = {"$schema": "https://json-schema.org/draft/2020-12/schema", "title"
               "type": "object", "properties": {"text": {"type": "string"}, "base64": {"type": "string"}}}
 
 
-def _plain(v: Any) -> Any:
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, (tuple, list)):
-        return [_plain(x) for x in v]
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
+def _builtin(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise NotImplementedError(type(o))
 
 
 def message_json(msg: Message) -> dict[str, Any]:
-    out: dict[str, Any] = {"type": msg.TYPE, "v": 1}
-    for f in dataclasses.fields(msg):
-        out[f.name] = _plain(getattr(msg, f.name))
-    return out
+    return msgspec.to_builtins(msg, enc_hook=_builtin)
 
 
 # -- geometry ------------------------------------------------------------------
