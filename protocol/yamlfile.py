@@ -108,7 +108,3 @@ def load(path: str | Path, type_: type[T], what: str,
     doc, where = read(path, what, error)
     return convert(doc, type_, where), where, doc
 
-
-def read_yaml(path: str | Path, what: str) -> Any:
-    """The parsed document alone (for files whose shape is checked by the reader)."""
-    return read(path, what)[0]

@@ -31,7 +31,7 @@ import yaml
 
 from protocol.keys import Keys, check_id
 from protocol.messages import COMMAND_ARGS, COMMAND_TYPES, PROCEDURES, RobotCommand, encode
-from protocol.schema import ProtocolError
+from protocol.schema import ProtocolError, check
 from runtime.discovery import query_status
 from runtime.session import ZenohSettings, add_zenoh_args
 
@@ -105,7 +105,7 @@ def parse_command_args(ctype: str, name: str, tokens: list[str]) -> dict[str, An
             takes = ", ".join(specs) or "no arguments"
             raise SendError(f"--{key}: {ctype} {name} takes {takes}")
         try:
-            given[key] = specs[key].check(f"--{key}", parse_value(val))
+            given[key] = check(f"--{key}", parse_value(val), specs[key])
         except ProtocolError as e:
             raise SendError(str(e)) from None
     missing = [k for k in specs if k not in given]
