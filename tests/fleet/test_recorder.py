@@ -237,7 +237,7 @@ def test_the_message_type_travels_in_the_zenoh_encoding(procs, net, test_agent, 
     sub = probe.session.declare_subscriber(f"{net['ns']}/**", lambda s: seen.append(str(s.encoding)))
     state_key, odd_key = probe.keys.robot_state("r1"), probe.keys.bench("typed")
     blocking_publisher(probe, state_key).undeclare()  # the recorder's subscription has reached the probe
-    p_state, p_odd = probe.publisher(state_key, block=True), probe.publisher(odd_key, block=True)
+    p_state, p_odd = probe.publisher(state_key), probe.publisher(odd_key)
     p_state.put(RobotState(t_ns=time.time_ns(), kind="rover"))
     p_odd.put(Feedback(t_ns=time.time_ns(), cue="text", text="hello"))
     wait_status(probe, "recorder", "rec", lambda s: s["flushed"] == 2)
@@ -260,7 +260,7 @@ def test_samples_lost_on_the_way_are_counted_by_the_recorder(procs, net, test_ag
     ready(probe)
     key = probe.keys.sleeve_emg(SID)
     blocking_publisher(probe, key).undeclare()
-    pub = probe.publisher(key, express=False, block=False)  # congestion control DROP
+    pub = probe.publisher(key)  # EMG's QoS: congestion control DROP (protocol/qos.py)
     block = EmgBlock(t_ns=time.time_ns(), fs=1000.0, samples=np.zeros((1000, 16), np.float32))
     n = 2000
     for _ in range(n):
