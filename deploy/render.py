@@ -88,6 +88,8 @@ class HostsDoc(msgspec.Struct):
     hosts: Annotated[dict[Name(), Name()], Meta(min_length=1)]  # host name -> address
     router: RouterDoc
     operators: ListOf(Name(), 256) = []
+    # interpreter id -> the robots its certificate may lease (command); unlisted: every robot
+    leases: dict[Name(), ListOf(Name(), 256)] = {}
     tls: TlsDoc | None = None
     namespace: Name() = "sleevelink"
     config_dir: Name(4096) = "/etc/sleevelink/zenoh"
@@ -212,7 +214,10 @@ def access_control(m: dict, roles: dict[str, list[str]] | None = None) -> dict:
             raise ManifestError(f"agent {ident}: a custom command needs a service (its role) under tls")
         if role not in roles:
             raise ManifestError(f"{ROLES_FILE}: no role {role!r} (needed by {ident})")
-        keys = [k.format(ns=ns, id=ident) for k in roles[role]]
+        # {lease}: one key per robot this identity may lease (robot_agents/lease.py), or any robot
+        leases = m.get("leases", {}).get(ident, ["*"])
+        keys = [k.format(ns=ns, id=ident, lease=r) for k in roles[role]
+                for r in (leases if "{lease}" in k else [None])]
         own = ["common", "deliver"]
         if role in SERVICE_KIND:
             rules.append({"id": f"alive-{ident}", "permission": "allow", "flows": ["ingress"],

@@ -9,8 +9,12 @@ sleeve:
   - "{ns}/sleeve/{id}/imu"
   - "{ns}/sleeve/{id}/gesture"
 # Only interpreters command robots; they also cue the operator and may e-stop.
+# `{lease}` is each robot the manifest's `leases: {INTERPRETER: [ROBOT, ...]}` lets this
+# certificate lease (every robot when the interpreter is not listed): the router drops the
+# commands (lease requests included) of a certificate not allowed to lease that robot, and the
+# robot gives its lease to one allowed interpreter at a time (robot_agents/lease.py).
 interpreter:
-  - "{ns}/robot/*/cmd"
+  - "{ns}/robot/{lease}/cmd"
   - "{ns}/sleeve/*/feedback"
   - "{ns}/interpreter/{id}/state"
   - "{ns}/estop"

@@ -60,6 +60,14 @@ def test_access_control_gives_robot_commands_to_interpreters_only():
     assert {"id": "rover1", "cert_common_names": ["rover1"]} in acl["subjects"]
 
 
+def test_leases_limit_which_robots_a_certificate_may_command():
+    m = render.load_manifest(MANIFEST)
+    m["leases"] = {"interp-1": ["rover1", "arm1"]}
+    puts = _puts(render.access_control(m), "interp-1")
+    assert "sleevelink/robot/rover1/cmd" in puts and "sleevelink/robot/arm1/cmd" in puts
+    assert not any(k.endswith("/cmd") and "rover1" not in k and "arm1" not in k for k in puts), puts
+
+
 @pytest.mark.parametrize("template,name,tls", [("client.json5", "rover1", False), ("client-tls.json5", "rover1", True),
                                                ("router.json5", "router", False)])
 def test_templates_say_what_render_writes(template, name, tls):
