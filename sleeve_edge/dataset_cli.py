@@ -45,7 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("eval", help="evaluate a pipeline with the dataset's reference split")
     e.add_argument("path", type=Path, help="dataset folder")
     e.add_argument("--format", choices=FORMATS, default="myo-readings")
-    e.add_argument("--protocol", choices=PROTOCOLS, default="within-session")
+    e.add_argument("--protocol", choices=PROTOCOLS, default="within-session",
+                   help="the split; `sleevelink dataset eval PATH --protocol stream` (with the interpreter) "
+                        "has its own options: see its --help")
     e.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
     e.add_argument("--window-ms", type=float)
     e.add_argument("--step-ms", type=float)

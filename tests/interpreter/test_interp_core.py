@@ -205,8 +205,11 @@ def test_robot_ids_are_configurable(cfg):
 
 def test_myo8_sets(cfg):
     core = Interpreter(load_config(cfg.path.replace("biosleeve16", "myo8")))
-    outs = run(core, stream([seg("wrist_flexion", 150, forearm=(0, -70, 0)), seg("rest", 50),
-                             seg("fist", 150, forearm=UP), seg("radial_deviation", 150, forearm=(0, -40, 0))]))
+    # myo8's intent section: 4 of 5 windows before an onset, active muscles (rho_norm >= 0.05)
+    on = {"rho_norm": 0.5}
+    outs = run(core, stream([seg("wrist_flexion", 300, forearm=(0, -70, 0), **on), seg("rest", 50),
+                             seg("fist", 300, forearm=UP, **on),
+                             seg("radial_deviation", 300, forearm=(0, -40, 0), **on)]))
     assert [c[:3] for c in commands(outs)] == [("rover1", "SP", "turn_left_90"), ("rover1", "STOP", "stop"),
                                                   ("rover1", "CTL", "release")]
     assert feedback(outs)[-1].text.startswith("no object")  # the arm perceives nothing yet
