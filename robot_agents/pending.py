@@ -11,8 +11,10 @@ the timeout drop it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
+
+import msgspec
 
 from protocol.messages import RobotCommand
 
@@ -28,7 +30,7 @@ class Pending:
     def hold(self, cmd: RobotCommand, now_ns: int) -> tuple[str, str, dict]:
         timeout = float(cmd.args.get("confirm_timeout_ms", DEFAULT_TIMEOUT_MS))
         args = {k: v for k, v in cmd.args.items() if k not in CONFIRM_FLAGS}
-        self.cmd = replace(cmd, args=args)
+        self.cmd = msgspec.structs.replace(cmd, args=args)
         self.expires_ns = now_ns + int(timeout * 1e6)
         return ("pending", f"{cmd.ctype} {cmd.name} waits for a confirm from {cmd.source}",
                 {"ctype": cmd.ctype, "name": cmd.name, "args": args, "timeout_ms": timeout})
