@@ -33,6 +33,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "send": ("sleevelink.send", "send one command to a robot by hand: send ROBOT CTYPE NAME [--ARG V]"),
     "demo": ("sleevelink.demo", "run the three-robot field day end to end"),
     "dataset": ("sleevelink.dataset", "offline evaluation on recorded EMG datasets (--protocol stream: with the interpreter)"),
+    "experiment": ("sleevelink.experiment", "closed-loop experiments of the seeds with a simulated operator"),
     "bench": ("sleevelink.bench", "benchmarks: edge, robots, recorder, fleet"),
 }
 

@@ -1,0 +1,385 @@
+"""The simulated operator's pure core: what a person at a screen sees, and the gesture they make next.
+
+``step(msg, origin)`` takes what the screen shows (robot states, perceived objects, robot events);
+``act(t_ns)`` returns the operator's intent at that time: the gesture formed and both arm links'
+angles (an ``ImuSample``). Only message timestamps are read, so a trial repeats exactly.
+
+A person sees late and imprecisely: every observation reaches the plan ``perception_delay_s``
+after its stamp, displaced by noise that is larger along the camera's line of sight than across
+it. They act after a reaction time, hold a gesture for a while, rest between two gestures, and
+move the hand in smooth steps toward what they want, looking again after each. When they see
+that something went wrong (the grasp missed, the object moved, the placement is off) they go
+back and do it again, which counts as another attempt.
+
+Plans are generators, one per control scheme (``PLANS``): each yields until the next tick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Generator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from protocol.frames import direction
+from protocol.messages import ImuSample, Message, Perception, RobotEvent, RobotState
+
+from .population import OperatorParams
+
+REST_ARM = ((0.0, 0.0, 0.0), (0.0, -90.0, 0.0))   # forearm forward, upper arm hanging
+LINK_M = 0.3                                     # the person's own forearm and upper arm
+REACH_M = 0.16                                   # hand moves this far before re-clutching
+MAX_ATTEMPTS = 3
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """What the operator knows of the control scheme: a role -> the gesture that does it."""
+    gestures: dict[str, str]
+    shoulder: tuple[float, float, float]       # where the operator stands in the robot's world
+    camera: tuple[float, float, float]         # the screen's viewpoint
+    rest: str = "rest"
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    robot: str = ""                             # the robot the operator watches
+    target: str = ""                            # the object to move
+    spot: tuple[float, float] = (0.0, 0.0)      # the marked spot
+    table_top: float = 0.0
+    path: tuple[tuple[float, float], ...] = ()  # waypoints to traverse
+
+
+@dataclass
+class Intent:
+    gesture: str
+    forearm: tuple[float, float, float]
+    upper_arm: tuple[float, float, float]
+
+
+@dataclass
+class Log:
+    attempts: int = 1
+    corrections: list[str] = field(default_factory=list)
+    done: bool = False
+    done_t_ns: int = 0
+
+
+class Eye:
+    """Delayed, noisy view through the camera: observations become visible after the delay."""
+
+    def __init__(self, p: OperatorParams, camera, rng: np.random.Generator):
+        self.p, self.camera, self.rng = p, np.asarray(camera, float), rng
+        self.seen: dict[str, list[tuple[int, np.ndarray]]] = {}
+
+    def noise(self, pos: np.ndarray) -> np.ndarray:
+        los = pos - self.camera
+        los = los / (np.linalg.norm(los) or 1.0)
+        n = self.rng.normal(0.0, self.p.lateral_noise_m, 3)
+        along = float(n @ los)
+        return n - along * los + los * self.rng.normal(0.0, self.p.depth_noise_m)
+
+    def observe(self, key: str, t_ns: int, pos) -> None:
+        pos = np.asarray(pos, float)
+        q = self.seen.setdefault(key, [])
+        q.append((t_ns, pos + self.noise(pos)))
+        del q[:-64]
+
+    def look(self, key: str, now_ns: int) -> np.ndarray | None:
+        """The newest observation old enough to have reached the operator."""
+        due = now_ns - int(self.p.perception_delay_s * 1e9)
+        for t, pos in reversed(self.seen.get(key, ())):
+            if t <= due:
+                return pos
+        return None
+
+
+def arm_angles(hand: np.ndarray) -> tuple[tuple, tuple]:
+    """Two-link inverse kinematics of the person's arm: the elbow hangs below the shoulder-hand
+    line. Returns (forearm, upper_arm) roll, pitch, yaw in degrees (the IMU's convention)."""
+    d = float(np.linalg.norm(hand))
+    d = min(max(d, 1e-6), 2 * LINK_M * 0.999)
+    h = hand / np.linalg.norm(hand) * d
+    axis = h / d
+    down = np.array([0.0, 0.0, -1.0])
+    n = down - (down @ axis) * axis
+    n = n / (np.linalg.norm(n) or 1.0)
+    elbow = h / 2 + math.sqrt(LINK_M ** 2 - (d / 2) ** 2) * n
+    return _rpy((h - elbow) / LINK_M), _rpy(elbow / LINK_M)
+
+
+def _rpy(u: np.ndarray) -> tuple[float, float, float]:
+    return (0.0, math.degrees(math.asin(max(-1.0, min(1.0, float(u[2]))))), math.degrees(math.atan2(u[1], u[0])))
+
+
+def rest_hand() -> np.ndarray:
+    return LINK_M * (direction(-90.0, 0.0) + direction(0.0, 0.0))
+
+
+def aim(origin, target) -> tuple[float, float, float]:
+    d = np.asarray(target, float) - np.asarray(origin, float)
+    return _rpy(d / np.linalg.norm(d))
+
+
+Plan = Generator[Intent, None, None]
+
+
+class Operator:
+    def __init__(self, params: OperatorParams, scheme: Scheme, task: Task, plan: str, seed: int = 0):
+        self.p, self.scheme, self.task = params, scheme, task
+        self.rng = np.random.default_rng(seed)
+        self.eye = Eye(params, scheme.camera, self.rng)
+        self.now_ns = 0
+        self.t0_ns: int | None = None
+        self.events: list[tuple[int, RobotEvent]] = []
+        self.extra: list[tuple[int, dict]] = []
+        self.log = Log()
+        self.intent = Intent(scheme.rest, *REST_ARM)
+        self.hand = rest_hand()
+        self._plan = PLANS[plan](self)
+
+    # -- what the screen shows -------------------------------------------------
+    def step(self, msg: Message, origin: str = "") -> None:
+        if isinstance(msg, RobotState):
+            self.eye.observe(f"robot:{origin}", msg.t_ns, msg.pose[:3])
+            self.eye.observe(f"heading:{origin}", msg.t_ns, (math.cos(msg.pose[5]), math.sin(msg.pose[5]), 0.0))
+            self.extra.append((msg.t_ns, dict(msg.extra)))
+            del self.extra[:-64]
+        elif isinstance(msg, Perception):
+            for o in msg.objects:
+                self.eye.observe(f"object:{o['id']}", msg.t_ns, o["position"])
+                self.eye.observe(f"size:{o['id']}", msg.t_ns, o["size"])
+        elif isinstance(msg, RobotEvent):
+            self.events.append((msg.t_ns, msg))
+
+    def event_seen(self, names: tuple[str, ...], since_ns: int) -> RobotEvent | None:
+        due = self.now_ns - int(self.p.perception_delay_s * 1e9)
+        for t, e in self.events:
+            if since_ns <= t <= due and e.event in names:
+                return e
+        return None
+
+    def state_seen(self) -> dict:
+        due = self.now_ns - int(self.p.perception_delay_s * 1e9)
+        for t, x in reversed(self.extra):
+            if t <= due:
+                return x
+        return {}
+
+    # -- what the operator does --------------------------------------------------
+    def act(self, t_ns: int) -> tuple[Intent, ImuSample]:
+        self.now_ns = t_ns
+        if self.t0_ns is None:
+            self.t0_ns = t_ns
+        if not self.log.done:
+            try:
+                self.intent = next(self._plan)
+            except StopIteration:
+                self.log.done, self.log.done_t_ns = True, t_ns
+                self.intent = Intent(self.scheme.rest, *REST_ARM)
+        i = self.intent
+        return i, ImuSample(t_ns=t_ns, forearm=i.forearm, upper_arm=i.upper_arm)
+
+    @property
+    def elapsed_s(self) -> float:
+        return (self.now_ns - (self.t0_ns or self.now_ns)) / 1e9
+
+    # -- building blocks of a plan (each a generator yielding once a tick) -------
+    def hold(self, gesture: str, seconds: float, forearm=None, upper_arm=None) -> Plan:
+        fa, ua = forearm or REST_ARM[0], upper_arm or REST_ARM[1]
+        end = self.now_ns + int(seconds * 1e9)
+        while self.now_ns < end:
+            yield Intent(gesture, fa, ua)
+
+    def rest(self, seconds: float, **arm) -> Plan:
+        yield from self.hold(self.scheme.rest, seconds, **arm)
+
+    def press(self, role: str, **arm) -> Plan:
+        """React, form the gesture, hold it, release."""
+        yield from self.rest(self.p.reaction_s, **arm)
+        yield from self.hold(self.scheme.gestures[role], self.p.hold_s, **arm)
+        yield from self.rest(self.p.transition_s, **arm)
+
+    def wait_for(self, names: tuple[str, ...], since_ns: int, timeout_s: float) -> Generator[Intent, None, RobotEvent | None]:
+        end = self.now_ns + int(timeout_s * 1e9)
+        while self.now_ns < end:
+            e = self.event_seen(names, since_ns)
+            if e is not None:
+                return e
+            yield Intent(self.scheme.rest, *REST_ARM)
+        return None
+
+    def look(self, key: str) -> np.ndarray | None:
+        return self.eye.look(key, self.now_ns)
+
+    def servo(self, role: str, goal: Callable[[], np.ndarray | None], follow: str,
+              timeout_s: float = 20.0) -> Generator[Intent, None, bool]:
+        """Hold the mimicry gesture and move the hand to bring ``follow`` (what the operator
+        watches) to ``goal``: look, step the hand by a share of the error, look again after a
+        reaction time; re-clutch (release, bring the hand back, form it again) at the reach."""
+        gesture = self.scheme.gestures[role]
+        end = self.now_ns + int(timeout_s * 1e9)
+        self.hand = rest_hand()
+        yield from self.rest(self.p.transition_s, **self._arm())
+        settled = 0
+        while self.now_ns < end:
+            g, seen = goal(), self.look(follow)
+            if g is None or seen is None:
+                yield Intent(self.scheme.rest, *self._arm().values())
+                continue
+            err = g - seen
+            if np.linalg.norm(err) < self.p.tolerance_m:
+                settled += 1
+                if settled >= 2:
+                    return True
+            else:
+                settled = 0
+            step = np.clip(self.p.servo_gain * err, -0.05, 0.05)
+            if np.linalg.norm(self.hand + step - rest_hand()) > REACH_M:   # re-clutch
+                yield from self.rest(self.p.transition_s, **self._arm())
+                self.hand = rest_hand()
+                yield from self.rest(self.p.transition_s, **self._arm())
+                continue
+            start, end_hand = self.hand.copy(), self.hand + step
+            move_end = self.now_ns + int(self.p.reaction_s * 1e9)
+            t_start = self.now_ns
+            while self.now_ns < move_end:       # a smooth reach, then the eye checks again
+                f = min(1.0, (self.now_ns - t_start) / max(move_end - t_start, 1))
+                self.hand = start + (end_hand - start) * (3 * f * f - 2 * f ** 3)
+                yield Intent(gesture, *self._arm().values())
+            self.hand = end_hand
+        return False
+
+    def _arm(self) -> dict:
+        fa, ua = arm_angles(self.hand)
+        return {"forearm": fa, "upper_arm": ua}
+
+
+# -- plans ---------------------------------------------------------------------------
+def _size(op: Operator) -> np.ndarray:
+    s = op.look(f"size:{op.task.target}")
+    return s if s is not None else np.array([0.04, 0.04, 0.04])
+
+
+def carry_and_place(op: Operator) -> Generator[Intent, None, bool]:
+    """Move the held object over the marked spot, lower it, let go; True when it lies there."""
+    t = op.task
+    obj = f"object:{t.target}"
+    half = lambda: float(_size(op)[2]) / 2  # noqa: E731
+    over = lambda: np.array([*t.spot, t.table_top + half() + 0.05])  # noqa: E731
+    yield from op.servo("move", over, obj)
+    low = lambda: np.array([*t.spot, t.table_top + half() + 0.006])  # noqa: E731
+    yield from op.servo("move", low, obj)
+    yield from op.press("open")
+    yield from op.rest(0.6)
+    seen = op.look(obj)
+    return seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
+
+
+def lifted(op: Operator, z0: float) -> bool:
+    seen = op.look(f"object:{op.task.target}")
+    return seen is not None and seen[2] - z0 > 0.03
+
+
+def mm_pick_place(op: Operator) -> Plan:
+    """Seed 000 §IV-A / seed 004: mimic the end effector down to the object, close, carry, open."""
+    t = op.task
+    obj = f"object:{t.target}"
+    while op.look(obj) is None:
+        yield Intent(op.scheme.rest, *REST_ARM)
+    while True:
+        z0 = float(op.look(obj)[2])
+        hover = lambda: op.look(obj) + (0, 0, 0.10)  # noqa: E731
+        yield from op.servo("move", hover, f"robot:{t.robot}")
+        top = lambda: op.look(obj) + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))  # noqa: E731
+        yield from op.servo("move", top, f"robot:{t.robot}")
+        yield from op.press("close")
+        yield from op.rest(0.4)
+        up = lambda: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731
+        yield from op.servo("move", up, obj, timeout_s=6.0)
+        if lifted(op, z0) and (yield from carry_and_place(op)):
+            return
+        if op.log.attempts >= MAX_ATTEMPTS:
+            return
+        op.log.attempts += 1
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: not lifted or not on the spot; again")
+        yield from op.press("open")
+        yield from op.servo("move", lambda: op.look(f"robot:{t.robot}") + (0, 0, 0.08), f"robot:{t.robot}", timeout_s=4.0)
+
+
+def pg_pick_place(op: Operator) -> Plan:
+    """Seed 000 §IV-D: scan, point at the object, "pick that up"; then carry it by mimicry."""
+    t = op.task
+    obj = f"object:{t.target}"
+    while True:
+        since = op.now_ns
+        yield from op.press("scan")
+        yield from op.wait_for(("procedure_done",), since, 15.0)
+        while op.look(obj) is None:
+            yield Intent(op.scheme.rest, *REST_ARM)
+        z0 = float(op.look(obj)[2])
+        noise = op.rng.normal(0.0, op.p.pointing_noise_deg, 2)
+        fa = aim(op.scheme.shoulder, op.look(obj))
+        fa = (0.0, fa[1] + noise[0], fa[2] + noise[1])
+        since = op.now_ns
+        yield from op.press("pick", forearm=fa)
+        e = yield from op.wait_for(("procedure_done", "procedure_failed", "cmd_rejected"), since, 40.0)
+        if e is not None and e.event == "procedure_done" and lifted(op, z0) and (yield from carry_and_place(op)):
+            return
+        if op.log.attempts >= MAX_ATTEMPTS:
+            return
+        op.log.attempts += 1
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {e.event if e else 'no answer'}; point again")
+        if op.state_seen().get("held") or op.state_seen().get("gripper_closure", 0) > 0.5:
+            yield from op.press("open")
+
+
+def drive_path(op: Operator) -> Plan:
+    """Seed 003: follow the marked path by turning toward the next waypoint and driving on;
+    the operator stops to turn again when it sees the heading drift off (its correction)."""
+    t = op.task
+    rover, heading = f"robot:{t.robot}", f"heading:{t.robot}"
+    gestures = op.scheme.gestures
+    i = 1
+    while i < len(t.path):
+        pos, h = op.look(rover), op.look(heading)
+        if pos is None or h is None:
+            yield Intent(op.scheme.rest, *REST_ARM)
+            continue
+        goal = np.asarray(t.path[i])
+        to = goal - pos[:2]
+        if np.linalg.norm(to) < WAYPOINT_M:
+            i += 1
+            continue
+        err = _wrap(math.atan2(to[1], to[0]) - math.atan2(h[1], h[0]))
+        if abs(err) > TURN_START_RAD:
+            yield from op.rest(op.p.reaction_s)
+            g = gestures["left"] if err > 0 else gestures["right"]
+            while True:
+                pos, h = op.look(rover), op.look(heading)
+                to = goal - pos[:2]
+                e = _wrap(math.atan2(to[1], to[0]) - math.atan2(h[1], h[0]))
+                if abs(e) < TURN_STOP_RAD or e * err < 0:
+                    break
+                yield Intent(g, *REST_ARM)
+            yield from op.rest(op.p.transition_s)
+            continue
+        yield Intent(gestures["forward"], *REST_ARM)
+
+
+WAYPOINT_M = 0.35
+TURN_START_RAD = math.radians(20.0)
+TURN_STOP_RAD = math.radians(5.0)
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+PLANS: dict[str, Callable[[Operator], Plan]] = {
+    "MM": mm_pick_place,
+    "PG": pg_pick_place,
+    "VJ": drive_path,
+}

@@ -1,0 +1,405 @@
+"""`sleevelink experiment NAME`: the seeds' experiments closed by a simulated operator.
+
+The operator (sim_operator) watches the robots on a simulated clock and forms gestures; its
+intended gesture becomes EMG (the simulated sleeve, or real recorded EMG of that gesture from
+the test part of a real session), the sleeve's own core classifies it with a model trained on
+the training part, and the interpreter's and robots' own cores act on the decisions. All cores
+run in this one process, stepped together every TICK_S of simulated time (PyBullet DIRECT):
+the same cores the agents run over Zenoh, without the network, so a trial is fast and repeats
+exactly. Results are a *simulated operator*'s, never a human study.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from interpreter.config import load_config
+from interpreter.core import Interpreter
+from protocol.messages import EmgBlock, GestureDecision, Perception, RobotEvent
+from protocol.vocabulary import load_vocabulary
+from robot_agents.arm import ArmCore
+from robot_agents.rover import RoverCore
+from robot_agents.world import World
+from sim_operator.core import Operator, Scheme, Task
+from sim_operator.population import draw
+from sleeve_edge.calibration import calibrate
+from sleeve_edge.core import EdgeCore
+from sleeve_edge.evaluation import myo_split
+from sleeve_edge.settings import defaults_for
+from sleeve_edge.sources.myo_readings import FS as MYO_FS
+from sleeve_edge.sources.myo_readings import load_session, session_folders
+from sleeve_edge.sources.script import ScriptSegment
+from sleeve_edge.sources.sim import SimSleeve
+
+LABEL = "simulated operator"
+TICK_S = 0.05
+T0_NS = 1_000_000_000_000
+MYO8 = Path(__file__).resolve().parents[1] / "interpreter" / "command_sets" / "myo8.yaml"
+PITCH_EDGES = (-60.0,)
+SIM_CAL_S = 4.0
+
+
+# -- EMG in the loop ---------------------------------------------------------------
+class Sleeve:
+    """Intended gesture -> EMG samples -> the sleeve's EdgeCore -> decisions."""
+
+    fs = MYO_FS
+
+    def __init__(self, model, names: tuple[str, ...]):
+        self.core = EdgeCore(model, pitch_edges=PITCH_EDGES)
+        self.names = names
+        self.errors = 0
+        self.windows = 0
+
+    def samples(self, label: int, n: int, forearm, upper_arm) -> np.ndarray:
+        raise NotImplementedError
+
+    def step(self, gesture: str, t_ns: int, imu) -> list[GestureDecision]:
+        self.core.step(imu)
+        label = self.names.index(gesture)
+        n = int(round(TICK_S * self.fs))
+        x = self.samples(label, n, imu.forearm, imu.upper_arm)
+        out = self.core.step(EmgBlock(t_ns=t_ns, fs=self.fs, samples=x, label=label))
+        self.windows += len(out)
+        self.errors += sum(d.class_name != gesture for d in out)
+        return out
+
+
+class SimEmg(Sleeve):
+    """The simulated sleeve (sleeve_edge/sources/sim.py), calibrated like a new user."""
+
+    def __init__(self, seed: int):
+        names = load_vocabulary("myo8").names
+        self.sim = SimSleeve(len(names), self.fs, 8, seed=seed)
+        self.sim.play([ScriptSegment(g, SIM_CAL_S, (0.7, 0.7), (0, 0, 0), (0, -90, 0)) for g in range(len(names))])
+        x, labels, _ = self.sim.read(int(SIM_CAL_S * self.fs * len(names)))
+        parts = [(x[labels == g], g) for g in range(len(names))]
+        super().__init__(calibrate(parts, self.fs, names, defaults_for(False), "sim"), names)
+
+    def samples(self, label, n, forearm, upper_arm):
+        self.sim.play([ScriptSegment(label, n / self.fs, (0.7, 0.7), tuple(forearm), tuple(upper_arm))])
+        return self.sim.read(n)[0]
+
+
+class DatasetEmg(Sleeve):
+    """Real EMG: the model trains on a session's training part (SOURCE.md split); the intended
+    gesture plays that session's *test* recordings of the gesture, in order, looping."""
+
+    _models: dict[str, tuple] = {}
+
+    def __init__(self, root: Path, seed: int):
+        folders = session_folders(root)
+        folder = folders[seed % len(folders)]
+        key = str(folder)
+        if key not in self._models:
+            session = load_session(folder)
+            s = defaults_for(False)
+            train_raw, test_raw = myo_split(session, session.signals, False)
+            model = calibrate(train_raw, session.fs, session.class_names, s, session.id)
+            test = {g: np.concatenate([x for x, lab in test_raw if lab == g]) for g in {lab for _, lab in test_raw}}
+            self._models[key] = (model, test, session.id)
+        model, self.test, self.session = self._models[key]
+        self.cursor = {g: 0 for g in self.test}
+        super().__init__(model, model.class_names)
+
+    def samples(self, label, n, forearm, upper_arm):
+        x, i = self.test[label], self.cursor[label]
+        idx = (i + np.arange(n)) % len(x)
+        self.cursor[label] = (i + n) % len(x)
+        return x[idx].astype(np.float32)
+
+
+class PerfectKeys:
+    """The keyboard-like baseline: every intended command arrives exactly, at the same rate."""
+
+    def __init__(self, *_):
+        self.errors = self.windows = 0
+
+    def step(self, gesture: str, t_ns: int, imu) -> list[GestureDecision]:
+        self.windows += 1
+        return [GestureDecision(t_ns=t_ns, class_name=gesture, confidence=1.0, rho_norm=0.6,
+                                pitch_bin=0 if imu.forearm[1] > PITCH_EDGES[0] else 1)]
+
+
+def make_emg(spec: str, seed: int):
+    if spec == "sim":
+        return SimEmg(seed)
+    if spec == "perfect":
+        return PerfectKeys()
+    if spec.startswith("dataset:"):
+        return DatasetEmg(Path(spec.split(":", 1)[1]), seed)
+    raise SystemExit(f"--emg {spec}: expected sim or dataset:PATH")
+
+
+# -- metrics -------------------------------------------------------------------------
+@dataclass
+class Track:
+    xy: list
+    trans_m: float = 0.0
+    rot_rad: float = 0.0
+    last: tuple | None = None
+
+    def add(self, pose) -> None:
+        p, r = np.asarray(pose[:3]), np.asarray(pose[3:6])
+        if self.last is not None:
+            self.trans_m += float(np.linalg.norm(p - self.last[0]))
+            d = (r - self.last[1] + np.pi) % (2 * np.pi) - np.pi
+            self.rot_rad += float(np.linalg.norm(d))
+        self.last = (p, r)
+        self.xy.append((float(p[0]), float(p[1])))
+
+
+# -- pick-place (seed 004) -----------------------------------------------------------
+PICK_TARGET = "cube"
+PICK_SPOT = (0.42, -0.05)
+PLACED_WITHIN_M = 0.05
+PICK_TIMEOUT_S = 150.0
+ARM_SCHEME = {"scan": "ulnar_deviation", "pick": "radial_deviation", "move": "wrist_flexion",
+              "close": "fist", "open": "wrist_extension"}
+CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
+
+
+def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -> dict[str, Any]:
+    rng = np.random.default_rng(seed)
+    params = draw(rng)
+    cfg = load_config(MYO8)
+    cfg = replace(cfg, initial_set="arm1")
+    interp = Interpreter(cfg)
+    arm = ArmCore("arm1", "table.yaml")
+    sleeve = make_emg(emg, seed)
+    try:
+        shoulder = tuple(cfg.robots["arm1"].shoulder)
+        scheme = Scheme(ARM_SCHEME, shoulder, CAMERA)
+        task = Task("pick-place", robot="arm1", target=PICK_TARGET, spot=PICK_SPOT,
+                    table_top=arm.world.table_top)
+        op = Operator(params, scheme, task, method, seed=seed)
+        arm.now_ns = T0_NS
+        arm.run(0.3)
+        track, collisions, events = Track([]), 0, []
+        t = arm.now_ns
+        while not op.log.done and (t - T0_NS) / 1e9 < PICK_TIMEOUT_S:
+            t += int(TICK_S * 1e9)
+            evs = arm.run((t - arm.now_ns) / 1e9)
+            if disturb is not None and abs((t - T0_NS) / 1e9 - disturb[0]) < TICK_S / 2:
+                _push(arm, PICK_TARGET, disturb[1])
+            st = arm.state()
+            track.add(st.pose)
+            scene = Perception(t_ns=t, objects=tuple(
+                {"id": o, "cls": o, "position": tuple(float(v) for v in arm.sim.object_position(o)),
+                 "size": tuple(float(v) for v in arm._true_size(o))} for o in arm.sim.objects))
+            for m in (st, scene):
+                op.step(m, "arm1")
+            interp.step(st, "arm1")
+            seen = arm.perception(t)
+            if seen is not None:
+                interp.step(seen, "arm1")
+            for e in evs:
+                events.append(e)
+                op.step(e, "arm1")
+                interp.step(e, "arm1")
+                collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
+            intent, imu = op.act(t)
+            interp.step(imu)
+            for d in sleeve.step(intent.gesture, t, imu):
+                for (kind, target), out in interp.step(d):
+                    if kind == "cmd" and target == "arm1":
+                        for e in arm.handle(out, arm.now_ns):
+                            op.step(e, "arm1")
+                            events.append(e)
+        arm.run(1.0)
+        rest = arm.sim.object_position(PICK_TARGET)
+        err = float(np.linalg.norm(np.asarray(rest[:2]) - np.asarray(PICK_SPOT)))
+        on_table = abs(rest[2] - (arm.world.table_top + arm._true_size(PICK_TARGET)[2] / 2)) < 0.01
+        success = op.log.done and on_table and err < PLACED_WITHIN_M and not arm.held
+        return {"method": method, "task": "pick-place", "seed": seed, "operator_level": params.level,
+                "success": bool(success), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
+                "placement_error_m": round(err, 4), "translational_path_m": round(track.trans_m, 4),
+                "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
+                "corrections": list(op.log.corrections),
+                "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
+                "trajectory_xy": track.xy[::4], "object_xy": [float(rest[0]), float(rest[1])]}
+    finally:
+        arm.close()
+
+
+def _push(arm: ArmCore, oid: str, dxy) -> None:
+    """A scripted disturbance: someone moves the object (tests the operator's correction)."""
+    import pybullet as p
+    body = arm.sim.objects[oid]
+    pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=arm.sim.client)
+    p.resetBasePositionAndOrientation(body, (pos[0] + dxy[0], pos[1] + dxy[1], pos[2]), orn,
+                                      physicsClientId=arm.sim.client)
+
+
+# -- path (seed 003) -----------------------------------------------------------------
+PATH = ((1.0, -1.5), (2.0, -0.45), (5.4, -0.45), (6.0, -1.5))   # around both course obstacles
+ROVER_SCHEME = {"forward": "fist", "left": "wrist_flexion", "right": "wrist_extension"}
+FIELD_CAMERA = (0.0, -1.5, 2.5)   # the operator's view from behind the start, above
+PATH_TIMEOUT_S = 120.0
+PATH_METHODS = {"gestures": None, "keyboard": "perfect"}   # method -> EMG it forces (None: --emg)
+
+
+def path_error(xy: np.ndarray, path=PATH) -> float:
+    """Mean distance of the trajectory's points to the marked polyline."""
+    def dist(p):
+        best = math.inf
+        for a, b in zip(path, path[1:]):
+            a, b = np.asarray(a), np.asarray(b)
+            u = np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+            best = min(best, float(np.linalg.norm(a + u * (b - a) - p)))
+        return best
+    return float(np.mean([dist(p) for p in xy]))
+
+
+def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -> dict[str, Any]:
+    rng = np.random.default_rng(seed)
+    params = draw(rng)
+    cfg = load_config(MYO8)
+    interp = Interpreter(cfg)
+    rover = RoverCore(World.load("field.yaml"), "rover1", start=((*PATH[0], 0.0), 0.0))
+    sleeve = make_emg(PATH_METHODS[method] or emg, seed)
+    try:
+        scheme = Scheme(ROVER_SCHEME, tuple(cfg.robots["rover1"].shoulder), FIELD_CAMERA)
+        op = Operator(params, scheme, Task("path", robot="rover1", path=PATH), "VJ", seed=seed)
+        rover.now_ns = T0_NS
+        track, collisions = Track([]), 0
+        t = T0_NS
+        while not op.log.done and (t - T0_NS) / 1e9 < PATH_TIMEOUT_S:
+            t += int(TICK_S * 1e9)
+            evs = rover.run((t - rover.now_ns) / 1e9)
+            if disturb is not None and abs((t - T0_NS) / 1e9 - disturb[0]) < TICK_S / 2:
+                _shove(rover, disturb[1])
+            st = rover.state()
+            track.add(st.pose)
+            op.step(st, "rover1")
+            interp.step(st, "rover1")
+            for e in evs:
+                op.step(e, "rover1")
+                collisions += e.event == "guard_tripped"
+            intent, imu = op.act(t)
+            interp.step(imu)
+            for d in sleeve.step(intent.gesture, t, imu):
+                for (kind, target), out in interp.step(d):
+                    if kind == "cmd" and target == "rover1":
+                        rover.handle(out, rover.now_ns)
+        xy = np.array(track.xy)
+        end = np.asarray(track.xy[-1])
+        goal_err = float(np.linalg.norm(end - np.asarray(PATH[-1])))
+        return {"method": method, "task": "path", "seed": seed, "operator_level": params.level,
+                "success": bool(op.log.done), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
+                "path_error_m": round(path_error(xy), 4), "goal_error_m": round(goal_err, 4),
+                "translational_path_m": round(track.trans_m, 4), "rotational_path_rad": round(track.rot_rad, 4),
+                "collisions": int(collisions), "corrections": list(op.log.corrections),
+                "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
+                "trajectory_xy": track.xy[::4]}
+    finally:
+        rover.world.close()
+
+
+def _shove(rover, dxy) -> None:
+    """A scripted disturbance: the rover is pushed sideways."""
+    pos, orn = rover.p.getBasePositionAndOrientation(rover.body)
+    rover.p.resetBasePositionAndOrientation(rover.body, (pos[0] + dxy[0], pos[1] + dxy[1], pos[2]), orn)
+
+
+# -- report --------------------------------------------------------------------------
+FIELDS = ("success_rate", "time_s", "attempts", "placement_error_m", "path_error_m", "goal_error_m",
+          "translational_path_m", "rotational_path_rad", "collisions", "decision_error_rate")
+PAPER = {("pick-place", "any"): {"source": "seed 004 (people)", "success_rate": 0.88, "time_s": 53.48,
+                                 "attempts": 2.24, "placement_error_m": 0.0673},
+         ("path", "keyboard - gestures"): {"source": "seed 003 (people)", "time_s_saved_by_gestures": 23.7}}
+
+
+def summarise(trials: list[dict]) -> list[dict]:
+    out = []
+    for key in sorted({(t["task"], t["method"]) for t in trials}):
+        ts = [t for t in trials if (t["task"], t["method"]) == key]
+        entry: dict[str, Any] = {"task": key[0], "method": key[1], "n_trials": len(ts), "operator": LABEL}
+        for f in FIELDS:
+            vals = [float(t["success"]) for t in ts] if f == "success_rate" else \
+                [t[f] for t in ts if f in t and t[f] is not None]
+            if vals:
+                entry[f] = {"mean": round(float(np.mean(vals)), 4), "sd": round(float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0, 4)}
+        out.append(entry)
+    return out
+
+
+def plot(trials: list[dict], path: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    methods = sorted({t["method"] for t in trials})
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.5))
+    a.boxplot([[t["time_s"] for t in trials if t["method"] == m] for m in methods], labels=methods)
+    a.set_ylabel("time to complete (s)")
+    a.set_xlabel("method")
+    a.set_title("time per trial")
+    b.boxplot([[100 * t.get("placement_error_m", 0.0) for t in trials if t["method"] == m] for m in methods],
+              labels=methods)
+    b.set_ylabel("placement error (cm)")
+    b.set_xlabel("method")
+    b.set_title("placement error")
+    for m, colour in zip(methods, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")):
+        for i, t in enumerate(x for x in trials if x["method"] == m):
+            xy = np.array(t["trajectory_xy"])
+            c.plot(xy[:, 0], xy[:, 1], color=colour, alpha=0.5, label=m if i == 0 else None)
+    c.plot(*PICK_SPOT, "kx", markersize=12, label="marked spot")
+    c.set_xlabel("x (m)")
+    c.set_ylabel("y (m)")
+    c.set_aspect("equal")
+    c.legend()
+    c.set_title("end-effector trajectories, top view")
+    fig.suptitle(f"{title} — {LABEL}, not a human study")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+EXPERIMENTS = {"pick-place": (("MM", "PG"), pick_place_trial),
+               "path": (tuple(PATH_METHODS), path_trial)}
+
+
+def run(name: str, trials: int, emg: str, seed: int) -> dict[str, Any]:
+    methods, trial = EXPERIMENTS[name]
+    results = [trial(m, seed + i, emg) for m in methods for i in range(trials)]
+    return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
+            "execution": "cores in one process on one simulated clock (PyBullet DIRECT), not over Zenoh",
+            "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
+            "trials": results}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sleevelink experiment", description=__doc__.split("\n\n")[0])
+    p.add_argument("name", choices=sorted(EXPERIMENTS))
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--emg", default="sim", help="sim or dataset:PATH (myo-readings)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", type=Path)
+    p.add_argument("--plot", type=Path)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    report = run(a.name, a.trials, a.emg, a.seed)
+    for e in report["methods"]:
+        cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
+        print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")
+    print(f"({LABEL}; {report['execution']})")
+    if a.json:
+        a.json.write_text(json.dumps(report, indent=1))
+    if a.plot:
+        plot(report["trials"], a.plot, a.name)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
