@@ -21,6 +21,7 @@ from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from protocol.frames import direction
 from protocol.messages import ImuSample, Message, Perception, RobotEvent, RobotState
@@ -50,6 +51,10 @@ class Task:
     spot: tuple[float, float] = (0.0, 0.0)      # the marked spot
     table_top: float = 0.0
     path: tuple[tuple[float, float], ...] = ()  # waypoints to traverse
+    goal: tuple[float, ...] = ()                # x, y, z, rotation vector (rad) of the tool at B
+    R_CB: tuple = ()                            # the screen's axes in the robot's base frame (columns)
+    method: str = ""                            # seed 002 §3.3 method the operator drives
+    frames: tuple[str, str] = ("C", "C")        # its translation and rotation frames: C, B or T
 
 
 @dataclass
@@ -145,6 +150,7 @@ class Operator:
         if isinstance(msg, RobotState):
             self.eye.observe(f"robot:{origin}", msg.t_ns, msg.pose[:3])
             self.eye.observe(f"heading:{origin}", msg.t_ns, (math.cos(msg.pose[5]), math.sin(msg.pose[5]), 0.0))
+            self.eye.observe(f"rpy:{origin}", msg.t_ns, msg.pose[3:6])
             self.extra.append((msg.t_ns, dict(msg.extra)))
             del self.extra[:-64]
         elif isinstance(msg, Perception):
@@ -369,6 +375,83 @@ def drive_path(op: Operator) -> Plan:
         yield Intent(gestures["forward"], *REST_ARM)
 
 
+FSM_TOL_M = 0.01
+FSM_TOL_RAD = math.radians(3.0)
+COARSE_FROM_M = 0.06
+TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
+ROTATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G7", (2, -1): "G8"}
+
+
+def fsm_errors(op: Operator) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(translation error, rotation error) as the operator reads them in its method's frames,
+    and the frame rotations (the extra thought a frame other than the screen costs)."""
+    t = op.task
+    pos, rpy = op.look(f"robot:{t.robot}"), op.look(f"rpy:{t.robot}")
+    if pos is None or rpy is None:
+        return None
+    R_TB = Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
+    R_goal = Rotation.from_rotvec(t.goal[3:6])
+    R_CB = Rotation.from_matrix(np.asarray(t.R_CB, float))
+    frame = {"C": R_CB, "B": Rotation.identity(), "T": R_TB}
+    e_p = frame[t.frames[0]].inv().apply(np.asarray(t.goal[:3]) - pos)
+    w_B = (R_goal * R_TB.inv()).as_rotvec()                       # R_goal = exp(w_B) R_TB
+    F = frame[t.frames[1]]
+    e_r = F.inv().apply(w_B)                                      # w_B = R_FB w_F
+    mental = np.array([(frame[f].inv() * R_CB).magnitude() for f in t.frames])
+    return e_p, e_r, mental
+
+
+def fsm_frames(op: Operator) -> Plan:
+    """Seed 002 §3.3: bring the tool from A to B. Each motion: pick the axis with the largest
+    error in the method's frame (thinking longer the further that frame is from the screen),
+    hold its gesture until it is done, look again; Hybrid_All first covers long distances in
+    coarse mode (one onset starts a sustained motion, G9 pauses it), then fine-tunes."""
+    t = op.task
+    g = op.scheme.gestures
+    hybrid = t.method == "Hybrid_All"
+    while fsm_errors(op) is None:
+        yield Intent(op.scheme.rest, *REST_ARM)
+    for k, (roles, tol) in enumerate(((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))):
+        if k == 1:
+            yield from op.press("G10")                             # translation -> rotation
+        if hybrid and k == 0:
+            yield from coarse_moves(op)
+        while True:
+            e = fsm_errors(op)
+            err, mental = e[k], e[2][k]
+            axis = int(np.argmax(np.abs(err)))
+            if abs(err[axis]) < tol:
+                break
+            yield from op.rest(op.p.reaction_s * (1.0 + mental / (math.pi / 2)))   # mental rotation
+            sign = 1 if err[axis] > 0 else -1
+            gesture = g[roles[(axis, sign)]]
+            while True:
+                e = fsm_errors(op)[k]
+                if e[axis] * sign < tol / 2:
+                    break
+                yield Intent(gesture, *REST_ARM)
+            yield from op.rest(op.p.transition_s)
+        if hybrid:
+            yield from op.press("G9")                              # FineTune -> Idle
+
+
+def coarse_moves(op: Operator) -> Plan:
+    """Hybrid_All coarse mode (seed 002 §2.3.2): G11 coarse; per long axis one onset starts a
+    sustained motion; G9 stops it near the goal; G11 back to fine."""
+    yield from op.press("G11")
+    for axis in range(3):
+        e = fsm_errors(op)[0]
+        if abs(e[axis]) < COARSE_FROM_M:
+            continue
+        sign = 1 if e[axis] > 0 else -1
+        yield from op.press(TRANSLATION_ROLES[(axis, sign)])
+        yield from op.press(TRANSLATION_ROLES[(axis, sign)])        # a second step: faster
+        while fsm_errors(op)[0][axis] * sign > COARSE_FROM_M / 2:
+            yield Intent(op.scheme.rest, *REST_ARM)
+        yield from op.press("G9")
+    yield from op.press("G11")
+
+
 WAYPOINT_M = 0.35
 TURN_START_RAD = math.radians(20.0)
 TURN_STOP_RAD = math.radians(5.0)
@@ -382,4 +465,5 @@ PLANS: dict[str, Callable[[Operator], Plan]] = {
     "MM": mm_pick_place,
     "PG": pg_pick_place,
     "VJ": drive_path,
+    "FSM": fsm_frames,
 }

@@ -76,13 +76,19 @@ class Sleeve:
 class SimEmg(Sleeve):
     """The simulated sleeve (sleeve_edge/sources/sim.py), calibrated like a new user."""
 
-    def __init__(self, seed: int):
-        names = load_vocabulary("myo8").names
-        self.sim = SimSleeve(len(names), self.fs, 8, seed=seed)
+    _models: dict[tuple, object] = {}
+
+    def __init__(self, seed: int, vocabulary: str = "myo8", fs: float = MYO_FS, n_channels: int = 8):
+        names = load_vocabulary(vocabulary).names
+        self.fs = fs
+        self.sim = SimSleeve(len(names), fs, n_channels, seed=seed)
         self.sim.play([ScriptSegment(g, SIM_CAL_S, (0.7, 0.7), (0, 0, 0), (0, -90, 0)) for g in range(len(names))])
         x, labels, _ = self.sim.read(int(SIM_CAL_S * self.fs * len(names)))
         parts = [(x[labels == g], g) for g in range(len(names))]
-        super().__init__(calibrate(parts, self.fs, names, defaults_for(False), "sim"), names)
+        key = (seed, vocabulary, fs, n_channels)
+        if key not in self._models:
+            self._models[key] = calibrate(parts, fs, names, defaults_for(False), "sim")
+        super().__init__(self._models[key], names)
 
     def samples(self, label, n, forearm, upper_arm):
         self.sim.play([ScriptSegment(label, n / self.fs, (0.7, 0.7), tuple(forearm), tuple(upper_arm))])
@@ -129,13 +135,15 @@ class PerfectKeys:
                                 pitch_bin=0 if imu.forearm[1] > PITCH_EDGES[0] else 1)]
 
 
-def make_emg(spec: str, seed: int):
+def make_emg(spec: str, seed: int, vocabulary: str = "myo8"):
     if spec == "sim":
-        return SimEmg(seed)
+        return SimEmg(seed) if vocabulary == "myo8" else SimEmg(seed, vocabulary, 1000.0, 16)
     if spec == "perfect":
         return PerfectKeys()
     if spec.startswith("dataset:"):
         return DatasetEmg(Path(spec.split(":", 1)[1]), seed)
+    if vocabulary != "myo8":
+        raise SystemExit(f"--emg {spec}: this experiment needs the {vocabulary} vocabulary; use --emg sim")
     raise SystemExit(f"--emg {spec}: expected sim or dataset:PATH")
 
 
@@ -310,6 +318,104 @@ def _shove(rover, dxy) -> None:
     rover.p.resetBasePositionAndOrientation(rover.body, (pos[0] + dxy[0], pos[1] + dxy[1], pos[2]), orn)
 
 
+# -- fsm-frames (seed 002 Table 1) --------------------------------------------------
+FSM_SET = "arm1_fsm"
+VIEWS = {"front": ((0, 1, 0), (0, 0, 1), (1, 0, 0)),     # rows x_C, y_C, z_C in {B} (seed 002 Fig. 6)
+         "side": ((-1, 0, 0), (0, 0, 1), (0, 1, 0))}     # a camera on +y_B looking back along -y_B
+FSM_TASKS = {1: ("gripper", "front"), 2: ("gripper", "side"), 3: ("dexterous_hand", "front"),
+             4: ("dexterous_hand", "side")}
+FSM_WORLD = {"gripper": "table.yaml", "dexterous_hand": "table_hand.yaml"}
+FSM_MOVE = (0.12, -0.15, -0.08)          # A -> B in {B}, m
+FSM_TURN = (0.0, 0.0, math.radians(30))  # and a turn about the vertical (rotation vector, rad)
+FSM_TIMEOUT_S = 150.0
+FSM_METHOD_NAMES = ("Hybrid_All", "Hybrid_Discrete", "Camera", "Base", "Tool")
+
+
+def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, Any]:
+    import msgspec
+    from scipy.spatial.transform import Rotation
+
+    from interpreter.config import FSM_METHODS
+    rng = np.random.default_rng(seed)
+    params = draw(rng)
+    ee, view = FSM_TASKS[task_no]
+    cfg = load_config()
+    cs = cfg.sets[FSM_SET]
+    R_BC = np.array(VIEWS[view], float)
+    fsm = msgspec.structs.replace(cs.fsm, method=method, R_BC=R_BC, end_effector=ee)
+    cfg = replace(cfg, sets={**cfg.sets, FSM_SET: replace(cs, fsm=fsm)}, initial_set=FSM_SET)
+    interp = Interpreter(cfg)
+    arm = ArmCore("arm1", FSM_WORLD[ee])
+    sleeve = make_emg(emg, seed, cfg.vocabulary.name)
+    try:
+        arm.now_ns = T0_NS
+        arm.run(0.3)
+        st = arm.state()
+        start = np.array(st.pose[:3])
+        R0 = Rotation.from_euler("ZYX", [st.pose[5], st.pose[4], st.pose[3]])
+        goal_R = Rotation.from_rotvec(FSM_TURN) * R0
+        goal = (*(start + FSM_MOVE), *goal_R.as_rotvec())
+        frames = tuple(f if f != "hybrid" else ("C" if ee == "gripper" else "T") for f in FSM_METHODS[method])
+        roles = {role: g for g, role in cs.fsm.roles.items()}
+        scheme = Scheme(roles, tuple(cfg.robots["arm1"].shoulder), tuple(R_BC[2] * 1.5 + (0.4, 0, 0.3)))
+        task = Task("fsm-frames", robot="arm1", goal=goal, R_CB=tuple(map(tuple, R_BC.T)), method=method,
+                    frames=frames)
+        op = Operator(params, scheme, task, "FSM", seed=seed)
+        interp.step(st, "arm1")
+        track, collisions = Track([]), 0
+        t = arm.now_ns
+        while not op.log.done and (t - T0_NS) / 1e9 < FSM_TIMEOUT_S:
+            t += int(TICK_S * 1e9)
+            evs = arm.run((t - arm.now_ns) / 1e9)
+            st = arm.state()
+            track.add(st.pose)
+            op.step(st, "arm1")
+            interp.step(st, "arm1")
+            for e in evs:
+                op.step(e, "arm1")
+                collisions += e.event == "guard_tripped"
+            intent, imu = op.act(t)
+            interp.step(imu)
+            for d in sleeve.step(intent.gesture, t, imu):
+                for (kind, target), out in interp.step(d):
+                    if kind == "cmd" and target == "arm1":
+                        arm.handle(out, arm.now_ns)
+        arm.run(0.5)
+        st = arm.state()
+        pos_err = float(np.linalg.norm(np.array(st.pose[:3]) - goal[:3]))
+        R1 = Rotation.from_euler("ZYX", [st.pose[5], st.pose[4], st.pose[3]])
+        rot_err = float((goal_R * R1.inv()).magnitude())
+        return {"method": method, "task": f"task {task_no} ({ee}, {view} camera)", "seed": seed,
+                "operator_level": params.level, "success": bool(op.log.done and pos_err < 0.02 and rot_err < 0.1),
+                "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts, "goal_error_m": round(pos_err, 4),
+                "goal_error_rad": round(rot_err, 4), "translational_path_m": round(track.trans_m, 4),
+                "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
+                "corrections": list(op.log.corrections),
+                "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
+                "trajectory_xy": track.xy[::4]}
+    finally:
+        arm.close()
+
+
+def fsm_experiment(trials: int, emg: str, seed: int, only=()) -> list[dict]:
+    return [fsm_trial(m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES if not only or m in only
+            for i in range(trials)]
+
+
+def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
+    """One-way ANOVA across methods, per task (seed 002 Table 1's F and p)."""
+    from scipy.stats import f_oneway
+    out = []
+    for task in sorted({t["task"] for t in trials}):
+        groups = [[t[field] for t in trials if t["task"] == task and t["method"] == m]
+                  for m in sorted({t["method"] for t in trials})]
+        groups = [g for g in groups if len(g) > 1]
+        if len(groups) > 1:
+            r = f_oneway(*groups)
+            out.append({"task": task, "metric": field, "F": round(float(r.statistic), 3), "p": float(r.pvalue)})
+    return out
+
+
 # -- report --------------------------------------------------------------------------
 FIELDS = ("success_rate", "time_s", "attempts", "placement_error_m", "path_error_m", "goal_error_m",
           "translational_path_m", "rotational_path_rad", "collisions", "decision_error_rate")
@@ -363,16 +469,22 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
     plt.close(fig)
 
 
-EXPERIMENTS = {"pick-place": (("MM", "PG"), pick_place_trial),
-               "path": (tuple(PATH_METHODS), path_trial)}
+def per_method(methods: tuple, trial):
+    return lambda trials, emg, seed, only=(): [trial(m, seed + i, emg) for m in methods if not only or m in only
+                                               for i in range(trials)]
 
 
-def run(name: str, trials: int, emg: str, seed: int) -> dict[str, Any]:
-    methods, trial = EXPERIMENTS[name]
-    results = [trial(m, seed + i, emg) for m in methods for i in range(trials)]
+EXPERIMENTS = {"pick-place": per_method(("MM", "PG"), pick_place_trial),
+               "path": per_method(tuple(PATH_METHODS), path_trial),
+               "fsm-frames": fsm_experiment}
+
+
+def run(name: str, trials: int, emg: str, seed: int, only: tuple = ()) -> dict[str, Any]:
+    results = EXPERIMENTS[name](trials, emg, seed, only)
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
             "execution": "cores in one process on one simulated clock (PyBullet DIRECT), not over Zenoh",
             "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
+            "anova": anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad"),
             "trials": results}
 
 
@@ -382,6 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trials", type=int, default=5)
     p.add_argument("--emg", default="sim", help="sim or dataset:PATH (myo-readings)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
     p.add_argument("--json", type=Path)
     p.add_argument("--plot", type=Path)
     return p
@@ -389,7 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
-    report = run(a.name, a.trials, a.emg, a.seed)
+    report = run(a.name, a.trials, a.emg, a.seed, tuple(m for m in a.methods.split(",") if m))
     for e in report["methods"]:
         cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")
