@@ -172,10 +172,12 @@ PLACED_WITHIN_M = 0.05
 PICK_TIMEOUT_S = 150.0
 ARM_SCHEME = {"scan": "ulnar_deviation", "pick": "radial_deviation", "move": "wrist_flexion",
               "close": "fist", "open": "wrist_extension"}
+DISTURB_AFTER_NS = 800_000_000
 CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
 
 
 def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -> dict[str, Any]:
+    """One trial; ``disturb`` (dx, dy) pushes the object that far just after the operator first lets go."""
     rng = np.random.default_rng(seed)
     params = draw(rng)
     cfg = load_config(MYO8)
@@ -191,13 +193,14 @@ def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = N
         op = Operator(params, scheme, task, method, seed=seed)
         arm.now_ns = T0_NS
         arm.run(0.3)
-        track, collisions, events = Track([]), 0, []
+        track, collisions, events, released = Track([]), 0, [], None
         t = arm.now_ns
         while not op.log.done and (t - T0_NS) / 1e9 < PICK_TIMEOUT_S:
             t += int(TICK_S * 1e9)
             evs = arm.run((t - arm.now_ns) / 1e9)
-            if disturb is not None and abs((t - T0_NS) / 1e9 - disturb[0]) < TICK_S / 2:
-                _push(arm, PICK_TARGET, disturb[1])
+            if disturb is not None and released is not None and t - released >= DISTURB_AFTER_NS:
+                _push(arm, PICK_TARGET, disturb)                    # once, just after the first release
+                disturb = None
             st = arm.state()
             track.add(st.pose)
             scene = Perception(t_ns=t, objects=tuple(
@@ -215,6 +218,8 @@ def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = N
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
             intent, imu = op.act(t)
+            if released is None and intent.gesture == ARM_SCHEME["open"]:
+                released = t
             interp.step(imu)
             for d in sleeve.step(intent.gesture, t, imu):
                 for (kind, target), out in interp.step(d):

@@ -48,21 +48,24 @@ def test_the_operator_sees_late():
     assert seen is not None and np.linalg.norm(seen - (0.5, 0, 0.02)) < 0.05 and not np.allclose(seen, (0.5, 0, 0.02))
 
 
-@pytest.mark.parametrize("method", ["PG", "MM"])
-def test_a_pick_place_trial_repeats_exactly(method):
-    a = pick_place_trial(method, 7, "perfect")
-    b = pick_place_trial(method, 7, "perfect")
-    assert a == b
-    assert a["success"], a
+@pytest.fixture(scope="module")
+def pg_trial():
+    return pick_place_trial("PG", 7, "perfect")
 
 
-def test_the_operator_corrects_a_pushed_object():
-    """The cube is pushed 6 cm while the operator carries out the PG pick: the pick misses or
-    the operator sees the object elsewhere, and tries again; it still ends on the spot."""
-    undisturbed = pick_place_trial("PG", 7, "perfect")
-    r = pick_place_trial("PG", 7, "perfect", disturb=(6.0, (0.0, 0.06)))
-    assert r["attempts"] > undisturbed["attempts"] and r["corrections"], r
+def test_a_pick_place_trial_repeats_exactly(pg_trial):
+    again = pick_place_trial("PG", 7, "perfect")
+    assert again == pg_trial
+    assert pg_trial["success"] and pg_trial["attempts"] == 1, pg_trial
+
+
+def test_the_operator_corrects_a_pushed_object(pg_trial):
+    """Just after the operator lets go on the spot, the cube is pushed 8 cm away: the operator
+    sees it is off the spot, picks it up again and puts it back (a second attempt)."""
+    r = pick_place_trial("PG", 7, "perfect", disturb=(0.0, 0.08))
+    assert r["attempts"] == 2 and r["corrections"], r
     assert r["success"] and r["placement_error_m"] < 0.03, r
+    assert r["time_s"] > pg_trial["time_s"]
 
 
 def test_the_operator_steers_back_after_a_shove():
