@@ -303,7 +303,7 @@ def mm_pick_place(op: Operator) -> Plan:
         yield from op.servo("move", top, f"robot:{t.robot}")
         yield from op.press("close")
         yield from op.rest(0.4)
-        up = lambda: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731
+        up = lambda z0=z0: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731
         yield from op.servo("move", up, obj, timeout_s=6.0)
         if lifted(op, z0) and (yield from carry_and_place(op)):
             return

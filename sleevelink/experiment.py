@@ -23,7 +23,7 @@ import numpy as np
 
 from interpreter.config import load_config
 from interpreter.core import Interpreter
-from protocol.messages import EmgBlock, GestureDecision, Perception, RobotEvent
+from protocol.messages import EmgBlock, GestureDecision, Perception
 from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
 from robot_agents.rover import RoverCore
@@ -443,32 +443,45 @@ def summarise(trials: list[dict]) -> list[dict]:
     return out
 
 
+SECOND_METRIC = {"placement_error_m": "placement error (cm)", "path_error_m": "mean distance to the path (cm)",
+                 "goal_error_m": "goal error (cm)"}
+MARKS = {"pick-place": ("marked spot", (PICK_SPOT,)), "path": ("marked path", PATH)}
+
+
 def plot(trials: list[dict], path: Path, title: str) -> None:
+    """Box plots per method (time, the task's error) and trajectories on a top view."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     methods = sorted({t["method"] for t in trials})
-    fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.5))
-    a.boxplot([[t["time_s"] for t in trials if t["method"] == m] for m in methods], labels=methods)
+    metric = next(m for m in SECOND_METRIC if m in trials[0])
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(16, 4.8))
+    a.boxplot([[t["time_s"] for t in trials if t["method"] == m] for m in methods], tick_labels=methods)
     a.set_ylabel("time to complete (s)")
     a.set_xlabel("method")
     a.set_title("time per trial")
-    b.boxplot([[100 * t.get("placement_error_m", 0.0) for t in trials if t["method"] == m] for m in methods],
-              labels=methods)
-    b.set_ylabel("placement error (cm)")
+    b.boxplot([[100 * t[metric] for t in trials if t["method"] == m] for m in methods], tick_labels=methods)
+    b.set_ylabel(SECOND_METRIC[metric])
     b.set_xlabel("method")
-    b.set_title("placement error")
-    for m, colour in zip(methods, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")):
+    b.set_title(SECOND_METRIC[metric].split(" (")[0])
+    for label in (a, b):
+        label.tick_params(axis="x", labelrotation=20)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for m, colour in zip(methods, colours):
         for i, t in enumerate(x for x in trials if x["method"] == m):
             xy = np.array(t["trajectory_xy"])
             c.plot(xy[:, 0], xy[:, 1], color=colour, alpha=0.5, label=m if i == 0 else None)
-    c.plot(*PICK_SPOT, "kx", markersize=12, label="marked spot")
+    if title in MARKS:
+        name, pts = MARKS[title]
+        pts = np.array(pts)
+        c.plot(pts[:, 0], pts[:, 1], "kx--", markersize=10, label=name)
     c.set_xlabel("x (m)")
     c.set_ylabel("y (m)")
-    c.set_aspect("equal")
-    c.legend()
-    c.set_title("end-effector trajectories, top view")
-    fig.suptitle(f"{title} — {LABEL}, not a human study")
+    c.set_aspect("equal", adjustable="datalim")
+    c.legend(fontsize=8)
+    c.set_title("trajectories, top view")
+    n = len(trials) // max(len(methods), 1)
+    fig.suptitle(f"{title}: {n} trials per method — {LABEL}, not a human study")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
