@@ -375,6 +375,30 @@ def drive_path(op: Operator) -> Plan:
         yield Intent(gestures["forward"], *REST_ARM)
 
 
+def point_to_goal(op: Operator) -> Plan:
+    """Seed 000 §IV-D on the field: point at the goal on the ground and hold the PG gesture; the
+    rover plans and drives itself. If it stops further than the operator accepts, point again."""
+    t = op.task
+    goal = np.array([*t.path[-1], 0.0])
+    while True:
+        noise = op.rng.normal(0.0, op.p.pointing_noise_deg, 2)
+        fa = aim(op.scheme.shoulder, goal)
+        fa = (0.0, fa[1] + noise[0] * 0.5, fa[2] + noise[1])   # pitch is steadier than yaw at the ground
+        since = op.now_ns
+        yield from op.press("goal", forearm=fa)
+        e = yield from op.wait_for(("goal_reached", "goal_failed", "cmd_rejected"), since, 90.0)
+        yield from op.rest(op.p.reaction_s)
+        pos = op.look(f"robot:{t.robot}")
+        if e is not None and pos is not None and np.linalg.norm(pos[:2] - goal[:2]) < GOAL_ACCEPT_M:
+            return
+        if op.log.attempts >= MAX_ATTEMPTS:
+            return
+        op.log.attempts += 1
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {e.event if e else 'no answer'}, rover "
+                                  f"{np.linalg.norm(pos[:2] - goal[:2]):.2f} m off; point again")
+
+
+GOAL_ACCEPT_M = 0.6
 FSM_TOL_M = 0.01
 FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
@@ -466,4 +490,5 @@ PLANS: dict[str, Callable[[Operator], Plan]] = {
     "PG": pg_pick_place,
     "VJ": drive_path,
     "FSM": fsm_frames,
+    "PG_goal": point_to_goal,
 }

@@ -254,7 +254,7 @@ def _push(arm: ArmCore, oid: str, dxy) -> None:
 
 # -- path (seed 003) -----------------------------------------------------------------
 PATH = ((1.0, -1.5), (2.0, -0.45), (5.4, -0.45), (6.0, -1.5))   # around both course obstacles
-ROVER_SCHEME = {"forward": "fist", "left": "wrist_flexion", "right": "wrist_extension"}
+ROVER_SCHEME = {"forward": "fist", "left": "wrist_flexion", "right": "wrist_extension", "goal": "radial_deviation"}
 FIELD_CAMERA = (0.0, -1.5, 2.5)   # the operator's view from behind the start, above
 PATH_TIMEOUT_S = 120.0
 PATH_METHODS = {"gestures": None, "keyboard": "perfect"}   # method -> EMG it forces (None: --emg)
@@ -272,18 +272,19 @@ def path_error(xy: np.ndarray, path=PATH) -> float:
     return float(np.mean([dist(p) for p in xy]))
 
 
-def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -> dict[str, Any]:
+def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, course=PATH,
+               plan: str = "VJ", task: str = "path") -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     params = draw(rng)
     cfg = load_config(MYO8)
     interp = Interpreter(cfg)
     rover = RoverCore(World.load("field.yaml"), "rover1", start=((*PATH[0], 0.0), 0.0))
-    sleeve = make_emg(PATH_METHODS[method] or emg, seed)
+    sleeve = make_emg(PATH_METHODS.get(method) or emg, seed)
     try:
         scheme = Scheme(ROVER_SCHEME, tuple(cfg.robots["rover1"].shoulder), FIELD_CAMERA)
-        op = Operator(params, scheme, Task("path", robot="rover1", path=PATH), "VJ", seed=seed)
+        op = Operator(params, scheme, Task(task, robot="rover1", path=course), plan, seed=seed)
         rover.now_ns = T0_NS
-        track, collisions = Track([]), 0
+        track, collisions, guard_trips, was_touching = Track([]), 0, 0, set()
         t = T0_NS
         while not op.log.done and (t - T0_NS) / 1e9 < PATH_TIMEOUT_S:
             t += int(TICK_S * 1e9)
@@ -294,9 +295,12 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -
             track.add(st.pose)
             op.step(st, "rover1")
             interp.step(st, "rover1")
+            touching = _touching(rover)
+            collisions += bool(touching - was_touching)          # a new contact with an obstacle or wall
+            was_touching = touching
             for e in evs:
                 op.step(e, "rover1")
-                collisions += e.event == "guard_tripped"
+                guard_trips += e.event == "guard_tripped"       # the guard stopped it first
             intent, imu = op.act(t)
             interp.step(imu)
             for d in sleeve.step(intent.gesture, t, imu):
@@ -305,16 +309,37 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -
                         rover.handle(out, rover.now_ns)
         xy = np.array(track.xy)
         end = np.asarray(track.xy[-1])
-        goal_err = float(np.linalg.norm(end - np.asarray(PATH[-1])))
-        return {"method": method, "task": "path", "seed": seed, "operator_level": params.level,
+        goal_err = float(np.linalg.norm(end - np.asarray(course[-1])))
+        return {"method": method, "task": task, "seed": seed, "operator_level": params.level,
                 "success": bool(op.log.done), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
-                "path_error_m": round(path_error(xy), 4), "goal_error_m": round(goal_err, 4),
+                **({"path_error_m": round(path_error(xy, course), 4)} if plan == "VJ" else {}), "goal_error_m": round(goal_err, 4),
                 "translational_path_m": round(track.trans_m, 4), "rotational_path_rad": round(track.rot_rad, 4),
-                "collisions": int(collisions), "corrections": list(op.log.corrections),
+                "collisions": int(collisions), "guard_trips": int(guard_trips),
+                "corrections": list(op.log.corrections),
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
                 "trajectory_xy": track.xy[::4]}
     finally:
         rover.world.close()
+
+
+# -- field (seed 000 §V): the obstacle course by VJ and by PG --------------------------
+COURSE = ((1.0, -1.5), (2.0, -0.45), (5.4, -0.45), (6.0, -1.5))   # VJ: the operator's own route
+FIELD_METHODS = {"VJ": "VJ", "PG": "PG_goal"}
+
+
+def field_trial(method: str, seed: int, emg: str) -> dict[str, Any]:
+    return path_trial(method, seed, emg, course=COURSE, plan=FIELD_METHODS[method], task="field: obstacle course")
+
+
+def _touching(rover) -> set[str]:
+    """Static boxes (obstacles, walls) the rover's body is in contact with, from PyBullet."""
+    w = rover.world
+    return {w.names.get(c[2], "") for c in rover.p.getContactPoints(bodyA=rover.body)} & set(obstacles(w))
+
+
+def obstacles(world) -> tuple[str, ...]:
+    """The course's obstacles and walls (the boxes a rover must not touch)."""
+    return tuple(b.id for b in world.spec.statics if b.id.startswith("course_"))
 
 
 def _shove(rover, dxy) -> None:
@@ -423,7 +448,7 @@ def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
 
 # -- report --------------------------------------------------------------------------
 FIELDS = ("success_rate", "time_s", "attempts", "placement_error_m", "path_error_m", "goal_error_m",
-          "translational_path_m", "rotational_path_rad", "collisions", "decision_error_rate")
+          "translational_path_m", "rotational_path_rad", "collisions", "guard_trips", "decision_error_rate")
 PAPER = {("pick-place", "any"): {"source": "seed 004 (people)", "success_rate": 0.88, "time_s": 53.48,
                                  "attempts": 2.24, "placement_error_m": 0.0673},
          ("path", "keyboard - gestures"): {"source": "seed 003 (people)", "time_s_saved_by_gestures": 23.7}}
@@ -445,7 +470,8 @@ def summarise(trials: list[dict]) -> list[dict]:
 
 SECOND_METRIC = {"placement_error_m": "placement error (cm)", "path_error_m": "mean distance to the path (cm)",
                  "goal_error_m": "goal error (cm)"}
-MARKS = {"pick-place": ("marked spot", (PICK_SPOT,)), "path": ("marked path", PATH)}
+MARKS = {"pick-place": ("marked spot", (PICK_SPOT,)), "path": ("marked path", PATH),
+         "field": ("route (VJ) and goal", COURSE)}
 
 
 def plot(trials: list[dict], path: Path, title: str) -> None:
@@ -494,7 +520,8 @@ def per_method(methods: tuple, trial):
 
 EXPERIMENTS = {"pick-place": per_method(("MM", "PG"), pick_place_trial),
                "path": per_method(tuple(PATH_METHODS), path_trial),
-               "fsm-frames": fsm_experiment}
+               "fsm-frames": fsm_experiment,
+               "field": per_method(tuple(FIELD_METHODS), field_trial)}
 
 
 def run(name: str, trials: int, emg: str, seed: int, only: tuple = ()) -> dict[str, Any]:
