@@ -427,9 +427,9 @@ def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, A
         arm.close()
 
 
-def fsm_experiment(trials: int, emg: str, seed: int, only=()) -> list[dict]:
-    return [fsm_trial(m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES if not only or m in only
-            for i in range(trials)]
+def fsm_experiment(trials: int, emg: str, seed: int, only=()):
+    return (fsm_trial(m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES if not only or m in only
+            for i in range(trials))
 
 
 def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
@@ -514,8 +514,8 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
 
 
 def per_method(methods: tuple, trial):
-    return lambda trials, emg, seed, only=(): [trial(m, seed + i, emg) for m in methods if not only or m in only
-                                               for i in range(trials)]
+    return lambda trials, emg, seed, only=(): (trial(m, seed + i, emg) for m in methods if not only or m in only
+                                               for i in range(trials))
 
 
 EXPERIMENTS = {"pick-place": per_method(("MM", "PG"), pick_place_trial),
@@ -524,13 +524,21 @@ EXPERIMENTS = {"pick-place": per_method(("MM", "PG"), pick_place_trial),
                "field": per_method(tuple(FIELD_METHODS), field_trial)}
 
 
-def run(name: str, trials: int, emg: str, seed: int, only: tuple = ()) -> dict[str, Any]:
-    results = EXPERIMENTS[name](trials, emg, seed, only)
+def report(name: str, trials: int, emg: str, seed: int, results: list[dict]) -> dict[str, Any]:
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
             "execution": "cores in one process on one simulated clock (PyBullet DIRECT), not over Zenoh",
             "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
             "anova": anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad"),
             "trials": results}
+
+
+def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=lambda r, done: None) -> dict:
+    """All trials; ``on_trial(result, results so far)`` after each (progress, partial JSON)."""
+    results: list[dict] = []
+    for r in EXPERIMENTS[name](trials, emg, seed, only):
+        results.append(r)
+        on_trial(r, results)
+    return report(name, trials, emg, seed, results)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -547,15 +555,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
-    report = run(a.name, a.trials, a.emg, a.seed, tuple(m for m in a.methods.split(",") if m))
-    for e in report["methods"]:
+    def progress(r: dict, done: list[dict]) -> None:
+        print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "
+              f"time {r['time_s']:.1f} s attempts {r['attempts']}", flush=True)
+        if a.json:  # a partial report survives an interrupted run
+            a.json.write_text(json.dumps(report(a.name, a.trials, a.emg, a.seed, done), indent=1))
+
+    rep = run(a.name, a.trials, a.emg, a.seed, tuple(m for m in a.methods.split(",") if m), progress)
+    for e in rep["methods"]:
         cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")
-    print(f"({LABEL}; {report['execution']})")
+    for x in rep["anova"]:
+        print(f"ANOVA {x['task']} {x['metric']}: F {x['F']:.3g} p {x['p']:.3g}")
+    print(f"({LABEL}; {rep['execution']})")
     if a.json:
-        a.json.write_text(json.dumps(report, indent=1))
+        a.json.write_text(json.dumps(rep, indent=1))
     if a.plot:
-        plot(report["trials"], a.plot, a.name)
+        plot(rep["trials"], a.plot, a.name)
     return 0
 
 
