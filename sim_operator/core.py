@@ -160,10 +160,13 @@ class Operator:
         elif isinstance(msg, RobotEvent):
             self.events.append((msg.t_ns, msg))
 
-    def event_seen(self, names: tuple[str, ...], since_ns: int) -> RobotEvent | None:
+    def event_seen(self, names: tuple[str, ...], since_ns: int, procedure: str = "") -> RobotEvent | None:
+        """The first event of those names seen since then; with ``procedure``, only that procedure's
+        (a misread gesture may start another one: its end is not the answer awaited)."""
         due = self.now_ns - int(self.p.perception_delay_s * 1e9)
         for t, e in self.events:
-            if since_ns <= t <= due and e.event in names:
+            if since_ns <= t <= due and e.event in names and (
+                    not procedure or e.data.get("procedure", e.data.get("name", procedure)) == procedure):
                 return e
         return None
 
@@ -208,10 +211,11 @@ class Operator:
         yield from self.hold(self.scheme.gestures[role], self.p.hold_s, **arm)
         yield from self.rest(self.p.transition_s, **arm)
 
-    def wait_for(self, names: tuple[str, ...], since_ns: int, timeout_s: float) -> Generator[Intent, None, RobotEvent | None]:
+    def wait_for(self, names: tuple[str, ...], since_ns: int, timeout_s: float,
+                 procedure: str = "") -> Generator[Intent, None, RobotEvent | None]:
         end = self.now_ns + int(timeout_s * 1e9)
         while self.now_ns < end:
-            e = self.event_seen(names, since_ns)
+            e = self.event_seen(names, since_ns, procedure)
             if e is not None:
                 return e
             yield Intent(self.scheme.rest, *REST_ARM)
@@ -322,7 +326,7 @@ def pg_pick_place(op: Operator) -> Plan:
     while True:
         since = op.now_ns
         yield from op.press("scan")
-        yield from op.wait_for(("procedure_done",), since, 15.0)
+        yield from op.wait_for(("procedure_done",), since, 15.0, "scan")
         while op.look(obj) is None:
             yield Intent(op.scheme.rest, *REST_ARM)
         z0 = float(op.look(obj)[2])
@@ -331,7 +335,7 @@ def pg_pick_place(op: Operator) -> Plan:
         fa = (0.0, fa[1] + noise[0], fa[2] + noise[1])
         since = op.now_ns
         yield from op.press("pick", forearm=fa)
-        e = yield from op.wait_for(("procedure_done", "procedure_failed", "cmd_rejected"), since, 40.0)
+        e = yield from op.wait_for(("procedure_done", "procedure_failed", "cmd_rejected"), since, 40.0, "pick")
         if e is not None and e.event == "procedure_done" and lifted(op, z0) and (yield from carry_and_place(op)):
             return
         if op.log.attempts >= MAX_ATTEMPTS:

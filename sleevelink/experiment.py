@@ -231,12 +231,15 @@ def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = N
         rest = arm.sim.object_position(PICK_TARGET)
         err = float(np.linalg.norm(np.asarray(rest[:2]) - np.asarray(PICK_SPOT)))
         on_table = abs(rest[2] - (arm.world.table_top + arm._true_size(PICK_TARGET)[2] / 2)) < 0.01
-        success = op.log.done and on_table and err < PLACED_WITHIN_M and not arm.held
+        failures = [why for why, bad in (("operator not done", not op.log.done), ("not resting on the table", not on_table),
+                                         (f"over {PLACED_WITHIN_M * 100:g} cm off the spot", err >= PLACED_WITHIN_M),
+                                         ("still held", arm.held is not None)) if bad]
+        success = not failures
         return {"method": method, "task": "pick-place", "seed": seed, "operator_level": params.level,
                 "success": bool(success), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
                 "placement_error_m": round(err, 4), "translational_path_m": round(track.trans_m, 4),
                 "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
-                "corrections": list(op.log.corrections),
+                "corrections": list(op.log.corrections), "failures": failures,
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
                 "trajectory_xy": track.xy[::4], "object_xy": [float(rest[0]), float(rest[1])]}
     finally:
