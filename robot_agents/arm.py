@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 import pybullet as p
-
 from scipy.spatial.transform import Rotation
 
 from protocol.messages import Perception, RobotCommand, RobotEvent

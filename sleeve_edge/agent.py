@@ -24,9 +24,9 @@ from runtime.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
+from .evaluation import myo_split, reps_split
 from .haptics import HapticOut
 from .pitch import parse_edges
-from .evaluation import myo_split, reps_split
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset

@@ -44,7 +44,7 @@ class HapticOut:
         self.last = ""
 
     @classmethod
-    def open(cls, target: str) -> "HapticOut":
+    def open(cls, target: str) -> HapticOut:
         """``-`` is stdout; anything else a file or a serial device, opened for appending."""
         return cls(sys.stdout if target == "-" else open(target, "a", buffering=1, encoding="ascii"))
 

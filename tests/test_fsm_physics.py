@@ -53,7 +53,7 @@ class Rig:
             if msg.t_ns > self.arm.now_ns:
                 self.arm.run((msg.t_ns - self.arm.now_ns) / 1e9)
                 self.core.step(self.arm.state(), ROBOT)
-            for (kind, target), out in self.core.step(msg):
+            for (kind, _target), out in self.core.step(msg):
                 if kind == "cmd":
                     self.arm.handle(out, self.arm.now_ns)
         self.t = self.t + sum(s["ms"] for s in segments) * 1_000_000

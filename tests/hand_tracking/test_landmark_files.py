@@ -3,9 +3,7 @@
 import numpy as np
 import pytest
 
-from hand_tracking.landmarks import (
-    HandPose, LandmarkError, SimHand, read_landmarks, result_landmarks, write_landmarks,
-)
+from hand_tracking.landmarks import HandPose, LandmarkError, SimHand, read_landmarks, result_landmarks, write_landmarks
 from hand_tracking.servo import ServoMapper
 from robot_agents.arm import SERVO_JOINTS, ArmCore
 from tests.robot_agents.arm_helpers import T0, send

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from interpreter.config import FsmConfig, load_config
+from interpreter.config import ConfigError, FsmConfig, load_config
 from interpreter.core import Interpreter
 from interpreter.fsm import FsmTeleop, Mode, misalignment_deg, transition
-from interpreter.config import ConfigError
 from tests.interpreter.interp_stream import commands, feedback, run, seg, stream
 
 ROLES = [f"G{i}" for i in range(1, 13)]

@@ -4,9 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from interpreter.config import load_config
+from interpreter.config import ConfigError, load_config
 from interpreter.core import Interpreter
-from interpreter.config import ConfigError
 from sleeve_edge.pitch import PitchBins, parse_edges
 from tests.interpreter.interp_stream import commands, run, seg, stream
 
