@@ -11,8 +11,10 @@ the timeout drop it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
+
+from msgspec.structs import replace
 
 from protocol.messages import RobotCommand
 
