@@ -43,6 +43,7 @@ VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
 FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
 FORCE_CUE_S = 0.5                     # each force cue lasts this long ...
 FORCE_RENEW_NS = 400_000_000          # ... and is renewed this often while the grip holds
+PITCH_BIN_MARGIN_DEG = 5.0            # sleeve and interpreter bins are compared this far from an edge
 MOTION_TYPES = ("MM", "VJ", "SP", "PG", "FSM")
 LEASE_CUE_S = 0.3
 LEASE_STATES = {"lease_granted": "held", "lease_taken_over": "held", "lease_released": "released",
@@ -69,6 +70,8 @@ class Interpreter:
         self.last_error = ""
         self.mm_ref: tuple | None = None         # (hand position, end-effector position) at MM entry
         self.force_cue: tuple = (0.0, 0)         # (intensity, t_ns) of the last grasp-force cue
+        self.yaw_bias_deg = 0.0                  # the IMU's yaw drift as the last heading re-zero measured it
+        self.rezeros: list[dict] = []            # every re-zero: when, on which robot, what it measured
         self._emitted_state: tuple | None = None
         self.intent = IntentFilter(cfg.intent, cfg.vocabulary.rest, cfg.safety.min_confidence)
         self.pending: dict[str, dict] = {}       # robot -> the autonomous command waiting for a confirm
@@ -126,7 +129,8 @@ class Interpreter:
                 "commands_by_robot": dict(self.cmd_seq), "last_command": dict(self.last_command),
                 "clutch": self.clutch.state, "clutch_blocked": self.clutch.blocked,
                 "pending": {r: dict(p) for r, p in self.pending.items()}, "leases": dict(self.leases),
-                "intent": self.intent.status(), "interpreter_error": self.last_error}
+                "intent": self.intent.status(), "interpreter_error": self.last_error,
+                "heading": self._heading_status(), **({"fsm": self.fsm.report()} if self.fsm else {})}
 
     # -- inputs -------------------------------------------------------------
     def _reject(self, what: str, why: str) -> None:
@@ -193,11 +197,18 @@ class Interpreter:
                 self._end_continuous(d, out)
             return
         cs = self.active
+        if self._heading_gesture(gesture):
+            if self.continuous:
+                self._end_continuous(d, out)
+            if self._hold(("heading", gesture, None)) == self.cfg.heading.hold_windows:
+                self._rezero(d, angles, out)
+            return
         if cs.fsm is not None:
             dt = (d.t_ns - prev_t) / 1e9 if prev_t >= 0 else 1.0 / cs.fsm.rate_hz
             self._fsm_decision(gesture, d, min(max(dt, 0.0), 0.1), out)
             return
-        match = cs.rule_for(gesture, pitch)
+        self._check_pitch_bin(gesture, d, pitch)
+        match = cs.rule_for(gesture, pitch, d.pitch_bin)
         count = self._hold(("rule", gesture, match[0] if match else None))
         rule = match[1] if match else None
         follow = cs.grasp is not None and cs.grasp.follow_arm  # seed 001: the arm follows throughout
@@ -215,6 +226,25 @@ class Interpreter:
                 self._pg(d, angles, out)
         if follow:
             self._follow(d, angles, out)
+
+    def _check_pitch_bin(self, gesture: str, d: GestureDecision, pitch: float | None) -> None:
+        """Seed 000 §III bins come from the sleeve: say so when they are missing, or when they
+        disagree with this command set's edges (a sleeve run with other --pitch-edges)."""
+        bins = self.cfg.pitch_bins
+        if d.pitch_bin < 0 or bins is None:
+            if bins is not None and any(r.pitch_bin is not None and r.gesture == gesture for r in self.active.rules):
+                self._reject("no_pitch_bin", f"decision at {d.t_ns}: {gesture} has rules by pitch bin but the "
+                                             f"sleeve sends none (run it with --pitch-edges "
+                                             f"{','.join(f'{e:g}' for e in bins.edges)})")
+            return
+        if d.pitch_bin >= len(bins.names) > 0:
+            self._reject("pitch_bin_mismatch", f"decision at {d.t_ns}: pitch bin {d.pitch_bin}, the command set "
+                                               f"names {len(bins.names)} ({', '.join(bins.names)})")
+        elif pitch is not None and bins.edges and min(abs(pitch - e) for e in bins.edges) > PITCH_BIN_MARGIN_DEG \
+                and bins.bin_of(pitch) != d.pitch_bin:
+            self._reject("pitch_bin_mismatch", f"decision at {d.t_ns}: sleeve pitch bin {d.pitch_bin}, but pitch "
+                                               f"{pitch:.0f} deg is in bin {bins.bin_of(pitch)} "
+                                               f"({bins.names[bins.bin_of(pitch)]})")
 
     # -- CS, seed 000 eq. 6 -----------------------------------------------
     def _select_pose(self, gesture: str, d: GestureDecision, out: Output) -> None:
@@ -297,9 +327,47 @@ class Interpreter:
             out.append(self._cmd(self.active.robot, "MM", "ee", {"position": ee.tolist()}, d.t_ns))
 
     def _yawed(self, rpy: tuple) -> tuple:
-        """Arm angles with yaw measured from this robot's world +x."""
-        yaw = (rpy[2] - self.robot.yaw_offset_deg + 180.0) % 360.0 - 180.0
-        return (rpy[0], rpy[1], yaw)
+        """Arm angles with yaw measured from this robot's world +x, the IMU's drift removed."""
+        return (rpy[0], rpy[1], _wrap(rpy[2] - self.robot.yaw_offset_deg - self.yaw_bias_deg))
+
+    # -- heading re-zero --------------------------------------------------------
+    def _heading_gesture(self, gesture: str) -> bool:
+        """The re-zero gesture, where the active set does not map it to anything else."""
+        cs = self.active
+        return (gesture == self.cfg.heading.gesture and self.robot.kind in ("rover", "arm")
+                and not any(r.gesture == gesture for r in cs.rules)
+                and not (cs.fsm is not None and gesture in cs.fsm.roles))
+
+    def _rezero(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        """The operator points at the selected robot: the bearing from the shoulder to the robot's
+        reported position is what the yaw should read; the difference is the IMU's drift."""
+        robot, pose = self.robot, self.poses.get(self.active.robot)
+        if angles is None or pose is None:
+            why = "no arm angles" if angles is None else f"no pose from {robot.id} yet"
+            self.counts["rezero_refused"] += 1
+            out.append(self._feedback(d.t_ns, "text", 0.0, 0.0, f"heading re-zero refused: {why}"))
+            return
+        dx, dy = pose[0] - robot.shoulder[0], pose[1] - robot.shoulder[1]
+        expected = float(np.degrees(np.arctan2(dy, dx)))
+        measured = float(angles.forearm[2])
+        bias = _wrap(measured - robot.yaw_offset_deg - expected)
+        prev_t = self.rezeros[-1]["t_ns"] if self.rezeros else None
+        change = _wrap(bias - self.yaw_bias_deg)
+        self.yaw_bias_deg = bias
+        rec = {"t_ns": d.t_ns, "robot": robot.id, "measured_yaw_deg": round(measured, 3),
+               "expected_yaw_deg": round(expected, 3), "bias_deg": round(bias, 3), "correction_deg": round(change, 3),
+               "drift_deg_per_min": round(change / ((d.t_ns - prev_t) / 60e9), 3) if prev_t else None}
+        self.rezeros.append(rec)
+        self.counts["rezeros"] += 1
+        self.last_command = {"robot": robot.id, "ctype": "CS", "name": "rezero_heading", **rec}
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s,
+                                  f"heading re-zeroed on {robot.id}: yaw bias {bias:+.1f} deg "
+                                  f"({change:+.1f} since the last)"))
+
+    def _heading_status(self) -> dict[str, Any]:
+        """The drift as re-zeros measured it: bias now, and each correction with its rate."""
+        return {"gesture": self.cfg.heading.gesture or "", "yaw_bias_deg": round(self.yaw_bias_deg, 3),
+                "rezeros": len(self.rezeros), "last": dict(self.rezeros[-1]) if self.rezeros else {}}
 
     # -- SP -------------------------------------------------------------------
     def _sp(self, rule, d: GestureDecision, out: Output) -> None:
@@ -434,6 +502,8 @@ class Interpreter:
         inc = fsm.increment(role, dt, R_TB)
         if inc is not None:
             out.append(self._cmd(robot, "FSM", "delta", {"dp": inc[0].tolist(), "drot": inc[1].tolist()}, d.t_ns))
+            m = fsm.misalignment_deg[fsm.mode.motion]  # seed 002 eqs. 1-2 for this step
+            self.last_command["misalignment_deg"] = round(m, 3)
 
     # -- seed 001 grasp -------------------------------------------------------
     def _on_emg(self, b: EmgBlock, out: Output) -> None:
@@ -496,10 +566,14 @@ class Interpreter:
                                                      duration_s=duration_s, text=text))
 
     def _state_if_changed(self, t_ns: int, out: Output) -> None:
-        key = (self.set_name, self.active.robot, self.fsm_label())
+        key = (self.set_name, self.active.robot, self.fsm_label(), len(self.rezeros))
         if key != self._emitted_state:
             self._emitted_state = key
             out.append((("state", self.iid), self.state_message(t_ns)))
+
+
+def _wrap(deg: float) -> float:
+    return (deg + 180.0) % 360.0 - 180.0
 
 
 CONTROL_ACTIONS = {

@@ -8,6 +8,7 @@ calibrates itself from its operator script when no compatible model is stored.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import threading
@@ -24,6 +25,8 @@ from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
 from .evaluation import myo_split, reps_split
+from .haptics import HapticOut
+from .pitch import parse_edges
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset
@@ -46,12 +49,24 @@ def build_parser():
     p.add_argument("--channels", type=int, default=16, help="sim EMG channels")
     p.add_argument("--no-nuisances", action="store_true", help="sim: no noise, hum, artefacts, fatigue, shift or drift")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--haptic-out", metavar="PATH", default=None,
+                   help="vibration cues as 'VIB <pwm> <ms> <seq>' lines to a motor driver: - (stdout), a file "
+                        "or a serial device (docs/sleeve_edge.md)")
     p.add_argument("--pitch-bins", type=int, default=0, help="forearm pitch bins (seed 000 §III); 0 = off")
+    p.add_argument("--pitch-edges", type=pitch_edges, default=(), metavar="DEG[,DEG...]",
+                   help="pitch bins at these edges instead, e.g. -60 (seed 000's c15 split)")
     # 5 ms divides the default window (240 ms) and step (25 ms), so every window ends exactly at
     # a block's last sample and its decision goes out as that block arrives, not up to a block later
     p.add_argument("--block-ms", type=float, default=5.0, help="sim / dataset block length")
     p.add_argument("--once", action="store_true", help="dataset / mcap: play once instead of looping")
     return p
+
+
+def pitch_edges(text: str) -> tuple[float, ...]:
+    try:
+        return parse_edges(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def make_source(args):
@@ -91,6 +106,7 @@ class SleeveShell:
         self.names = tuple(source.class_names)
         self.feedback = Counter()
         self.last_feedback = ""
+        self.haptic: HapticOut | None = None  # main() opens --haptic-out
         self.warnings_seen = 0
 
     # -- model -------------------------------------------------------------
@@ -128,7 +144,7 @@ class SleeveShell:
         self.use(model, how)
 
     def use(self, model, how: str) -> None:
-        self.core = EdgeCore(model, self.args.pitch_bins)
+        self.core = EdgeCore(model, self.args.pitch_bins, pitch_edges=self.args.pitch_edges)
         self.names = self.names or model.class_names
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
@@ -174,9 +190,11 @@ class SleeveShell:
             self.warnings_seen += 1
 
     def on_feedback(self, msg, _key) -> None:
-        """Cues from the interpreter: a hardware sleeve would vibrate; here they are counted."""
+        """Cues from the interpreter: counted, and vibrations out to the motor driver (--haptic-out)."""
         self.feedback[msg.cue] += 1
         self.last_feedback = msg.text
+        if self.haptic is not None:
+            self.haptic.send(msg)
 
     def _guard(self, fn, *a) -> None:
         e = self.agent.guarded(fn, *a, what="block", lock=False)  # a bad block never stops the stream
@@ -289,6 +307,7 @@ class SleeveShell:
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
             "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
+            "haptic": self.haptic.status() if self.haptic else None,
         }
 
 
@@ -299,8 +318,14 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, LoadError, scripts.ScriptError) as e:
         print(f"sleevelink sleeve: {e}", file=sys.stderr)
         return 2
+    try:
+        haptic = HapticOut.open(args.haptic_out) if args.haptic_out else None
+    except OSError as e:
+        print(f"sleevelink sleeve: --haptic-out {args.haptic_out}: {e.strerror}", file=sys.stderr)
+        return 2
     agent = open_agent("sleeve", args)
     shell = SleeveShell(agent, source, args)
+    shell.haptic = haptic
     agent.status_extra = shell.status
     shell.load_or_calibrate()
     agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)
