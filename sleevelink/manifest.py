@@ -33,7 +33,7 @@ from protocol.schema import ListOf, Name, OneOf, Str
 from protocol.yamlfile import Where, convert, read
 from runtime.session import MODES, SessionError, check_endpoint
 
-SERVICES = ("sleeve", "interpreter", "robot", "record", "router", "replay", "viz")
+SERVICES = ("sleeve", "interpreter", "robot", "hand-tracking", "record", "router", "replay", "viz")
 RESTART = ("never", "on-failure")
 Scalar = Union[Str(4096), int, float, bool]
 Endpoints = ListOf(Str(512), 64)
