@@ -39,10 +39,11 @@ from protocol.keys import Keys
 from sleevelink.launcher import LaunchError, Launcher
 from runtime.logs import setup_logging
 from sleevelink.manifest import load_manifest
-from protocol.messages import EmgBlock, GestureDecision, RobotEvent, RobotState, decode
+from protocol.messages import EmgBlock, GestureDecision, RobotCommand, RobotEvent, RobotState, decode
 from protocol.qos import QOS
 from protocol.schema import ProtocolError
 from runtime.agent import zenoh_qos
+from runtime.discovery import all_statuses
 from runtime.session import SessionError, ZenohSettings
 
 from .demo_checks import CHECKS, Evidence, Record
@@ -54,6 +55,7 @@ DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
 PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
 DEADMAN_MS = 300.0   # the robots' default (robot_agents --deadman-ms)
+CONTINUOUS = ("VJ", "MM", "FSM")  # the command types that arm a robot's deadman (docs/ARCHITECTURE.md)
 YARDSTICK_S = 1.0
 VIZ_TIMEOUT_S = 300.0
 
@@ -186,18 +188,28 @@ def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> d
 
 def deadman_stops(records: list[Record], scenario: Scenario, t0_ns: int, window_ms: float) -> list[dict[str, Any]]:
     """Every deadman stop, and whether it was false: the operator held commanding (non-rest)
-    gestures over the whole deadman time plus one window before it, so decisions kept
-    asking for motion and only a late control path can have let the deadman expire."""
+    gestures over the whole deadman time plus one window before it, and the interpreter's
+    continuous commands to that robot did not end there (one was sent while the deadman ran
+    out, or within one window after it): decisions kept asking for motion, so only a late
+    control path can have let the deadman expire. A stop after the operator let go, or
+    switched to a gesture that sends no continuous command, is not false."""
     held = [(a, b) for a, b, g in scenario.gesture_spans() if g != "rest"]
     lookback_s = (DEADMAN_MS + window_ms) / 1e3
+    sent: dict[str, list[int]] = defaultdict(list)  # continuous commands' stamps per robot
+    for r in records:
+        m = r.msg
+        if isinstance(m, RobotCommand) and m.ctype in CONTINUOUS and m.name != "stop":
+            sent[r.key.split("/")[-2]].append(m.t_ns)
     out = []
     for r in records:
         m = r.msg
         if not (isinstance(m, RobotEvent) and m.event == "deadman"):
             continue
-        t = (m.t_ns - t0_ns) / 1e9
-        out.append({"robot": r.key.split("/")[-2], "t_s": round(t, 3), "age_ms": m.data.get("age_ms"),
-                    "false": _covered(held, t - lookback_s, t)})
+        robot, t = r.key.split("/")[-2], (m.t_ns - t0_ns) / 1e9
+        lapse_ns = m.t_ns - int(float(m.data.get("age_ms", DEADMAN_MS)) * 1e6)
+        went_on = any(lapse_ns < c <= m.t_ns + window_ms * 1e6 for c in sent[robot])
+        out.append({"robot": robot, "t_s": round(t, 3), "age_ms": m.data.get("age_ms"),
+                    "false": went_on and _covered(held, t - lookback_s, t)})
     return out
 
 
@@ -278,6 +290,7 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
             _say(log, f"timeline started ({scenario.duration_s:.0f} s of operator script)")
             _follow(scenario, t0_ns, log)
             stop.set()
+            report["robots"] = _robot_figures(session, keys)
             records = observer.snapshot()
             vocab = _vocab_names(scenario)
             report["steps"] = judge(scenario, records, keys, t0_ns)
@@ -308,6 +321,16 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     report["ok"] = (bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
                     and report.get("false_deadman_stops") == 0)
     return report
+
+
+def _robot_figures(session: zenoh.Session, keys: Keys) -> dict[str, Any]:
+    """How each robot fared as the timeline ends: how far its physics gave way, what it dropped."""
+    out = {}
+    for (kind, aid), st in all_statuses(session, keys, 3.0).items():
+        if kind == "robot":
+            out[aid] = {k: st.get(k) for k in ("realtime_factor_achieved", "physics_steps_dropped",
+                                               "dropped", "latency")}
+    return out
 
 
 def _open_retrying(settings: ZenohSettings, timeout: float = 20.0) -> zenoh.Session:
@@ -390,6 +413,9 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
           f"(n={lat.get('n')})", file=out)
     print(f"bare zenoh 3-hop ms:              p50 {hop.get('p50')} p95 {hop.get('p95')} p99 {hop.get('p99')} "
           f"(n={hop.get('n')}); ratio p99 {report.get('latency_ratio_p99')}", file=out)
+    for rid, f in (report.get("robots") or {}).items():
+        print(f"  {rid}: physics at {f.get('realtime_factor_achieved')}x real time,"
+              f" {f.get('physics_steps_dropped')} steps dropped", file=out)
     print(f"deadman stops {report.get('deadman_stops')}, false {report.get('false_deadman_stops')};"
           f" load average {report.get('load_average')};"
           f" yardstick {report.get('yardstick_pybullet_steps_per_s')} PyBullet steps/s"
