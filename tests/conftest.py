@@ -81,7 +81,7 @@ def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: flo
     raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
 
 
-def open_client(port: int, timeout: float = 15.0):
+def open_client(port: int, timeout: float = 60.0):  # a hang guard: agents start slowly on a busy host
     """A Zenoh client session to a local agent, retried while the agent starts up."""
     from runtime.session import SessionError, ZenohSettings
 

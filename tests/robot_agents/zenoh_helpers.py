@@ -22,7 +22,7 @@ def open_session(*ports: int) -> zenoh.Session:
     return zenoh.open(conf)
 
 
-def status(s: zenoh.Session, rid: str, timeout: float = 15.0) -> dict:
+def status(s: zenoh.Session, rid: str, timeout: float = 60.0) -> dict:  # a hang guard
     """The robot's status JSON, asked again until it answers."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

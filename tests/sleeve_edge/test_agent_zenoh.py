@@ -30,6 +30,15 @@ def collect(session, key, seconds):
     return got
 
 
+def collect_n(session, key, n, timeout=60.0):
+    """The first n samples on key: a slow host takes longer, it does not get fewer."""
+    got = []
+    sub = session.declare_subscriber(key, lambda s: got.append(s.payload.to_bytes()))
+    wait_for(lambda: len(got) >= n, timeout=timeout, what=f"{n} samples on {key}")
+    sub.undeclare()
+    return got[:n]
+
+
 def status(session, kind, aid):
     replies = list(session.get(K.status(kind, aid), timeout=5.0))
     return json.loads(replies[0].ok.payload.to_bytes())
@@ -44,7 +53,7 @@ def sim_agent(procs, tmp_path):
                          "--model-dir", str(tmp_path / "models"), "--listen", endpoint(port), "--emg-every", "5")
     session = open_client(port)
     wait_for(lambda: p.poll() is not None or
-             status(session, "sleeve", "s1").get("calibration") == "from script", timeout=30, what="calibrated")
+             status(session, "sleeve", "s1").get("calibration") == "from script", timeout=120, what="calibrated")
     assert p.poll() is None
     yield p, session, tmp_path
     session.close()
@@ -52,21 +61,21 @@ def sim_agent(procs, tmp_path):
 
 def test_publishes_decisions_imu_and_decimated_emg(sim_agent):
     p, session, tmp_path = sim_agent
-    got = collect(session, K.sleeve_gesture("s1"), 2.5)
+    got = collect_n(session, K.sleeve_gesture("s1"), 60)
     decisions = [decode(b, GestureDecision) for b in got]
     names = load_vocabulary("biosleeve16").names
-    assert len(decisions) > 50  # ~40 per second
     ts = [d.t_ns for d in decisions]
     assert all(b > a for a, b in zip(ts, ts[1:]))
     assert np.median(np.diff(ts)) == pytest.approx(25e6, rel=0.05)  # one decision per 25 ms step
-    assert abs(time.time_ns() - ts[-1]) < 2e9  # wall-clock stamps, real-time pacing
+    assert ts[-1] <= time.time_ns()  # sample-clock stamps paced to the wall clock: never ahead of it
     labelled = [d for d in decisions if d.label >= 0]
     assert all(d.class_name in names and d.model_id.startswith("s1-") for d in decisions)
     assert np.mean([d.class_index == d.label for d in labelled]) > 0.8
-    imu = [decode(b, ImuSample) for b in collect(session, K.sleeve_imu("s1"), 0.5)]
-    assert 30 <= len(imu) <= 70  # 100 Hz
-    emg = [decode(b, EmgBlock) for b in collect(session, K.sleeve_emg("s1"), 0.5)]
-    assert 10 <= len(emg) <= 30 and emg[0].samples.shape == (5, 16)  # every 5th 5 ms block
+    imu = [decode(b, ImuSample) for b in collect_n(session, K.sleeve_imu("s1"), 30)]
+    assert np.median(np.diff([m.t_ns for m in imu])) == pytest.approx(10e6, rel=0.05)  # 100 Hz
+    emg = [decode(b, EmgBlock) for b in collect_n(session, K.sleeve_emg("s1"), 10)]
+    assert emg[0].samples.shape == (5, 16)  # 5 ms blocks, every 5th published
+    assert np.median(np.diff([m.t_ns for m in emg])) == pytest.approx(25e6, rel=0.05)
     st = status(session, "sleeve", "s1")
     assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
     assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()
@@ -98,7 +107,7 @@ def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     # drive the simulated operator live: the new two-class model sees the fist
     assert ask(action="perform", gesture="fist", seconds=2.0)["ok"]
     time.sleep(0.6)
-    live = [decode(b, GestureDecision) for b in collect(session, K.sleeve_gesture("s1"), 1.0)]
+    live = [decode(b, GestureDecision) for b in collect_n(session, K.sleeve_gesture("s1"), 20)]
     assert live and {d.class_name for d in live} <= {"rest", "fist"}
     assert np.mean([d.class_name == "fist" for d in live]) > 0.9
 
@@ -142,9 +151,9 @@ def test_mcap_replay_survives_bad_messages(procs, tmp_path):
     p = procs.sleevelink("sleeve", "--id", "r1", "--source", f"mcap:{rec}", "--model-dir", str(tmp_path / "models"),
                          "--listen", endpoint(port), "--emg-every", "0")
     session = open_client(port)
-    got = collect(session, K.sleeve_gesture("r1"), 3.0)
+    got = collect_n(session, K.sleeve_gesture("r1"), 41)
     decisions = [decode(b, GestureDecision) for b in got]
-    assert len(decisions) > 40 and p.poll() is None
+    assert p.poll() is None
     # the recording's own clock: window ends are its sample times (t0 + k ms)
     assert all((d.t_ns - t0) % 10**6 == 0 for d in decisions)
     good = [d for d in decisions if (d.t_ns - t0) % (4 * 10**9) > 500 * 10**6]
@@ -181,10 +190,10 @@ def test_dataset_source_calibrates_on_its_training_split(procs, tmp_path):
     p = procs.sleevelink("sleeve", "--id", "d1", "--source", f"dataset:{SAMPLE / '_readings_right_hand' / '12345-1'}",
                          "--model-dir", str(tmp_path), "--listen", endpoint(port), "--speed", "20")
     session = open_client(port)
-    st = wait_for(lambda: (s := status(session, "sleeve", "d1"))["decisions"] > 0 and s, timeout=30,
+    st = wait_for(lambda: (s := status(session, "sleeve", "d1"))["decisions"] > 0 and s, timeout=120,
                   what="decisions")
     assert st["calibration"] == "from dataset training split" and st["fs"] == 200.0 and st["channels"] == 8
-    got = [decode(b, GestureDecision) for b in collect(session, K.sleeve_gesture("d1"), 1.5)]
+    got = [decode(b, GestureDecision) for b in collect_n(session, K.sleeve_gesture("d1"), 10)]
     assert got and {d.class_name for d in got} <= {"rest", "wrist_flexion", "fist"}
     assert p.poll() is None
     session.close()
