@@ -22,6 +22,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import threading
 import time
@@ -30,9 +31,12 @@ from protocol.messages import Estop, RobotCommand, RobotState
 from runtime.service import open_agent, service_parser
 
 from .base import DEFAULT_DEADMAN_MS, RobotCore
+from .lease import DEFAULT_LEASE_MS, Lease
 from .registry import core_class
 from .world import World, WorldError
 
+LOGGED_EVENTS = {"lease_taken_over": logging.WARNING, "lease_granted": logging.INFO,
+                 "lease_released": logging.INFO, "lease_expired": logging.INFO}
 PEER_TIMEOUT_S = 2.0          # a peer silent this long is no longer mirrored
 SWITCH_INTERVAL_S = 0.0005    # hand the GIL to a command callback quickly (LATENCY)
 MAX_CATCHUP_STEPS = 4         # steps run back to back after a stall; an older backlog is dropped
@@ -48,6 +52,9 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
     p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
                    help="stop when no fresh continuous command came for N ms (default 300)")
     p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
+    p.add_argument("--lease-ms", type=float, default=DEFAULT_LEASE_MS, metavar="N",
+                   help=f"one operator at a time: a lease expires after N ms without a command from its "
+                        f"holder (default {DEFAULT_LEASE_MS:g}; 0 = no leases)")
     cls.add_arguments(p)
     return p
 
@@ -58,8 +65,12 @@ def build_core(kind: str, args: argparse.Namespace) -> RobotCore:
         raise WorldError(f"--realtime-factor: {args.realtime_factor} must be >= 0")
     if args.deadman_ms <= 0:
         raise WorldError(f"--deadman-ms: {args.deadman_ms} must be > 0")
+    if args.lease_ms < 0:
+        raise WorldError(f"--lease-ms: {args.lease_ms} must be >= 0")
     world = World.load(args.world)
-    return core_class(kind).from_args(world, args.id, args)
+    core = core_class(kind).from_args(world, args.id, args)
+    core.lease = Lease(args.lease_ms)
+    return core
 
 
 class PhysicsLoop(threading.Thread):
@@ -88,14 +99,11 @@ class PhysicsLoop(threading.Thread):
 
     def step(self) -> None:
         self.agent.yield_to_urgent()
-        try:
-            with self.agent.lock:
-                self.publish_events(self.core.control_step(time.time_ns()))
-        except Exception as e:  # a bug in one step must not stop the robot's loop
-            self.agent.handler_errors += 1
-            self.agent.last_error = f"physics: {type(e).__name__}: {e}"
-            self.agent.rlog.warning("physics", f"physics step failed: {self.agent.last_error}")
+        self.agent.guarded(self._control_step, what="physics")  # a bug in one step must not stop the loop
         self.sim_steps += 1
+
+    def _control_step(self) -> None:
+        self.publish_events(self.core.control_step(time.time_ns()))
 
     def run(self) -> None:
         period = self.core.dt / self.factor if self.factor > 0 else 0.0
@@ -126,6 +134,8 @@ class RobotShell:
     def publish_events(self, events) -> None:
         for e in events:
             self.pub_event.put(e)
+            if e.event in LOGGED_EVENTS:  # who commands the robot is in its log, take-overs loudest
+                self.agent.log.log(LOGGED_EVENTS[e.event], "%s: %s", e.event, e.detail)
 
     def on_cmd(self, msg: RobotCommand, _key: str) -> None:
         self.publish_events(self.core.handle(msg, time.time_ns(), clock=time.time_ns))
@@ -134,7 +144,7 @@ class RobotShell:
         self.publish_events(self.core.estop(msg, time.time_ns()))
 
     def on_peer_state(self, msg: RobotState, key: str) -> None:
-        peer = key.split("/")[-2]
+        peer = self.agent.keys.parse(key).id
         if peer != self.core.id:
             self.peer_seen[peer] = time.monotonic()
             self.core.set_peer(peer, msg.kind, msg.pose)
@@ -165,7 +175,7 @@ class RobotShell:
         a.subscribe(k.robot_cmd(self.core.id), RobotCommand, self.on_cmd, urgent=True)
         a.subscribe(k.estop(), Estop, self.on_estop, urgent=True)
         if self.core.mirrors_peers:  # every robot's state at 30 Hz: only for a core that uses it
-            a.subscribe(f"{k.namespace}/robot/*/state", RobotState, self.on_peer_state)
+            a.subscribe(k.all_robot_states(), RobotState, self.on_peer_state)
         a.status_extra = self.status
         a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state")
         a.every(0.5, self.publish_perception, name="perception")

@@ -78,7 +78,7 @@ class SegmentDoc(msgspec.Struct, forbid_unknown_fields=True):
 
 class CalibrationDoc(msgspec.Struct, forbid_unknown_fields=True):
     seconds_per_gesture: Annotated[float, Meta(gt=0.0, le=600.0)] = 6.0
-    gestures: Union[Literal["all"], ListOf(Name(64), 1024, 1)] = "all"
+    gestures: Literal["all"] | ListOf(Name(64), 1024, 1) = "all"
     force: Force = (0.3, 1.0)
 
 

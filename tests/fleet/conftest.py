@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -14,17 +13,14 @@ import pytest
 import zenoh
 
 from runtime.agent import Agent
-from runtime.session import ZenohSettings
+from runtime.session import (
+    ZenohSettings,
+    free_port,  # noqa: F401 (the fixtures' tests import it from here)
+)
 from tests.conftest import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 RERUN = str(Path(sys.executable).parent / "rerun")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Proc:
@@ -119,9 +115,25 @@ def mcap_files(d) -> list[str]:
     return sorted(str(p) for p in Path(d).glob("*.mcap"))
 
 
+_RERUN_CONFIG: list[str] = []
+
+
+def rerun_env() -> dict[str, str]:
+    """The environment for the rerun CLI with analytics off the way rerun documents it
+    (`rerun analytics disable`), in a config directory of the tests' own
+    (XDG_CONFIG_HOME) so the user's rerun configuration is never touched."""
+    if not _RERUN_CONFIG:
+        import tempfile
+        _RERUN_CONFIG.append(tempfile.mkdtemp(prefix="sleevelink-rerun-config-"))
+    env = dict(os.environ, XDG_CONFIG_HOME=_RERUN_CONFIG[0])
+    if not (Path(_RERUN_CONFIG[0]) / "rerun" / "analytics.json").exists():
+        subprocess.run([RERUN, "analytics", "disable"], capture_output=True, timeout=60, env=env, check=True)
+    return env
+
+
 def rerun_mcap(cmd: str, path: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, RERUN_ANALYTICS="0")
-    return subprocess.run([RERUN, "mcap", cmd, path], capture_output=True, text=True, timeout=60, env=env)
+    return subprocess.run([RERUN, "mcap", cmd, path], capture_output=True, text=True, timeout=60,
+                          env=rerun_env())
 
 
 __all__ = ["signal"]

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -14,14 +13,9 @@ import pytest
 import zenoh
 
 from protocol.messages import Perception, RobotCommand, RobotState, decode, encode
+from runtime.children import stop
+from runtime.session import free_port
 from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
-
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def start_agent(kind: str, rid: str, port: int, *extra: str) -> subprocess.Popen:
@@ -29,15 +23,6 @@ def start_agent(kind: str, rid: str, port: int, *extra: str) -> subprocess.Popen
            "--listen", f"tcp/127.0.0.1:{port}", "--log-level", "WARNING", *extra]
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
-
-
-def stop(proc: subprocess.Popen) -> None:
-    proc.terminate()
-    try:
-        proc.wait(5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(5)
 
 
 def command(s: zenoh.Session, rid: str, seq: int, ctype: str, name: str, **args) -> None:
@@ -72,7 +57,7 @@ def test_arm_scan_over_zenoh_publishes_perception_and_status(arm_agent):
         st = status(s, "arm-z")
         assert st["camera_renders"] >= 1 and st["counters"]["applied"] == 1
         assert st["perceived"] == ["block", "can", "cube"]
-        assert st["latency"]["n"] == 1
+        assert st["latency_ms"]["n"] == 1
     finally:
         sub.undeclare()
         s.close()

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -18,17 +17,12 @@ import pytest
 import zenoh
 
 from protocol.messages import Estop, RobotCommand, decode, encode
+from runtime.session import free_port
 from tests.conftest import wait_for
 from tests.robot_agents.zenoh_helpers import KEYS, open_session, status
 
 ROOT = Path(__file__).resolve().parents[2]
 ZENOH_CLI = Path(sys.executable).with_name("zenoh")
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def start_rover(rid: str, port: int, *extra: str) -> subprocess.Popen:
@@ -134,8 +128,8 @@ def test_vj_moves_the_rover_then_the_deadman_stops_it(rover1):
     info = status(s, "rover1")
     assert info["counters"]["deadman_trips"] >= 1 and info["counters"]["applied"] >= 5
     # publish -> applied over loopback is a measurement (`sleevelink bench`), not a bar here
-    lat = info["latency"]
-    assert 0 < lat["n"] <= info["counters"]["applied"] and 0 < lat["p50_ms"] <= lat["p99_ms"]
+    lat = info["latency_ms"]
+    assert 0 < lat["n"] <= info["counters"]["applied"] and 0 < lat["p50"] <= lat["p99"]
     assert info["robot_kind"] == "rover" and info["deadman"]["deadman_ms"] == 300
     # the state timer never runs faster than asked (30 Hz); on a starved host it may run slower
     with lis.lock:
@@ -179,7 +173,7 @@ def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
                              capture_output=True, text=True, timeout=20)
         line = next(ln for ln in out.stdout.splitlines() if "robot_kind" in ln)
         info = json.loads(line[line.index("{"):])
-        assert info["robot_kind"] == "rover" and "latency" in info and "rover2" in info["peers"]
+        assert info["robot_kind"] == "rover" and "latency_ms" in info and "rover2" in info["peers"]
     finally:
         stop(proc2)
 
