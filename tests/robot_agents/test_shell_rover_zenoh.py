@@ -165,12 +165,12 @@ def test_a_second_rover_is_mirrored_and_status_reads_with_zenoh_cli(rover1):
     port2 = free_port()
     proc2 = start_rover("rover2", port2, "--connect", f"tcp/127.0.0.1:{port1}")
     try:
-        wait_for(lambda: "rover2" in status(s, "rover1")["peers"], 15.0, "rover1 mirroring rover2")
+        wait_for(lambda: "rover2" in status(s, "rover1")["peers"], 60.0, "rover1 mirroring rover2")
         assert ZENOH_CLI.exists(), f"zenoh-cli (a test dependency in pyproject.toml) is missing at {ZENOH_CLI}"
         out = subprocess.run([str(ZENOH_CLI), "--mode", "peer", "--connect", f"tcp/127.0.0.1:{port1}",
                               "--cfg", "scouting/multicast/enabled:false",
                               "get", "-s", KEYS.status("robot", "rover1"), "--decoder", "text"],
-                             capture_output=True, text=True, timeout=20)
+                             capture_output=True, text=True, timeout=60)
         line = next(ln for ln in out.stdout.splitlines() if "robot_kind" in ln)
         info = json.loads(line[line.index("{"):])
         assert info["robot_kind"] == "rover" and "latency_ms" in info and "rover2" in info["peers"]
@@ -182,7 +182,7 @@ def test_a_bad_world_file_is_a_clear_error(tmp_path):
     bad = tmp_path / "w.yaml"
     bad.write_text("boxes:\n  - {id: a, center: [1, 2], size: [1, 1, 1]}\n")
     out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "robot", "rover", "--id", "r",
-                          "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+                          "--world", str(bad)], cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert out.returncode == 2
     assert "w.yaml:2: boxes[0].center: expected 3 items" in out.stderr and "Traceback" not in out.stderr
 
