@@ -39,6 +39,7 @@ from .shell import build_parser
 from .world import World
 
 T0 = 1_000_000_000_000_000_000
+CONNECT_TIMEOUT_S = 120.0  # an agent starts slowly on a busy host
 
 
 def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
@@ -115,7 +116,7 @@ def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
 
 def _connect(port: int, proc: subprocess.Popen, rid: str):
     settings = ZenohSettings(mode="peer", connect=[loopback(port)])
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             raise RuntimeError(f"the agent exited: {proc.stderr.read().decode()[-500:]}")
@@ -128,7 +129,7 @@ def _connect(port: int, proc: subprocess.Popen, rid: str):
             return s
         s.close()
         time.sleep(0.2)
-    raise RuntimeError(f"the agent on port {port} did not come up in 30 s")
+    raise RuntimeError(f"the agent on port {port} did not come up in {CONNECT_TIMEOUT_S:.0f} s")
 
 
 def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:

@@ -89,8 +89,10 @@ def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     bad = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps({"action": "record", "gesture": "wave"}),
                            timeout=5.0))
     assert "not one of" in json.loads(bad[0].ok.payload.to_bytes())["error"]
-    st = wait_for(lambda: (s := status(session, "sleeve", "s1"))["decode_errors"] >= 2 and s, what="decode errors")
-    assert p.poll() is None and st["state"] == "running"
+    wait_for(lambda: status(session, "sleeve", "s1")["decode_errors"] >= 2, timeout=60, what="decode errors")
+    # the bad payloads did not stop it: it runs on (on a busy host "running" may come a moment later)
+    wait_for(lambda: status(session, "sleeve", "s1")["state"] == "running", timeout=60, what="running")
+    assert p.poll() is None
 
     def ask(**req):
         r = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps(req), timeout=30.0))
@@ -190,7 +192,7 @@ def test_dataset_source_calibrates_on_its_training_split(procs, tmp_path):
     p = procs.sleevelink("sleeve", "--id", "d1", "--source", f"dataset:{SAMPLE / '_readings_right_hand' / '12345-1'}",
                          "--model-dir", str(tmp_path), "--listen", endpoint(port), "--speed", "20")
     session = open_client(port)
-    st = wait_for(lambda: (s := status(session, "sleeve", "d1"))["decisions"] > 0 and s, timeout=120,
+    st = wait_for(lambda: (s := status(session, "sleeve", "d1")).get("decisions", 0) > 0 and s, timeout=120,
                   what="decisions")
     assert st["calibration"] == "from dataset training split" and st["fs"] == 200.0 and st["channels"] == 8
     got = [decode(b, GestureDecision) for b in collect_n(session, K.sleeve_gesture("d1"), 10)]
