@@ -15,6 +15,8 @@ from typing import Any, ClassVar
 import msgpack
 import numpy as np
 
+from .capabilities import check_ctype
+from .keys import check_id
 from .schema import (
     Array, Bool, Float, FloatList, Int, Map, Optional, ProtocolError, Str, Struct, Vec,
     encode_array, spec,
@@ -22,13 +24,6 @@ from .schema import (
 
 SCHEMA_VERSION = 1
 MAX_PAYLOAD = 16 * 1024 * 1024
-ROBOT_KINDS = ("rover", "arm", "hand")
-COMMAND_TYPES = ("MM", "VJ", "SP", "PG", "CS", "FSM", "STOP")
-# Stored procedures every robot understands the name of (each robot runs its own subset).
-PROCEDURES = (
-    "u_turn", "turn_left_90", "turn_right_90", "straight", "dance", "stop",
-    "scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close",
-)
 EVENTS = (
     "guard_tripped", "guard_cleared", "deadman", "estop", "estop_cleared",
     "procedure_started", "procedure_done", "procedure_failed",
@@ -155,14 +150,18 @@ class InterpreterState(Message):
 class RobotCommand(Message):
     """A typed command for one robot.
 
-    ``ctype`` is the autonomy level (MM, VJ, SP, PG, FSM, STOP), ``name`` says
-    which command of that type, ``args`` its arguments (see COMMAND_ARGS).
-    ``ttl_ms`` bounds its life; ``decision_t_ns`` is the window end of the
+    ``ctype`` is the command type (the autonomy level: MM, VJ, SP, PG, FSM,
+    STOP, or one a robot kind brings), ``name`` says which command of that type
+    and ``args`` its arguments. Which (ctype, name) a robot accepts and the
+    shape of their args is the robot kind's capability table
+    (protocol/capabilities.py), checked by the robot and by the interpreter;
+    the codec checks the generic shape only, so a new command needs no change
+    here. ``ttl_ms`` bounds its life; ``decision_t_ns`` is the window end of the
     gesture that caused it, so a robot can report decision-to-actuation latency.
     """
 
     TYPE: ClassVar[str] = "robot_cmd"
-    ctype: str = spec(Str(COMMAND_TYPES), "STOP")
+    ctype: str = spec(Str(max_len=16), "STOP")
     name: str = spec(Str(max_len=64), "stop")
     args: dict = spec(Map(), default_factory=dict)
     ttl_ms: int = spec(Int(1, 600_000), 500)
@@ -170,31 +169,11 @@ class RobotCommand(Message):
     decision_t_ns: int = spec(Int(0), 0)
 
     def validate(self) -> None:
-        required = COMMAND_ARGS.get((self.ctype, self.name))
-        if required is None:
-            if self.ctype == "SP" and self.name in PROCEDURES:
-                return
-            raise ProtocolError(f"robot_cmd.name: {self.name!r} is not a {self.ctype} command")
-        for arg, s in required.items():
-            if arg not in self.args:
-                raise ProtocolError(f"robot_cmd.args.{arg}: missing for {self.ctype} {self.name}")
-            self.args[arg] = s.check(f"robot_cmd.args.{arg}", list(self.args[arg])
-                                     if isinstance(self.args[arg], tuple) else self.args[arg])
-
-
-# (ctype, name) -> required args and their specs. Units: m, m/s, rad, rad/s, closure 0..1.
-COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
-    ("VJ", "drive"): {"linear": Float(-5.0, 5.0), "angular": Float(-10.0, 10.0)},
-    ("VJ", "stop"): {},
-    ("MM", "ee"): {"position": Vec(3, -10.0, 10.0)},
-    ("MM", "fingers"): {"closure": Vec(4, 0.0, 1.0)},  # fingers 1, 2, 3, 4-5 grouped
-    ("MM", "gripper"): {"closure": Float(0.0, 1.0)},
-    ("PG", "goal"): {"position": Vec(3, -1000.0, 1000.0)},
-    ("PG", "pick"): {"object_id": Str(max_len=64)},
-    ("FSM", "delta"): {"dp": Vec(3, -1.0, 1.0), "drot": Vec(3, -3.2, 3.2)},
-    ("FSM", "gripper"): {"closure": Float(0.0, 1.0)},
-    ("STOP", "stop"): {},
-}
+        for what, check, v in (("ctype", check_ctype, self.ctype), ("name", check_id, self.name)):
+            try:
+                check(v)
+            except ValueError as e:
+                raise ProtocolError(f"robot_cmd.{what}: {e}") from None
 
 
 @dataclass(kw_only=True)
@@ -202,7 +181,7 @@ class RobotState(Message):
     """Pose is (x, y, z, roll, pitch, yaw) in m and rad in the robot's world frame."""
 
     TYPE: ClassVar[str] = "robot_state"
-    kind: str = spec(Str(ROBOT_KINDS), "rover")
+    kind: str = spec(Str(max_len=64), "rover")  # an id (keys.check_id): kinds are an open set
     mode: str = spec(Str(max_len=64), "idle")
     pose: tuple = spec(Vec(6, -1e4, 1e4), (0.0,) * 6)
     joints: tuple = spec(FloatList(64), ())
@@ -213,6 +192,12 @@ class RobotState(Message):
     applied_decision_t_ns: int = spec(Int(0), 0)
     applied_t_ns: int = spec(Int(0), 0)
     extra: dict = spec(Map(), default_factory=dict)
+
+    def validate(self) -> None:
+        try:
+            check_id(self.kind, "kind")
+        except ValueError as e:
+            raise ProtocolError(f"robot_state.kind: {e}") from None
 
 
 @dataclass(kw_only=True)

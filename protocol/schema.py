@@ -135,6 +135,8 @@ class Map:
         if isinstance(x, (list, tuple)):
             if all(isinstance(e, str) for e in x) and len(x) <= self.max_items:
                 return tuple(x)
+            if x and all(isinstance(e, (list, tuple)) for e in x) and len(x) <= 1024:  # points
+                return tuple(FloatList(max_len=64).check(f"{name}[{i}]", e) for i, e in enumerate(x))
             return FloatList(max_len=1024).check(name, x)
         if isinstance(x, dict) and self.nested:
             return Map(self.max_items, nested=False).check(name, x)

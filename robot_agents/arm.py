@@ -20,41 +20,50 @@ or an object other than the one being picked or held).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 import pybullet as p
 
+from protocol.capabilities import number, string, vector
 from protocol.messages import Perception, RobotCommand, RobotEvent
-from protocol.schema import ProtocolError, Vec
 
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
 from .arm_sim import FINGER_JOINTS, ArmSim
 from .arm_world import ArmWorld, arm_world
-from .base import Rejected, RobotCore
+from .base import Rejected, RobotCore, command
+from .params import RobotParams, param
 from .world import World
 
 GRASP_YAW = {"grasp_a": 0.0, "grasp_b": math.pi / 2}
 TABLE_CLEARANCE = 0.01  # m: the grasp point may not be commanded closer than this to the table top
 OVERSPEED = 1.6  # a joint faster than this times the limit is being pushed, not driven
-ARM_PROCEDURES = ("scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close", "stop")
+POSITION = vector(3, -10.0, 10.0, doc="grasp point in the world frame, m")
+CLOSURE = number(0.0, 1.0, doc="0 open .. 1 closed")
+
+
+@dataclass(frozen=True)
+class ArmParams(RobotParams):
+    max_joint_speed: float = param(1.5, "arm joint speed limit, rad/s", 0.0, 10.0, open_lo=True,
+                                   metavar="RAD_S")
 
 
 class ArmCore(RobotCore):
     kind = "arm"
     default_world = "table.yaml"
+    Params = ArmParams
     bench_commands = (("PG", "pick", {"object_id": "can"}),)  # look, pick, hold: the arm at work
 
-    def __init__(self, rid: str, world: World | str | Path | None = None,
-                 deadman_ms: float = 300, max_joint_speed: float = 1.5):
-        super().__init__(rid, deadman_ms)
+    def __init__(self, rid: str, world: World | str | Path | None = None, params: ArmParams | None = None):
+        super().__init__(rid, params)
         if not isinstance(world, World):
             world = World.load(world or self.default_world)
         self.world: ArmWorld = arm_world(world)
-        self.sim = ArmSim(self.world, max_joint_speed)
+        self.sim = ArmSim(self.world, self.params.max_joint_speed)
         self.camera = TableCamera(self.sim.client, self.world)
         self.classes = {o.id: o.cls for o in self.world.objects}
         self.perceived: dict[str, dict] = {}
@@ -78,26 +87,35 @@ class ArmCore(RobotCore):
         # positional-only, so data may carry a field called "name" (cmd_rejected does)
         return RobotEvent(t_ns=self.now_ns, event=name, detail=detail, data=data)
 
-    # -- commands ------------------------------------------------------------
-    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
-        key = (cmd.ctype, cmd.name)
-        if key == ("MM", "ee"):
-            return self._mm_ee(np.array(cmd.args["position"]))
-        if key in (("MM", "gripper"), ("FSM", "gripper")):
-            self.sim.set_gripper(cmd.args["closure"])
-            return []
-        if key == ("FSM", "delta"):
-            base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
-            self._yaw_offset += cmd.args["drot"][2]  # gripper stays down: only the yaw turns
-            return self._mm_ee(base + np.array(cmd.args["dp"]))
-        if cmd.ctype == "SP":
-            return self._procedure(cmd)
-        if key == ("PG", "pick"):
-            return self._pick(cmd.args["object_id"])
-        if key == ("PG", "goal"):
-            target = self._checked_target(np.array(cmd.args["position"]))
-            return self._start("goal", move_ee(self.sim, target, self._yaw()), self._goal_done(target))
-        raise Rejected(f"the arm takes no {cmd.ctype} {cmd.name} command")
+    # -- commands: each @command declares a capability and handles it -------------------
+    @command("MM", "ee", continuous=True, args={"position": POSITION},
+             doc="end-effector mimicry: grasp point target through IK, gripper down (seed 000 §IV-A)")
+    def _mm_ee_cmd(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        return self._mm_ee(np.array(cmd.args["position"]))
+
+    @command("MM", "gripper", continuous=True, args={"closure": CLOSURE})
+    @command("FSM", "gripper", continuous=True, args={"closure": CLOSURE}, doc="seed 002 G12")
+    def _gripper(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.sim.set_gripper(cmd.args["closure"])
+        return []
+
+    @command("FSM", "delta", continuous=True,
+             args={"dp": vector(3, -1.0, 1.0, doc="m, base frame"), "drot": vector(3, -3.2, 3.2, doc="rad")},
+             doc="seed 002 §2.3: move the target by dp and turn the wrist by drot[2]")
+    def _fsm_delta(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
+        self._yaw_offset += cmd.args["drot"][2]  # gripper stays down: only the yaw turns
+        return self._mm_ee(base + np.array(cmd.args["dp"]))
+
+    @command("PG", "pick", args={"object_id": string(max_len=64, doc="an object of the last scan")},
+             doc="approach, grasp, lift, hold 2 s, one retry (seed 000 §IV-D)")
+    def _pg_pick(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        return self._pick(cmd.args["object_id"])
+
+    @command("PG", "goal", args={"position": POSITION}, doc="a guarded Cartesian move of the grasp point")
+    def _pg_goal(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        target = self._checked_target(np.array(cmd.args["position"]))
+        return self._start("goal", move_ee(self.sim, target, self._yaw()), self._goal_done(target))
 
     def _yaw(self) -> float:
         return GRASP_YAW[self.grasp_type] + self._yaw_offset
@@ -124,23 +142,34 @@ class ArmCore(RobotCore):
         self.mode = "mm"
         return events
 
-    def _procedure(self, cmd: RobotCommand) -> list[RobotEvent]:
-        name, sim = cmd.name, self.sim
-        if name not in ARM_PROCEDURES:
-            raise Rejected(f"the arm has no procedure {name!r}; it runs {', '.join(ARM_PROCEDURES)}")
-        if name == "stop":
-            self.halt("stop")
-            return self._flush()
-        if name == "scan":
-            return self._scan()
-        if name in GRASP_YAW:
-            self.grasp_type, self._yaw_offset = name, 0.0
-            here = sim.ee_pose()[0]
-            return self._start(name, move_ee(sim, here, self._yaw()), lambda _r: [])
-        if name in ("open", "close"):
-            return self._start(name, gripper(sim, 0.0 if name == "open" else 1.0), lambda _r: [])
-        if name == "home":
-            return self._start(name, move_joints(sim, self.world.home), lambda _r: [])
+    @command("SP", "stop")
+    def _sp_stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.halt("stop")
+        return self._flush()
+
+    @command("SP", "scan", doc="a segmented depth image of the table -> a Perception message")
+    def _sp_scan(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        return self._scan()
+
+    @command("SP", "grasp_a", doc="finger configuration A: closing across y")
+    @command("SP", "grasp_b", doc="finger configuration B: closing across x, wrist turned")
+    def _sp_grasp_type(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.grasp_type, self._yaw_offset = cmd.name, 0.0
+        here = self.sim.ee_pose()[0]
+        return self._start(cmd.name, move_ee(self.sim, here, self._yaw()), lambda _r: [])
+
+    @command("SP", "open")
+    @command("SP", "close")
+    def _sp_gripper(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        return self._start(cmd.name, gripper(self.sim, 0.0 if cmd.name == "open" else 1.0), lambda _r: [])
+
+    @command("SP", "home")
+    def _sp_home(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        return self._start(cmd.name, move_joints(self.sim, self.world.home), lambda _r: [])
+
+    @command("SP", "put_down", args={"position": vector(3, -10.0, 10.0, required=False,
+                                                        doc="where (z ignored); default the pick spot")})
+    def _sp_put_down(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
         return self._put_down(cmd.args.get("position"))
 
     def _scan(self) -> list[RobotEvent]:
@@ -189,10 +218,7 @@ class ArmCore(RobotCore):
         if position is None:
             spot = self.last_pick_spot
         else:
-            try:
-                spot = np.array(Vec(3, -10.0, 10.0).check("args.position", position))
-            except ProtocolError as e:
-                raise Rejected(str(e)) from None
+            spot = np.array(position)
             spot[2] = self.world.table_top + TABLE_CLEARANCE
             self._checked_target(spot)
         grasp = self.held
@@ -346,16 +372,6 @@ class ArmCore(RobotCore):
             "camera_renders": self.camera.renders,
             **self.results,
         }
-
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        parser.add_argument("--max-joint-speed", type=float, default=1.5, metavar="RAD_S",
-                            help="arm joint speed limit (default 1.5 rad/s)")
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> "ArmCore":
-        return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
-                   max_joint_speed=getattr(args, "max_joint_speed", 1.5))
 
     def close(self) -> None:
         self.sim.close()

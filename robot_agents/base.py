@@ -2,11 +2,21 @@
 
 How a robot uses it (rover, arm and hand all do this):
 
+    @dataclass(frozen=True)
+    class ArmParams(RobotParams):              # typed parameters; the shell makes flags of them
+        max_joint_speed: float = param(1.5, "arm joint speed limit, rad/s", lo=0.05, hi=10.0)
+
     class ArmCore(RobotCore):
         kind = "arm"
         default_world = "table.yaml"           # a file in robot_agents/worlds/
+        Params = ArmParams
 
-        def apply(self, cmd, now_ns):           # a command that passed the gate
+        def __init__(self, rid, world=None, params=None):   # one shape for every core
+            super().__init__(rid, params)
+            ...
+
+        @command("MM", "ee", continuous=True, args={"position": vector(3, -10, 10)})
+        def _mm_ee(self, cmd, now_ns):          # a command that passed the gate and its arg spec
             ...set actuator targets...          # raise Rejected("why") to refuse it
             return [events]                     # RobotEvent list (use self.event(...))
 
@@ -15,6 +25,12 @@ How a robot uses it (rover, arm and hand all do this):
             return [events]
         def state_fields(self):                 # pose / joints / velocity / mode / guard / extra
             return {"pose": (...), "mode": "idle"}
+
+Each ``@command`` both declares a capability (protocol/capabilities.py: type,
+name, argument spec, continuous) and registers its handler, so a kind's
+capability table and its dispatch table ``{(ctype, name): handler}`` are the
+same declaration: the class's ``capabilities`` (advertised in status) is built
+from them. STOP stop is declared here, for every kind.
 
 The shell (robot_agents/shell.py) calls, under the agent lock:
 ``handle(cmd, now_ns, clock)`` from the command subscriber, ``estop(msg, now_ns)``
@@ -26,32 +42,54 @@ same physics.
 
 Gate order (interfaces.md): stale (t_ns + ttl_ms < now) -> ignored and counted;
 out of order (seq not increasing per source) -> ignored and counted; e-stop
-latched -> ignored and counted (STOP is always honoured); otherwise ``apply``.
-Continuous commands (VJ, MM, FSM) arm the deadman: with no fresh one for
-``deadman_ms`` the core halts and emits a ``deadman`` event.
+latched -> ignored and counted (STOP is always honoured); a command the kind
+does not declare, or whose args do not fit its spec -> ``cmd_rejected``;
+otherwise its handler. Continuous commands (declared ``continuous=True``) arm
+the deadman: with no fresh one for ``deadman_ms`` the core halts and emits a
+``deadman`` event.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numpy as np
 
+from protocol.capabilities import STOP, Arg, Capabilities, Command
 from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState
+from protocol.schema import ProtocolError
+
+from .params import RobotParams
 
 CONTROL_HZ = 240.0
-CONTINUOUS = ("VJ", "MM", "FSM")
-DEFAULT_DEADMAN_MS = 300
+DEFAULT_DEADMAN_MS = RobotParams.deadman_ms
 # A publisher whose seq went backwards but whose stamp is this much newer restarted
 # (its seq began again at 1); a reordered packet is never that much newer.
 SEQ_RESTART_NS = 1_000_000_000
 
 
 class Rejected(Exception):
-    """Raised by ``apply`` to refuse a command; the message is the reason."""
+    """Raised by a command handler to refuse a command; the message is the reason."""
+
+
+Handler = Callable[[Any, RobotCommand, int], "list[RobotEvent] | None"]
+
+
+def command(ctype: str, name: str, *, continuous: bool = False, args: dict[str, Arg] | None = None,
+            doc: str = "") -> Callable[[Handler], Handler]:
+    """Declare that this kind accepts (ctype, name) and that the decorated method handles it.
+
+    Stack several on one method for commands that share a handler. The handler gets the
+    command with its args checked against ``args`` (defaults are the handler's business)."""
+    spec = Command(ctype, name, dict(args or {}), continuous, doc)
+
+    def mark(fn: Handler) -> Handler:
+        fn.__commands__ = (spec, *getattr(fn, "__commands__", ()))  # in the order written
+        return fn
+    return mark
 
 
 @dataclass
@@ -127,21 +165,38 @@ class CommandGate:
 class RobotCore(ABC):
     """A robot's pure core: commands in, events and states out, physics inside.
 
-    Subclasses set ``kind`` and ``default_world`` and implement ``apply``,
+    Subclasses set ``kind``, ``default_world`` and ``Params`` (a RobotParams
+    dataclass), declare their commands with ``@command`` and implement
     ``halt``, ``physics_step`` and ``state_fields`` (see the module docstring).
-    ``add_arguments(parser)`` / ``from_args(world, rid, args)`` let the shell
-    build one from the command line.
+    Every core is built as ``Core(rid, world=None, params=None)``.
     """
 
     kind: str = ""
     default_world: str = ""
+    Params: type[RobotParams] = RobotParams
     dt: float = 1.0 / CONTROL_HZ
     # (ctype, name, args) the bench sends first so the world is as busy as in use
     bench_commands: tuple = ()
+    # built by __init_subclass__ from the @command declarations (this class's and its bases')
+    capabilities: Capabilities
+    handlers: dict[tuple[str, str], Handler]
 
-    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS):
+    def __init_subclass__(cls, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        handlers: dict[tuple[str, str], Handler] = {}
+        specs: dict[tuple[str, str], Command] = {}
+        for klass in reversed(cls.__mro__):
+            for fn in vars(klass).values():
+                for spec in getattr(fn, "__commands__", ()):
+                    handlers[spec.key], specs[spec.key] = fn, spec
+        cls.handlers = handlers
+        if cls.kind:
+            cls.capabilities = Capabilities.of(cls.kind, specs.values())
+
+    def __init__(self, rid: str, params: RobotParams | None = None):
         self.id = rid
-        self.gate = CommandGate(deadman_ms=deadman_ms)
+        self.params = params if params is not None else self.Params()
+        self.gate = CommandGate(deadman_ms=self.params.deadman_ms)
         self.latency = LatencyTracker()
         self.now_ns = 0
         self.steps = 0
@@ -151,9 +206,10 @@ class RobotCore(ABC):
         self.halt_reason = ""
 
     # -- subclass hooks -----------------------------------------------------
-    @abstractmethod
-    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
-        """Set actuator targets for a gated command; raise Rejected(reason) to refuse."""
+    @command(*STOP, doc="stop now: halt every motion, drop procedures and goals")
+    def _stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.halt("stop")
+        return [self.event("mode", "stopped by STOP", mode="stopped")]
 
     @abstractmethod
     def halt(self, reason: str) -> None:
@@ -184,14 +240,6 @@ class RobotCore(ABC):
         """Extra readable status for this robot kind."""
         return {}
 
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        """Kind-specific command-line flags."""
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> "RobotCore":
-        raise NotImplementedError(f"{cls.__name__} does not build from the command line")
-
     # -- what the shell and tests call --------------------------------------
     def event(self, event: str, detail: str = "", /, **data: Any) -> RobotEvent:
         """A RobotEvent stamped now; ``data`` keys are free (even ``name``)."""
@@ -205,17 +253,15 @@ class RobotCore(ABC):
         why = self.gate.check(cmd, now_ns)
         if why is not None:
             return []
-        if cmd.ctype == "STOP":
-            self.halt("stop")
-            events = [self.event("mode", "stopped by STOP", mode="stopped")]
-        else:
-            try:
-                events = self.apply(cmd, now_ns)
-            except Rejected as e:
-                self.gate.counters.rejected += 1
-                return [self.event("cmd_rejected", str(e), ctype=cmd.ctype, name=cmd.name, seq=cmd.seq)]
+        try:
+            spec = self.capabilities.command(cmd.ctype, cmd.name)
+            checked = replace(cmd, args={**cmd.args, **spec.check_args(cmd.args)})
+            events = self.handlers[spec.key](self, checked, now_ns) or []
+        except (Rejected, ProtocolError) as e:
+            self.gate.counters.rejected += 1
+            return [self.event("cmd_rejected", str(e), ctype=cmd.ctype, name=cmd.name, seq=cmd.seq)]
         self.gate.counters.applied += 1
-        if cmd.ctype in CONTINUOUS and cmd.name != "stop":
+        if spec.continuous:
             self.gate.last_continuous_ns = now_ns
         else:  # the stream ended explicitly, or autonomy (SP, PG) took over: nothing to expire
             self.gate.last_continuous_ns = None
@@ -279,6 +325,7 @@ class RobotCore(ABC):
         fields = self.state_fields()
         return {
             "robot_kind": self.kind,
+            "capabilities": self.capabilities.to_json(),
             "mode": fields.get("mode", ""),
             "pose": [round(float(v), 4) for v in fields.get("pose", ())],
             "guard": fields.get("guard", "ok"),

@@ -29,8 +29,9 @@ from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
 from runtime.session import ZenohSettings
 
-from .registry import KINDS, core_class
-from .shell import build_parser
+from .registry import core_class
+from .registry import kinds as known_kinds
+from .shell import build_core, build_parser
 from .world import World
 
 T0 = 1_000_000_000_000_000_000
@@ -48,7 +49,7 @@ def flat_out(kind: str, rid: str, seconds: float) -> tuple[float, float]:
     alone as fast as it goes (on a shared host the first also counts others' load)."""
     args = build_parser(kind).parse_args(["--id", rid])
     world = World.load(args.world)
-    core = core_class(kind).from_args(world, rid, args)
+    core = build_core(kind, args, world)
     core.now_ns = T0
     for cmd in _commands(type(core), T0):
         core.handle(cmd, T0)
@@ -136,15 +137,16 @@ def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench robots", description=__doc__.splitlines()[0])
     p.add_argument("--json", metavar="OUT", help="write the results here")
-    p.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated (default {','.join(KINDS)})")
+    p.add_argument("--kinds", default=",".join(known_kinds()),
+                   help=f"comma-separated (default {','.join(known_kinds())})")
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds flat out (default 20)")
     p.add_argument("--paced-seconds", type=float, default=5.0, help="wall seconds measured at real time")
     p.add_argument("--warmup", type=float, default=2.0, help="wall seconds before measuring at real time")
     args = p.parse_args(argv)
     kinds = [k for k in args.kinds.split(",") if k]
-    unknown = [k for k in kinds if k not in KINDS]
+    unknown = [k for k in kinds if k not in known_kinds()]
     if unknown:
-        p.error(f"--kinds: unknown {unknown}; known: {', '.join(KINDS)}")
+        p.error(f"--kinds: unknown {unknown}; known: {', '.join(known_kinds())}")
     rows = []
     for kind in tqdm(kinds, desc="robots", file=sys.stderr):
         rid = f"bench-{kind}"

@@ -15,15 +15,18 @@ held at its measured angle), so closing on an object stops at the limit.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pybullet as p
 
+from protocol.capabilities import number, vector
 from protocol.messages import RobotCommand, RobotEvent
 
-from .base import Rejected, RobotCore
+from .base import RobotCore, command
+from .params import RobotParams, param
 from .world import World, WorldError
 
 URDF = Path(__file__).parent / "urdf" / "hand.urdf"
@@ -34,17 +37,23 @@ RELAX_RAD = 0.03  # how far a finger pressing at twice its limit gives way per s
 FINGER_SPEED = 3.0  # rad/s: open to closed in about half a second
 DEFAULT_FORCE_LIMIT = 4.0  # N per finger
 TORQUE_LEVER_M = 0.06  # motor torque cap = force limit x this lever (about a finger's length)
-HAND_PROCEDURES = ("open", "close", "stop")
+
+
+@dataclass(frozen=True)
+class HandParams(RobotParams):
+    force_limit: float | None = param(None, "per-finger force limit in N (default: the world file's, else 4)",
+                                      0.1, 100.0, parse=float, metavar="N")
 
 
 class HandCore(RobotCore):
     kind = "hand"
     default_world = "hand.yaml"
+    Params = HandParams
     bench_commands = (("SP", "close", {}),)
 
-    def __init__(self, rid: str, world: World | str | Path | None = None, deadman_ms: float = 300,
-                 force_limit_n: float | None = None):
-        super().__init__(rid, deadman_ms)
+    def __init__(self, rid: str, world: World | str | Path | None = None, params: HandParams | None = None):
+        super().__init__(rid, params)
+        force_limit_n = self.params.force_limit
         self.world = world if isinstance(world, World) else World.load(world or self.default_world)
         section = self.world.spec.sections.get("hand", {}) or {}
         fname = Path(self.world.spec.path).name
@@ -72,26 +81,33 @@ class HandCore(RobotCore):
         # positional-only, so data may carry a field called "name" (cmd_rejected does)
         return RobotEvent(t_ns=self.now_ns, event=name, detail=detail, data=data)
 
-    # -- commands ------------------------------------------------------------
-    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
-        key = (cmd.ctype, cmd.name)
-        if key == ("MM", "fingers"):
-            self.set_closure(cmd.args["closure"])
-            self.mode = "mm"
-            return []
-        if key == ("MM", "gripper"):
-            self.set_closure([cmd.args["closure"]] * len(GROUPS))
-            self.mode = "mm"
-            return []
-        if cmd.ctype == "SP" and cmd.name in HAND_PROCEDURES:
-            if cmd.name == "stop":
-                self.halt("stop")
-                return []
-            self.set_closure([0.0 if cmd.name == "open" else 1.0] * len(GROUPS))
-            self.mode = cmd.name
-            return [self.event("procedure_started", cmd.name, procedure=cmd.name)]
-        raise Rejected(f"the hand takes MM fingers, MM gripper and SP {', '.join(HAND_PROCEDURES)}, "
-                       f"not {cmd.ctype} {cmd.name}")
+    # -- commands: each @command declares a capability and handles it -------------------
+    @command("MM", "fingers", continuous=True,
+             args={"closure": vector(len(GROUPS), 0.0, 1.0, doc="f1, f2, f3, f45 (ring + little), 0 open .. 1 closed")},
+             doc="proportional closure per finger group (seed 000 §V)")
+    def _mm_fingers(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.set_closure(cmd.args["closure"])
+        self.mode = "mm"
+        return []
+
+    @command("MM", "gripper", continuous=True, args={"closure": number(0.0, 1.0)},
+             doc="every finger alike")
+    def _mm_gripper(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.set_closure([cmd.args["closure"]] * len(GROUPS))
+        self.mode = "mm"
+        return []
+
+    @command("SP", "open")
+    @command("SP", "close", doc="close until each finger meets its force limit")
+    def _sp_open_close(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.set_closure([0.0 if cmd.name == "open" else 1.0] * len(GROUPS))
+        self.mode = cmd.name
+        return [self.event("procedure_started", cmd.name, procedure=cmd.name)]
+
+    @command("SP", "stop", doc="hold the fingers where they are")
+    def _sp_stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.halt("stop")
+        return []
 
     def set_closure(self, closure) -> None:
         """[f1, f2, f3, f45] in 0..1 -> joint goals; f45 drives both the ring and little joints."""
@@ -163,16 +179,6 @@ class HandCore(RobotCore):
         return {"closure": [round(c, 3) for c in self.closures()],
                 "finger_force_n": [round(f, 2) for f in self.group_forces()],
                 "force_limit_n": self.force_limit}
-
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        parser.add_argument("--force-limit", type=float, default=None, metavar="N",
-                            help="per-finger force limit in N (default: the world file's, else 4)")
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> "HandCore":
-        return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
-                   force_limit_n=getattr(args, "force_limit", None))
 
     def close(self) -> None:
         self.world.close()

@@ -25,18 +25,22 @@ pitch; ``extra.true_pose`` is the simulator's truth, for tests and the demo.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from protocol.capabilities import flag, number, string, vector
 from protocol.messages import Perception, RobotCommand, RobotEvent
 
-from .base import DEFAULT_DEADMAN_MS, Rejected, RobotCore
+from .base import Rejected, RobotCore, command
+from .params import RobotParams, param
 from .rover_map import OccupancyGrid
 from .rover_odometry import Odometry, wrap
 from .rover_procedures import Dance, Navigate, Straight, Turn
 from .rover_sensors import AXLE_HEIGHT, DECK_FRONT, DECK_HALF_WIDTH, DECK_REAR, RoverSensors
+from .world import World
 
 URDF = Path(__file__).parent / "urdf" / "rover.urdf"
 WHEEL_RADIUS, TRACK = 0.06, 0.30
@@ -47,7 +51,8 @@ ACCEL, ALPHA = 2.0, 8.0      # speed-up limits (m/s^2, rad/s^2); stops are immed
 # Guard stopping distance d(v) = margin + v * t_react + v^2 / (2 a_brake).
 GUARD_MARGIN, GUARD_REACT_S, GUARD_BRAKE = 0.05, 0.03, 2.0
 MAP_EVERY = 6                # control steps between range-fan map updates while navigating
-SP_NAMES = ("u_turn", "turn_left_90", "turn_right_90", "straight", "dance", "stop")
+MAX_LINEAR, MAX_ANGULAR = 5.0, 10.0   # m/s, rad/s: what a VJ drive may ask (then clamped to the params)
+GUARD_ARG = flag(required=False, doc="guarded teleoperation (default true)")
 
 
 def stop_distance(v: float) -> float:
@@ -67,33 +72,30 @@ def _parse_start(text: str) -> tuple[tuple, float]:
     raise ValueError(f"--start {text!r}: expected X,Y,YAW_DEG or X,Y,Z,YAW_DEG")
 
 
-def _arg(cmd: RobotCommand, name: str, kind, default, lo=-math.inf, hi=math.inf):
-    """An optional command argument, checked (Rejected names the argument)."""
-    v = cmd.args.get(name, default)
-    if kind is bool:
-        if not isinstance(v, bool):
-            raise Rejected(f"args.{name}: expected true or false, got {v!r}")
-        return v
-    if kind is str:
-        if not isinstance(v, str):
-            raise Rejected(f"args.{name}: expected a string, got {v!r}")
-        return v
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
-        raise Rejected(f"args.{name}: {v!r} is not a number in [{lo}, {hi}]")
-    return float(v)
+@dataclass(frozen=True)
+class RoverParams(RobotParams):
+    start: tuple | None = param(None, "start pose X,Y,YAW_DEG or X,Y,Z,YAW_DEG (default: the world's "
+                                "start for this id)", parse=_parse_start, metavar="X,Y,YAW_DEG")
+    max_linear: float = param(1.0, "m/s (VJ speeds above are clamped)", 0.0, 5.0, open_lo=True)
+    max_angular: float = param(2.0, "rad/s", 0.0, 5.0, open_lo=True)
+    odom_drift_scale: float = param(0.0, "odometry distance error (0.02 = 2%%)", 0.0, 1.0)
+    odom_drift_heading: float = param(0.0, "odometry heading drift per metre driven", -90.0, 90.0,
+                                      metavar="DEG_PER_M")
 
 
 class RoverCore(RobotCore):
     kind = "rover"
     default_world = "field.yaml"
+    Params = RoverParams
     # navigating (range fan, mapping, A*) is the rover's busiest mode
     bench_commands = (("PG", "goal", {"position": [6.0, -1.5, 0.0]}),)
 
-    def __init__(self, world, rid: str, start: tuple[tuple, float] | None = None,
-                 deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 1.0,
-                 max_angular: float = 2.0, drift_scale: float = 0.0, drift_heading_deg_per_m: float = 0.0):
-        super().__init__(rid, deadman_ms)
+    def __init__(self, rid: str, world: World | str | Path | None = None, params: RoverParams | None = None):
+        super().__init__(rid, params)
+        world = world if isinstance(world, World) else World.load(world or self.default_world)
         self.world, self.p = world, world.p
+        prm = self.params
+        start = prm.start
         if start is None:
             s = world.spec.start_for(rid)
             start = (s.position, s.yaw_deg)
@@ -107,9 +109,9 @@ class RoverCore(RobotCore):
         self._com_offset = np.array(self.p.getDynamicsInfo(self.body, -1)[3])
         for w in self.wheels:
             self.p.changeDynamics(self.body, w, lateralFriction=1.0)
-        self.max_linear, self.max_angular = max_linear, max_angular
+        self.max_linear, self.max_angular = prm.max_linear, prm.max_angular
         self.sensors = RoverSensors(world, self.body)
-        self.odom = Odometry(sx, sy, yaw, WHEEL_RADIUS, TRACK, drift_scale, drift_heading_deg_per_m)
+        self.odom = Odometry(sx, sy, yaw, WHEEL_RADIUS, TRACK, prm.odom_drift_scale, prm.odom_drift_heading)
         self.grid = self._make_grid(sx, sy)
         self.peers: dict[str, int] = {}
         self.sim_t = 0.0
@@ -125,27 +127,6 @@ class RoverCore(RobotCore):
         self.true_pos, self.true_rpy = self._truth()
         self.reading = self.sensors.read(self.true_pos, self.true_rpy[2])
         self._drive(0.0, 0.0)
-
-    # -- construction from the command line ---------------------------------
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        g = parser.add_argument_group("rover")
-        g.add_argument("--start", metavar="X,Y,YAW_DEG", help="start pose (default: the world's start for this id)")
-        g.add_argument("--max-linear", type=float, default=1.0, help="m/s (VJ speeds above are clamped)")
-        g.add_argument("--max-angular", type=float, default=2.0, help="rad/s")
-        g.add_argument("--odom-drift-scale", type=float, default=0.0, help="odometry distance error (0.02 = 2%%)")
-        g.add_argument("--odom-drift-heading", type=float, default=0.0, metavar="DEG_PER_M",
-                       help="odometry heading drift per metre driven")
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> "RoverCore":
-        for flag, v in (("--max-linear", args.max_linear), ("--max-angular", args.max_angular)):
-            if not 0 < v <= 5:
-                raise ValueError(f"{flag}: {v} must be in (0, 5]")
-        start = _parse_start(args.start) if args.start else None
-        return cls(world, rid, start=start, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
-                   max_angular=args.max_angular, drift_scale=args.odom_drift_scale,
-                   drift_heading_deg_per_m=args.odom_drift_heading)
 
     def _make_grid(self, sx: float, sy: float) -> OccupancyGrid:
         xs, ys = [sx], [sy]
@@ -235,24 +216,14 @@ class RoverCore(RobotCore):
             self._end_activity(f"failed: {reason}")
         self.mode = "estop" if reason == "estop" else "stopped"
 
-    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
-        if cmd.ctype == "VJ":
-            self._apply_vj(cmd)
-        elif cmd.ctype == "SP":
-            self._apply_sp(cmd)
-        elif cmd.ctype == "PG" and cmd.name == "goal":
-            self._apply_goal(cmd)
-        else:
-            raise Rejected(f"a rover takes VJ drive/stop, SP, PG goal and STOP, not {cmd.ctype} {cmd.name}")
-        return self._flush()
-
-    def _apply_vj(self, cmd: RobotCommand) -> None:
-        guard = _arg(cmd, "guard", bool, True)
-        if self.activity is not None:
-            self._end_activity("failed: overridden by VJ")
-        if cmd.name == "stop":
-            self.halt("vj stop")
-            return
+    # -- commands: each @command declares a capability and handles it -------------------
+    @command("VJ", "drive", continuous=True, args={
+        "linear": number(-MAX_LINEAR, MAX_LINEAR, doc="m/s, clamped to --max-linear"),
+        "angular": number(-MAX_ANGULAR, MAX_ANGULAR, doc="rad/s, clamped to --max-angular"),
+        "guard": GUARD_ARG}, doc="guarded teleoperation (seed 000 §IV-C)")
+    def _vj_drive(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        guard = cmd.args.get("guard", True)
+        self._take_over("failed: overridden by VJ")
         lin = max(-self.max_linear, min(self.max_linear, cmd.args["linear"]))
         ang = max(-self.max_angular, min(self.max_angular, cmd.args["angular"]))
         self.vj, self.vj_guard, self.mode = (lin, ang), guard, "vj"
@@ -260,40 +231,76 @@ class RoverCore(RobotCore):
         if self._guarded(lin, guard) == 0.0 and lin != 0.0:
             self.cmd_v = 0.0
             self._drive(0.0, self.cmd_w)
+        return self._flush()
 
-    def _apply_sp(self, cmd: RobotCommand) -> None:
-        if cmd.name not in SP_NAMES:
-            raise Rejected(f"a rover has no procedure {cmd.name!r} (it has {', '.join(SP_NAMES)})")
+    @command("VJ", "stop", args={"guard": GUARD_ARG}, doc="end of a VJ stream: stop")
+    def _vj_stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self._take_over("failed: overridden by VJ")
+        self.halt("vj stop")
+        return self._flush()
+
+    def _take_over(self, why: str) -> None:
         if self.activity is not None:
-            self._end_activity(f"failed: replaced by SP {cmd.name}")
+            self._end_activity(why)
         self.vj = (0.0, 0.0)
-        yaw = self.odom.yaw
-        if cmd.name == "stop":
-            self.halt("stop")
-            self.queue("procedure_done", "stop", procedure="stop")
-            return
-        if cmd.name == "turn_left_90":
-            act = Turn(cmd.name, yaw, math.pi / 2)
-        elif cmd.name == "turn_right_90":
-            act = Turn(cmd.name, yaw, -math.pi / 2)
-        elif cmd.name == "u_turn":
-            direction = _arg(cmd, "direction", str, "left")
-            if direction not in ("left", "right"):
-                raise Rejected(f"args.direction: {direction!r} is not left or right")
-            act = Turn(cmd.name, yaw, math.pi if direction == "left" else -math.pi)
-            act.target = wrap(yaw + (math.pi - 1e-6 if direction == "left" else -math.pi + 1e-6))
-        elif cmd.name == "straight":
-            act = Straight(cmd.name, self, _arg(cmd, "distance", float, 2.0, 0.05, 100.0),
-                           _arg(cmd, "speed", float, 0.3, 0.05, self.max_linear))
-        else:
-            act = Dance(cmd.name, self.sim_t, yaw)
-        self.activity, self.mode = act, f"sp:{cmd.name}"
-        self.queue("procedure_started", cmd.name, procedure=cmd.name)
 
-    def _apply_goal(self, cmd: RobotCommand) -> None:
-        tol = _arg(cmd, "tolerance", float, 0.15, 0.02, 5.0)
-        timeout = _arg(cmd, "timeout_s", float, 90.0, 1.0, 3600.0)
-        speed = _arg(cmd, "speed", float, 0.4, 0.05, self.max_linear)
+    def _begin(self, act) -> list[RobotEvent]:
+        self.activity, self.mode = act, f"sp:{act.name}"
+        self.queue("procedure_started", act.name, procedure=act.name)
+        return self._flush()
+
+    @command("SP", "stop", doc="stop the running procedure or goal")
+    def _sp_stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self._take_over("failed: replaced by SP stop")
+        self.halt("stop")
+        self.queue("procedure_done", "stop", procedure="stop")
+        return self._flush()
+
+    @command("SP", "turn_left_90", doc="turn 90 degrees left on the spot, closed loop on heading")
+    @command("SP", "turn_right_90", doc="turn 90 degrees right on the spot")
+    def _sp_turn(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self._take_over(f"failed: replaced by SP {cmd.name}")
+        turn = math.pi / 2 if cmd.name == "turn_left_90" else -math.pi / 2
+        return self._begin(Turn(cmd.name, self.odom.yaw, turn))
+
+    @command("SP", "u_turn", args={"direction": string("left", "right", required=False,
+                                                       doc="default left")})
+    def _sp_u_turn(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self._take_over(f"failed: replaced by SP {cmd.name}")
+        left = cmd.args.get("direction", "left") == "left"
+        yaw = self.odom.yaw
+        act = Turn(cmd.name, yaw, math.pi if left else -math.pi)
+        act.target = wrap(yaw + (math.pi - 1e-6 if left else -math.pi + 1e-6))
+        return self._begin(act)
+
+    @command("SP", "straight", args={"distance": number(0.05, 100.0, required=False, doc="m, default 2"),
+                                     "speed": number(0.05, MAX_LINEAR, required=False,
+                                                     doc="m/s, default 0.3, at most --max-linear")},
+             doc="drive straight holding the heading, around obstacles")
+    def _sp_straight(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        speed = cmd.args.get("speed", 0.3)
+        if speed > self.max_linear:
+            raise Rejected(f"args.speed: {speed} is above this rover's --max-linear {self.max_linear}")
+        self._take_over(f"failed: replaced by SP {cmd.name}")
+        return self._begin(Straight(cmd.name, self, cmd.args.get("distance", 2.0), speed))
+
+    @command("SP", "dance")
+    def _sp_dance(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self._take_over(f"failed: replaced by SP {cmd.name}")
+        return self._begin(Dance(cmd.name, self.sim_t, self.odom.yaw))
+
+    @command("PG", "goal", args={
+        "position": vector(3, -1000.0, 1000.0, doc="goal in the world frame, m (z ignored)"),
+        "tolerance": number(0.02, 5.0, required=False, doc="m, default 0.15"),
+        "timeout_s": number(1.0, 3600.0, required=False, doc="default 90"),
+        "speed": number(0.05, MAX_LINEAR, required=False, doc="m/s, default 0.4")},
+        doc="navigate there: A* on the rover's own occupancy grid (seed 000 §IV-D)")
+    def _pg_goal(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        tol = cmd.args.get("tolerance", 0.15)
+        timeout = cmd.args.get("timeout_s", 90.0)
+        speed = cmd.args.get("speed", 0.4)
+        if speed > self.max_linear:
+            raise Rejected(f"args.speed: {speed} is above this rover's --max-linear {self.max_linear}")
         goal = cmd.args["position"][:2]
         if not self.grid.inside(self.grid.index(goal)):
             raise Rejected(f"args.position: goal {list(goal)} is outside the rover's map")
@@ -303,6 +310,7 @@ class RoverCore(RobotCore):
         self.activity, self.mode = Navigate("goal", self, goal, tol, timeout, speed), "pg"
         self.queue("goal_accepted", f"goal {goal[0]:.2f}, {goal[1]:.2f}", goal=list(goal),
                    distance_m=round(self.activity.remaining(self), 3))
+        return self._flush()
 
     def physics_step(self, now_ns: int) -> list[RobotEvent]:
         self.true_pos, self.true_rpy = self._truth()

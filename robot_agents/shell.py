@@ -13,8 +13,11 @@
 - subscribes to ``estop`` and to ``robot/*/state`` (other robots' poses, which
   a core may mirror into its own world, e.g. rovers as kinematic bodies);
 - publishes ``state`` (``--state-hz``, default 30), ``event`` and
-  ``perception``, and answers status JSON with the core's kind, mode, pose,
-  guard, deadman, e-stop, counters and latency percentiles.
+  ``perception``, and answers status JSON with the core's kind, its
+  capabilities (every command it accepts, protocol/capabilities.py), mode,
+  pose, guard, deadman, e-stop, counters and latency percentiles.
+
+The kind's own flags come from its ``Params`` dataclass (robot_agents/params.py).
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ import time
 from protocol.messages import Estop, RobotCommand, RobotState
 from runtime.service import open_agent, service_parser
 
-from .base import DEFAULT_DEADMAN_MS, RobotCore
+from .base import RobotCore
+from .params import add_params, params_from_args
 from .registry import core_class
 from .world import World, WorldError
 
@@ -42,21 +46,18 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
                    help=f"world file, or a name in robot_agents/worlds/ (default {cls.default_world})")
     p.add_argument("--realtime-factor", type=float, default=1.0, metavar="F",
                    help="simulated seconds per wall second (default 1; 0 = as fast as possible)")
-    p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
-                   help="stop when no fresh continuous command came for N ms (default 300)")
     p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
-    cls.add_arguments(p)
+    add_params(p, cls.Params, kind)
     return p
 
 
-def build_core(kind: str, args: argparse.Namespace) -> RobotCore:
-    """The world file loaded and the kind's core built from parsed arguments."""
+def build_core(kind: str, args: argparse.Namespace, world: World | None = None) -> RobotCore:
+    """The world file loaded (unless given) and the kind's core built from parsed arguments."""
     if args.realtime_factor < 0:
         raise WorldError(f"--realtime-factor: {args.realtime_factor} must be >= 0")
-    if args.deadman_ms <= 0:
-        raise WorldError(f"--deadman-ms: {args.deadman_ms} must be > 0")
-    world = World.load(args.world)
-    return core_class(kind).from_args(world, args.id, args)
+    cls = core_class(kind)
+    params = params_from_args(cls.Params, args)   # ValueError names the flag
+    return cls(args.id, world if world is not None else World.load(args.world), params)
 
 
 class PhysicsLoop(threading.Thread):

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from protocol.messages import (
-    COMMAND_ARGS, MESSAGE_TYPES, EmgBlock, Estop, Feedback, GestureDecision, ImuSample,
+    MESSAGE_TYPES, EmgBlock, Estop, Feedback, GestureDecision, ImuSample,
     InterpreterState, Perception, RobotCommand, RobotEvent, RobotState, decode, encode,
 )
 from protocol.schema import ProtocolError
@@ -78,9 +78,10 @@ def _wire(msg, **changes):
     (EXAMPLES[3], "confidence", "high", "gesture.confidence"),
     (EXAMPLES[2], "forearm", [0.0, 95.0, 0.0], "imu.forearm[1]"),
     (EXAMPLES[2], "forearm", [0.0, math.nan, 0.0], "imu.forearm[1]"),
-    (EXAMPLES[6], "ctype", "XX", "robot_cmd.ctype"),
-    (EXAMPLES[6], "args", {"linear": 0.3}, "robot_cmd.args.angular"),
-    (EXAMPLES[6], "args", {"linear": 99.0, "angular": 0.0}, "robot_cmd.args.linear"),
+    (EXAMPLES[6], "ctype", "vj drive", "robot_cmd.ctype"),
+    (EXAMPLES[6], "name", "a/b", "robot_cmd.name"),
+    (EXAMPLES[6], "args", {"linear": math.inf}, "robot_cmd.args.linear"),
+    (EXAMPLES[10], "kind", "rover*", "robot_state.kind"),
     (EXAMPLES[6], "seq", -1, "robot_cmd.seq"),
     (EXAMPLES[12], "objects", [{"id": "a"}], "perception.objects[0]"),
     (EXAMPLES[13], "engaged", 1, "estop.engaged"),
@@ -113,20 +114,13 @@ def test_wrong_schema_version_and_type():
         decode(encode(EXAMPLES[4]), GestureDecision)
 
 
-def test_unknown_command_name_is_rejected():
-    with pytest.raises(ProtocolError, match="not a VJ command"):
-        decode(_wire(EXAMPLES[6], name="fly"))
-
-
-def test_every_command_in_the_table_round_trips():
-    fill = {"Float": 0.0, "Vec": None, "Str": "x"}
-    for (ctype, name), args in COMMAND_ARGS.items():
-        values = {}
-        for arg, spec in args.items():
-            kind = type(spec).__name__
-            values[arg] = [0.0] * spec.n if kind == "Vec" else fill[kind]
-        back = decode(encode(RobotCommand(ctype=ctype, name=name, args=values)))
-        assert (back.ctype, back.name) == (ctype, name)
+def test_a_command_type_and_robot_kind_unknown_to_the_contract_round_trip():
+    """Kinds and command types are open sets: the codec checks their form, not a list."""
+    cmd = RobotCommand(ctype="TRAJ", name="follow", args={"waypoints": [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]})
+    back = decode(encode(cmd))
+    assert (back.ctype, back.name) == ("TRAJ", "follow")
+    assert back.args["waypoints"] == ((0.0, 1.0, 2.0), (3.0, 4.0, 5.0))
+    assert decode(encode(RobotState(kind="drone"))).kind == "drone"
 
 
 @settings(max_examples=300, deadline=None)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 
 from protocol.messages import RobotCommand
-from robot_agents.rover import RoverCore
+from robot_agents.rover import RoverCore, RoverParams
 from robot_agents.world import World
 
 T0 = 1_000_000_000_000_000_000  # an arbitrary epoch, ns
@@ -13,7 +13,7 @@ _seq = itertools.count(1)
 
 
 def rover(rid: str = "test", start=None, world: str = "field.yaml", **kw) -> RoverCore:
-    core = RoverCore(World.load(world), rid, start=start, **kw)
+    core = RoverCore(rid, World.load(world), RoverParams(start=start, **kw))
     core.now_ns = T0
     return core
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from protocol.capabilities import number
 from protocol.messages import Estop, RobotCommand
-from robot_agents.base import Rejected, RobotCore
+from robot_agents.base import Rejected, RobotCore, command
+from robot_agents.params import RobotParams
 
 T0 = 5_000_000_000_000
 MS = 1_000_000
@@ -12,18 +14,22 @@ MS = 1_000_000
 class Recorder(RobotCore):
     """A core without physics that records what reaches it."""
 
-    kind = "rover"
+    kind = "recorder_bot"
 
     def __init__(self, **kw):
-        super().__init__("rec", **kw)
+        super().__init__("rec", RobotParams(**kw))
         self.applied, self.halts, self.moving = [], [], False
 
-    def apply(self, cmd, now_ns):
-        if cmd.name == "refuse":
-            raise Rejected("not today")
+    @command("VJ", "drive", continuous=True, args={"linear": number(-1, 1), "angular": number(-1, 1)})
+    @command("SP", "dance")
+    def _apply(self, cmd, now_ns):
         self.applied.append(cmd.seq)
         self.moving = True
         return []
+
+    @command("SP", "refuse")
+    def _refuse(self, cmd, now_ns):
+        raise Rejected("not today")
 
     def halt(self, reason):
         self.halts.append(reason)
@@ -135,3 +141,26 @@ def test_autonomy_after_a_vj_stream_is_not_killed_by_its_deadman():
     core.handle(cmd(2, T0 + 100 * MS, ctype="SP", name="dance"), T0 + 100 * MS)
     assert core.run(1.0, T0 + 100 * MS) == [] and core.halts == []
     assert core.gate.status(core.now_ns)["armed"] is False
+
+
+def test_commands_outside_the_capability_table_or_its_arg_spec_are_rejected_by_name():
+    core = Recorder()
+    events = core.handle(cmd(1, T0, ctype="MM", name="ee"), T0)
+    assert events[0].event == "cmd_rejected" and "takes no MM ee command" in events[0].detail
+    bad = RobotCommand(seq=2, t_ns=T0, ctype="VJ", name="drive", args={"linear": 3.0, "angular": 0.0},
+                       source="interp", ttl_ms=200)
+    events = core.handle(bad, T0)
+    assert events[0].event == "cmd_rejected" and events[0].detail.startswith("args.linear: 3.0 out of range")
+    assert core.applied == [] and core.gate.counters.rejected == 2
+
+
+def test_the_capability_table_is_the_handler_table_and_is_in_status():
+    assert set(Recorder.handlers) == set(Recorder.capabilities.commands)
+    assert set(Recorder.capabilities.commands) == {("VJ", "drive"), ("SP", "dance"), ("SP", "refuse"),
+                                                   ("STOP", "stop")}
+    table = Recorder().status()["capabilities"]
+    assert table["kind"] == "recorder_bot"
+    drive = next(c for c in table["commands"] if c["name"] == "drive")
+    assert drive == {"type": "VJ", "name": "drive", "continuous": True,
+                     "args": {"linear": {"type": "number", "min": -1, "max": 1},
+                              "angular": {"type": "number", "min": -1, "max": 1}}}

@@ -8,10 +8,10 @@ import json
 import pytest
 
 from robot_agents import bench
-from robot_agents.registry import KINDS
+from robot_agents.registry import BUILT_IN
 
 
-@pytest.mark.parametrize("kind", sorted(KINDS))
+@pytest.mark.parametrize("kind", sorted(BUILT_IN))
 def test_bench_robot_kind(kind, tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert bench.main(["--kinds", kind, "--json", str(out), "--seconds", "4",

@@ -131,7 +131,7 @@ def test_same_commands_give_the_same_physics():
 
 
 def test_odometry_drift_grows_with_distance():
-    exact, drifting = rover(), rover(drift_scale=0.15, drift_heading_deg_per_m=3.0)
+    exact, drifting = rover(), rover(odom_drift_scale=0.15, odom_drift_heading=3.0)
     for core in (exact, drifting):
         hold_vj(core, 0.5, 2.5, angular=0.0)
         hold_vj(core, 0.0, 1.0)

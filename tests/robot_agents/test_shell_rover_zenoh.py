@@ -201,7 +201,7 @@ def test_realtime_factor_runs_the_world_faster():
 
 
 def test_one_estop_stops_every_robot_kind():
-    from robot_agents.registry import KINDS
+    from robot_agents.registry import BUILT_IN as KINDS
     ports = {kind: free_port() for kind in KINDS}
     procs = []
     try:
