@@ -2,6 +2,10 @@
 
 A file (YAML, documented in docs/interpreter.md) is parsed into frozen
 dataclasses; every problem raises ConfigError naming file, line and field.
+Every rule is checked against the capability table of the robot it commands
+(protocol/capabilities.py; robot_kinds.py says where tables come from): the
+command it will send must be one the robot accepts, with arguments that fit
+its spec. Nothing here branches on a kind's name.
 """
 
 from __future__ import annotations
@@ -11,20 +15,26 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.capabilities import Capabilities, Command, check_ctype
 from protocol.keys import check_id
-from protocol.messages import PROCEDURES
+from protocol.schema import ProtocolError
 from protocol.vocabulary import Vocabulary, load_vocabulary
 
+from .robot_kinds import KnownKinds, load_robot_kinds
 from .yamlnode import ConfigError, Node, load_yaml
 
 HERE = Path(__file__).parent
 DEFAULT_FILE = HERE / "command_sets" / "biosleeve16.yaml"
-RULE_TYPES = ("MM", "VJ", "SP", "PG")
-VJ_COMMANDS = ("forward", "backward", "left", "right")
-MM_COMMANDS = ("ee", "fingers", "gripper")
+# VJ rule direction -> (the drive argument it sets, its sign)
+VJ_DIRECTIONS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
+                 "left": ("angular", 1.0), "right": ("angular", -1.0)}
+VJ_DRIVE, VJ_STOP = ("VJ", "drive"), ("VJ", "stop")
+MM_EE = ("MM", "ee")
+PG_COMMANDS = (("PG", "pick"), ("PG", "goal"))   # the default PG command: the first the robot takes
+FSM_COMMANDS = (("FSM", "delta"), ("FSM", "gripper"))
+GRASP_TARGETS = {("MM", "fingers"): "fingers", ("MM", "gripper"): "gripper"}  # first the robot takes
 FSM_ROLES = tuple(f"G{i}" for i in range(1, 13))
 END_EFFECTORS = ("gripper", "dexterous_hand")
-ROBOT_KINDS = ("rover", "arm", "hand")
 
 
 @dataclass(frozen=True)
@@ -53,7 +63,8 @@ class MimicConfig:
 @dataclass(frozen=True)
 class RobotConfig:
     id: str
-    kind: str
+    kind: str                            # an id; what it can do is its capability table
+    capabilities: Capabilities
     shoulder: tuple = (0.0, 0.0, 1.4)    # operator's shoulder in this robot's world frame, m
     yaw_offset_deg: float = 0.0          # forearm yaw (IMU) that points along this world's +x
     ground_z: float = 0.0                # height of the ground plane for PG goals
@@ -66,13 +77,14 @@ class RobotConfig:
 @dataclass(frozen=True)
 class Rule:
     gesture: str
-    ctype: str                            # MM, VJ, SP, PG
-    command: str                          # VJ direction, SP procedure, PG goal/pick, MM ee/fingers/gripper
+    ctype: str                            # the rule's type: VJ, MM, SP, PG, or any the robot takes
+    command: str                          # VJ direction, else the name of the command it sends
     pitch_above: float | None = None      # forearm pitch condition (seed 000 §IV-C), degrees
     pitch_at_or_below: float | None = None
     speed: tuple = (0.0, 0.0)             # VJ v_min, v_max (m/s or rad/s)
-    closure: tuple = ()                   # MM fingers (4) or gripper (1)
-    args: dict = field(default_factory=dict)
+    args: dict = field(default_factory=dict)  # fixed args of the command (MM closure, SP options...)
+    sends: tuple = ("STOP", "stop")       # the (ctype, name) it sends, in the robot's capabilities
+    continuous: bool = False              # sent every window while held (the capability says so)
     line: int = 0
 
     def matches(self, gesture: str, pitch: float | None) -> bool:
@@ -147,6 +159,7 @@ class Feedback:
 @dataclass(frozen=True)
 class InterpreterConfig:
     path: str
+    kinds: KnownKinds                     # the capability tables the file was checked against
     vocabulary: Vocabulary
     safety: Safety
     robots: dict                          # id -> RobotConfig
@@ -175,15 +188,18 @@ class InterpreterConfig:
         return replace(self, robots=robots, sets=sets)
 
 
-def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
+def load_config(path: str | Path = DEFAULT_FILE, kinds: KnownKinds | None = None) -> InterpreterConfig:
+    """``kinds``: capability tables given from outside (``--robot-kinds FILE``, robots'
+    status); they win over the file's ``robot_kinds`` and the shipped known kinds."""
     root = load_yaml(path).mapping(("vocabulary", "safety", "robots", "select", "initial_set",
-                                    "sets", "feedback", "note"))
+                                    "sets", "feedback", "robot_kinds", "note"))
     vnode = root.req("vocabulary")
     try:
         vocab = load_vocabulary(vnode.string())
     except ValueError as e:
         raise vnode.error(str(e)) from None
-    robots = {k: _robot(k, n) for k, n in root.req("robots").items()}
+    known = load_robot_kinds(root.opt("robot_kinds"), Path(path).parent).merged(kinds)
+    robots = {k: _robot(k, n, known) for k, n in root.req("robots").items()}
     if not robots:
         raise root.child("robots").error("at least one robot is needed")
     sets: dict[str, CommandSet] = {}
@@ -204,7 +220,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     if initial.string() not in sets:
         raise initial.error(f"no command set {initial.raw!r} (sets: {', '.join(sets)})")
     return InterpreterConfig(
-        path=str(path), vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
+        path=str(path), kinds=known, vocabulary=vocab, safety=_safety(root.opt("safety")), robots=robots,
         select_min_pitch_deg=_num(sel, "min_pitch_deg", 60.0, -90.0, 90.0), select=select,
         sets=sets, initial_set=initial.raw, feedback=_feedback(root.opt("feedback")),
     )
@@ -255,15 +271,23 @@ def _feedback(n: Node | None) -> Feedback:
                     force_full_scale_n=_num(n, "force_full_scale_n", d.force_full_scale_n, 1e-6, 1e6))
 
 
-def _robot(rid: str, n: Node) -> RobotConfig:
+def _robot(rid: str, n: Node, known: KnownKinds) -> RobotConfig:
     n.mapping(("kind", "shoulder", "yaw_offset_deg", "ground_z", "max_range_m", "gamma_deg", "mimic", "note"))
     try:
         check_id(rid, "robot id")
     except ValueError as e:
         raise n.error(str(e)) from None
-    d = RobotConfig(rid, "rover")
+    knode = n.req("kind")
+    try:
+        kind = check_id(knode.string(), "robot kind")
+    except ValueError as e:
+        raise knode.error(str(e)) from None
+    caps = known.get(kind)
+    if caps is None:
+        raise knode.error(known.missing(kind))
+    d = RobotConfig(rid, kind, caps)
     return RobotConfig(
-        id=rid, kind=n.req("kind").string(ROBOT_KINDS),
+        id=rid, kind=kind, capabilities=caps,
         shoulder=_vec(n, "shoulder", d.shoulder, 3),
         yaw_offset_deg=_num(n, "yaw_offset_deg", d.yaw_offset_deg, -180.0, 180.0),
         ground_z=_num(n, "ground_z", d.ground_z, -1e3, 1e3),
@@ -307,8 +331,10 @@ def _command_set(name: str, n: Node, vocab: Vocabulary, robots: dict, earlier: d
         base = earlier.get(like.string())
         if base is None:
             raise like.error(f"no earlier command set {like.raw!r} to copy rules from")
-        if robots[base.robot].kind != robot.kind:
-            raise like.error(f"set {like.raw!r} is for a {robots[base.robot].kind}, robot {rid} is a {robot.kind}")
+        for r in base.rules:
+            if r.sends not in robot.capabilities:
+                raise like.error(f"set {like.raw!r} has a rule (line {r.line}) sending {' '.join(r.sends)}, "
+                                 f"which robot {rid} (kind {robot.kind}) does not take")
         rules = base.rules
     if n.opt("rules") is not None:
         rules = tuple(_rule(r, vocab, robot) for r in n.child("rules").seq())
@@ -326,37 +352,79 @@ def _rule(n: Node, vocab: Vocabulary, robot: RobotConfig) -> Rule:
     gesture = _gesture(n.req("gesture"), n.req("gesture").raw, vocab)
     if gesture == vocab.rest:
         raise n.child("gesture").error(f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
-    ctype = n.req("type").string(RULE_TYPES)
-    above = _num(n, "pitch_above", None, -90.0, 90.0)
-    below = _num(n, "pitch_at_or_below", None, -90.0, 90.0)
-    kind = robot.kind
-    if ctype == "VJ":
-        if kind != "rover":
-            raise n.child("type").error(f"VJ drives a rover; robot {robot.id} is a {kind}")
-        command = n.req("command").string(VJ_COMMANDS)
-        # RobotCommand bounds: linear within 5 m/s, angular within 10 rad/s
-        speed = n.req("speed").vec(2, 0.0, 5.0 if command in ("forward", "backward") else 10.0)
-        if speed[0] > speed[1]:
-            raise n.child("speed").error("expected [v_min, v_max] with v_min <= v_max")
-        return Rule(gesture, ctype, command, above, below, speed=speed, line=n.line)
-    if ctype == "SP":
-        command = n.req("command").string(PROCEDURES)
-        args = n.child("args").mapping().plain() if n.opt("args") is not None else {}
-        return Rule(gesture, ctype, command, above, below, args=args, line=n.line)
-    if ctype == "PG":
-        if kind == "hand":
-            raise n.child("type").error(f"PG needs a rover or an arm; robot {robot.id} is a hand")
-        return Rule(gesture, ctype, "goal" if kind == "rover" else "pick", above, below, line=n.line)
-    command = n.req("command").string(MM_COMMANDS)
-    want = {"ee": "arm", "gripper": "arm", "fingers": "hand"}[command]
-    if kind != want:
-        raise n.child("command").error(f"MM {command} needs an {want}; robot {robot.id} is a {kind}")
-    closure: tuple = ()
-    if command == "fingers":
-        closure = n.req("closure").vec(4, 0.0, 1.0)
-    elif command == "gripper":
-        closure = (n.req("closure").number(0.0, 1.0),)
-    return Rule(gesture, ctype, command, above, below, closure=closure, line=n.line)
+    tnode = n.req("type")
+    try:
+        ctype = check_ctype(tnode.string())
+    except ValueError as e:
+        raise tnode.error(str(e)) from None
+    base = Rule(gesture, ctype, "", _num(n, "pitch_above", None, -90.0, 90.0),
+                _num(n, "pitch_at_or_below", None, -90.0, 90.0), line=n.line)
+    return RULE_KINDS.get(ctype, _fixed_rule)(n, base, robot)
+
+
+def _takes(robot: RobotConfig, node: Node, key: tuple[str, str], why: str = "") -> Command:
+    """The robot's declared command, or an error at ``node`` saying what it takes instead."""
+    c = robot.capabilities.get(*key)
+    if c is None:
+        raise node.error(f"{why}robot {robot.id} (kind {robot.kind}) takes no {' '.join(key)} command; "
+                         f"it takes {robot.capabilities.summary()}")
+    return c
+
+
+def _check_args(c: Command, args: dict, node: Node) -> dict:
+    try:
+        return c.check_args(args, "args")
+    except ProtocolError as e:
+        raise node.error(str(e)) from None
+
+
+def _vj_rule(n: Node, rule: Rule, robot: RobotConfig) -> Rule:
+    """VJ: a direction, speeds [v_min, v_max] set by force (seed 000 eq. 1); sends VJ drive."""
+    drive = _takes(robot, n.child("type"), VJ_DRIVE, "VJ rules send VJ drive: ")
+    command = n.req("command").string(tuple(VJ_DIRECTIONS))
+    which = VJ_DIRECTIONS[command][0]
+    limit = drive.args[which].max if which in drive.args else 0.0
+    speed = n.req("speed").vec(2, 0.0, limit)
+    if speed[0] > speed[1]:
+        raise n.child("speed").error("expected [v_min, v_max] with v_min <= v_max")
+    return replace(rule, command=command, speed=speed, sends=VJ_DRIVE, continuous=drive.continuous)
+
+
+def _pg_rule(n: Node, rule: Rule, robot: RobotConfig) -> Rule:
+    """PG: point to a goal on the ground or to an object (seed 000 §IV-D); the robot's
+    capabilities say which unless ``command`` does."""
+    if n.opt("command") is not None:
+        key = ("PG", n.child("command").string())
+        _takes(robot, n.child("command"), key)
+    else:
+        key = next((k for k in PG_COMMANDS if k in robot.capabilities), None)
+        if key is None:
+            raise n.child("type").error(f"PG sends PG pick or PG goal; robot {robot.id} (kind {robot.kind}) "
+                                        f"takes neither (it takes {robot.capabilities.summary()})")
+    if key not in PG_COMMANDS:
+        raise n.child("command").error(f"PG points to a goal or an object: command is one of "
+                                       f"{', '.join(k[1] for k in PG_COMMANDS)}")
+    return replace(rule, command=key[1], sends=key)
+
+
+def _fixed_rule(n: Node, rule: Rule, robot: RobotConfig) -> Rule:
+    """Any other rule sends (type, command) with the rule's fixed args (MM ``closure`` is
+    shorthand for args.closure); continuous commands go out every window while held."""
+    cnode = n.req("command")
+    key = (rule.ctype, cnode.string())
+    c = _takes(robot, cnode, key)
+    args = n.child("args").mapping().plain() if n.opt("args") is not None else {}
+    where = n.child("args") if n.opt("args") is not None else n
+    if n.opt("closure") is not None:
+        args["closure"] = n.child("closure").plain()
+        where = n.child("closure")
+    if key != MM_EE:
+        args = _check_args(c, args, where)  # MM ee's position comes from the arm angles
+    return replace(rule, command=key[1], args=args, sends=key, continuous=c.continuous)
+
+
+# rule type -> how its rule is read; every other type is a command with fixed args
+RULE_KINDS = {"VJ": _vj_rule, "PG": _pg_rule}
 
 
 def _check_overlaps(rules: tuple, n: Node) -> None:
@@ -371,8 +439,8 @@ def _check_overlaps(rules: tuple, n: Node) -> None:
 
 def _fsm(n: Node, vocab: Vocabulary, robot: RobotConfig) -> FsmConfig:
     n.mapping(("gestures", "R_BC", "end_effector", "dp0_m", "theta0_rad", "rate_hz", "max_steps", "cue_s"))
-    if robot.kind != "arm":
-        raise n.error(f"the FSM teleoperates an arm; robot {robot.id} is a {robot.kind}")
+    for key in FSM_COMMANDS:
+        _takes(robot, n, key, "the FSM (seed 002) sends FSM delta and FSM gripper: ")
     g = n.req("gestures").mapping(FSM_ROLES)
     roles = {}
     for role in FSM_ROLES:
@@ -400,14 +468,16 @@ def _fsm(n: Node, vocab: Vocabulary, robot: RobotConfig) -> FsmConfig:
 
 def _grasp(n: Node, robot: RobotConfig) -> GraspConfig:
     n.mapping(("flexor", "extensor", "window_ms", "step_ms", "onset", "release", "follow_arm"))
-    if robot.kind not in ("arm", "hand"):
-        raise n.error(f"the fuzzy grasp drives an arm gripper or a hand; robot {robot.id} is a {robot.kind}")
+    target = next((t for k, t in GRASP_TARGETS.items() if k in robot.capabilities), None)
+    if target is None:
+        raise n.error(f"the fuzzy grasp sends MM fingers or MM gripper; robot {robot.id} (kind {robot.kind}) "
+                      f"takes neither (it takes {robot.capabilities.summary()})")
     d = GraspConfig("gripper", Channel(0, 0.0, 1.0), Channel(1, 0.0, 1.0))
     follow = n.child("follow_arm").boolean() if n.opt("follow_arm") is not None else False
-    if follow and robot.kind != "arm":
-        raise n.child("follow_arm").error("only an arm can follow the operator's arm")
+    if follow:
+        _takes(robot, n.child("follow_arm"), MM_EE, "following the operator's arm sends MM ee: ")
     g = GraspConfig(
-        target="gripper" if robot.kind == "arm" else "fingers",
+        target=target,
         flexor=_channel(n.req("flexor")), extensor=_channel(n.req("extensor")),
         window_ms=_num(n, "window_ms", d.window_ms, 5.0, 5000.0), step_ms=_num(n, "step_ms", d.step_ms, 1.0, 5000.0),
         onset=_num(n, "onset", d.onset, 0.0, 10.0), release=_num(n, "release", d.release, 0.0, 10.0),

@@ -19,7 +19,7 @@ from protocol.messages import (
     RobotCommand, RobotEvent, RobotState,
 )
 
-from .config import CommandSet, InterpreterConfig, RobotConfig
+from .config import MM_EE, VJ_DIRECTIONS, CommandSet, InterpreterConfig, RobotConfig, Rule
 from .fsm import FsmTeleop
 from .geometry import choose_object, direction, hand_position, ray_ground, rpy_matrix
 from .grasp import GraspController
@@ -28,8 +28,6 @@ from .stabilise import Stabiliser
 
 Target = tuple[str, str]
 Output = list[tuple[Target, Message]]
-VJ_SIGNS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
-            "left": ("angular", 1.0), "right": ("angular", -1.0)}
 FAILURE_EVENTS = ("guard_tripped", "procedure_failed", "goal_failed", "cmd_rejected", "estop")
 FORCE_CUE_S = 0.5                     # each force cue lasts this long ...
 FORCE_RENEW_NS = 400_000_000          # ... and is renewed this often while the grip holds
@@ -46,7 +44,7 @@ class Interpreter:
         self.last_decision_t_ns = -1
         self.hold_key: tuple | None = None       # (what, gesture, rule) held over consecutive windows
         self.hold_count = 0
-        self.continuous: str | None = None       # the continuous command now streaming: VJ, MM ee, MM hand...
+        self.continuous: tuple | None = None     # (ctype, name) of the continuous command now streaming
         self.cmd_seq: Counter = Counter()
         self.objects: dict[str, tuple] = {}
         self.poses: dict[str, tuple] = {}
@@ -173,18 +171,15 @@ class Interpreter:
         count = self._hold(("rule", gesture, match[0] if match else None))
         rule = match[1] if match else None
         follow = cs.grasp is not None and cs.grasp.follow_arm  # seed 001: the arm follows throughout
-        kind = "MM ee" if follow else _continuous_kind(rule)
-        if self.continuous and self.continuous != kind:
+        stream = MM_EE if follow else (rule.sends if rule is not None and rule.continuous else None)
+        if self.continuous and self.continuous != stream:
             self._end_continuous(d, out)
-        if rule is not None:
-            if rule.ctype == "VJ":
-                self._vj(rule, d, out)
-            elif rule.ctype == "MM":
-                self._mm(rule, d, angles, out)
-            elif count == s.debounce_windows and rule.ctype == "SP":  # once per onset, after the debounce
-                self._sp(rule, d, out)
-            elif count == s.debounce_windows:
-                self._pg(d, angles, out)
+        # a continuous command goes out every window it is held; any other once per onset,
+        # after the debounce
+        if rule is not None and (rule.continuous or count == s.debounce_windows):
+            SENDERS.get(rule.sends, Interpreter._fixed)(self, rule, d, angles, out)
+            if rule.continuous and rule.sends != MM_EE:
+                self.continuous = rule.sends
         if follow:
             self._follow(d, angles, out)
 
@@ -219,30 +214,27 @@ class Interpreter:
                                m.workspace_min, m.workspace_max)
 
     def _end_continuous(self, d: GestureDecision, out: Output) -> None:
-        if self.continuous == "VJ":
-            out.append(self._cmd(self.active.robot, "VJ", "stop", {}, d.t_ns))  # release -> explicit stop
+        """The stream ends: its type's stop (e.g. VJ stop) when the robot declares one."""
+        stop = (self.continuous[0], "stop")
+        if stop in self.robot.capabilities and stop != self.continuous:
+            out.append(self._cmd(self.active.robot, *stop, {}, d.t_ns))  # release -> explicit stop
         self.continuous = None
         self.mm_ref = None
 
+    # -- a command with the rule's fixed args (SP, MM fingers / gripper, any new type) ----------
+    def _fixed(self, rule: Rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        out.append(self._cmd(self.active.robot, *rule.sends, dict(rule.args), d.t_ns))
+
     # -- VJ, seed 000 eq. 1 -------------------------------------------------
-    def _vj(self, rule, d: GestureDecision, out: Output) -> None:
+    def _vj(self, rule: Rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
         v = decision_speed(d.rho, d.rho_norm, d.rho_min, d.rho_max, *rule.speed)
-        which, sign = VJ_SIGNS[rule.command]
+        which, sign = VJ_DIRECTIONS[rule.command]
         args = {"linear": 0.0, "angular": 0.0, which: sign * v}
         out.append(self._cmd(self.active.robot, "VJ", "drive", args, d.t_ns))
-        self.continuous = "VJ"
 
     # -- MM, seed 000 §IV-A -------------------------------------------------
-    def _mm(self, rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
-        robot = self.active.robot
-        if rule.command == "fingers":
-            out.append(self._cmd(robot, "MM", "fingers", {"closure": list(rule.closure)}, d.t_ns))
-            self.continuous = "MM"
-        elif rule.command == "gripper":
-            out.append(self._cmd(robot, "MM", "gripper", {"closure": rule.closure[0]}, d.t_ns))
-            self.continuous = "MM"
-        else:
-            self._follow(d, angles, out)
+    def _mm_ee(self, rule: Rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        self._follow(d, angles, out)
 
     def _follow(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
         """End effector = reference + scaled change of the operator's hand since MM entry."""
@@ -251,14 +243,14 @@ class Interpreter:
         if angles is not None:
             hand = hand_position(self._yawed(angles.forearm), self._yawed(angles.upper_arm),
                                  m.alpha * m.link_length_m)
-        if self.continuous != "MM ee" or self.mm_ref is None:
+        if self.continuous != MM_EE or self.mm_ref is None:
             if hand is None:
                 return  # no reference can be taken without arm angles
             pose = self.poses.get(self.active.robot)
             ee = np.asarray(pose[:3] if pose is not None else m.ee_home, float)
             self.mm_ref = (hand, ee)
             self.stab.reset()
-            self.continuous = "MM ee"
+            self.continuous = MM_EE
         target = None if hand is None else self.mm_ref[1] + (hand - self.mm_ref[0])
         ee = self.stab.step(target, d.t_ns)  # None hand: seed 001 hold-last-valid inside
         if ee is not None:
@@ -269,27 +261,33 @@ class Interpreter:
         yaw = (rpy[2] - self.robot.yaw_offset_deg + 180.0) % 360.0 - 180.0
         return (rpy[0], rpy[1], yaw)
 
-    # -- SP -------------------------------------------------------------------
-    def _sp(self, rule, d: GestureDecision, out: Output) -> None:
-        out.append(self._cmd(self.active.robot, "SP", rule.command, dict(rule.args), d.t_ns))
-
     # -- PG, seed 000 §IV-D, eqs. 3-5 --------------------------------------
-    def _pg(self, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
-        robot = self.robot
+    def _pointing(self, d: GestureDecision, angles: ImuSample | None, out: Output):
+        """(shoulder, unit pointing direction) in the robot's world frame, or None."""
         if angles is None:
             self._pg_rejected(d, "no arm angles", out)
-            return
+            return None
         a = self._yawed(angles.forearm)
-        origin, u = np.asarray(robot.shoulder, float), direction(a[1], a[2])
-        if robot.kind == "rover":
-            hit = ray_ground(origin, u, robot.ground_z, robot.max_range_m)
-            if hit.goal is None:
-                self._pg_rejected(d, hit.reason, out)
-                return
-            out.append(self._cmd(robot.id, "PG", "goal", {"position": hit.goal.tolist()}, d.t_ns))
+        return np.asarray(self.robot.shoulder, float), direction(a[1], a[2])
+
+    def _pg_goal(self, rule: Rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        """Ray-ground intersection: the goal where the forearm points (eqs. 3-4)."""
+        robot, ray = self.robot, self._pointing(d, angles, out)
+        if ray is None:
+            return
+        hit = ray_ground(*ray, robot.ground_z, robot.max_range_m)
+        if hit.goal is None:
+            self._pg_rejected(d, hit.reason, out)
+            return
+        out.append(self._cmd(robot.id, "PG", "goal", {"position": hit.goal.tolist()}, d.t_ns))
+
+    def _pg_pick(self, rule: Rule, d: GestureDecision, angles: ImuSample | None, out: Output) -> None:
+        """The perceived object closest in angle to the pointing ray, within gamma (eq. 5)."""
+        robot, ray = self.robot, self._pointing(d, angles, out)
+        if ray is None:
             return
         objects = self.objects.get(robot.id, ())
-        j, score = choose_object(origin, u, np.array([o["position"] for o in objects]).reshape(-1, 3),
+        j, score = choose_object(*ray, np.array([o["position"] for o in objects]).reshape(-1, 3),
                                  robot.gamma_deg)
         if j is None:
             self.counts["pg_no_object"] += 1
@@ -361,6 +359,8 @@ class Interpreter:
     def _cmd(self, robot: str, ctype: str, name: str, args: dict, decision_t_ns: int) -> tuple:
         self.cmd_seq[robot] += 1
         seq = self.cmd_seq[robot]  # per robot, so each robot sees this source's seq increase
+        # what the robot would refuse is not sent (ProtocolError: counted as bad_input)
+        self.cfg.robots[robot].capabilities.check(ctype, name, args)
         cmd = RobotCommand(seq=seq, t_ns=decision_t_ns, ctype=ctype, name=name, args=args,
                            ttl_ms=self.cfg.safety.ttl_ms, source=self.iid, decision_t_ns=decision_t_ns)
         cmd.validate()
@@ -380,14 +380,14 @@ class Interpreter:
             out.append((("state", self.iid), self.state_message(t_ns)))
 
 
-def _continuous_kind(rule) -> str | None:
-    if rule is None:
-        return None
-    if rule.ctype == "VJ":
-        return "VJ"
-    if rule.ctype == "MM":
-        return "MM ee" if rule.command == "ee" else "MM"
-    return None
+# (ctype, name) a rule sends -> how the interpreter makes its args from the operator;
+# every other command is sent with the rule's fixed args (Interpreter._fixed)
+SENDERS = {
+    ("VJ", "drive"): Interpreter._vj,
+    MM_EE: Interpreter._mm_ee,
+    ("PG", "goal"): Interpreter._pg_goal,
+    ("PG", "pick"): Interpreter._pg_pick,
+}
 
 
 def _state_force(m: RobotState) -> float | None:

@@ -45,7 +45,7 @@ def test_unknown_gesture_names_file_line_and_field(tmp_path):
     ("{gesture: tripod, type: SP, command: dance}", "{gesture: tripod, type: SP, comand: dance}",
      "sets.rover1.rules[9].comand: unknown field"),
     ("{gesture: supination, type: SP, command: scan}", "{gesture: supination, type: VJ, command: forward, speed: [0, 1]}",
-     "sets.arm1.rules[4].type: VJ drives a rover; robot arm1 is a arm"),
+     "sets.arm1.rules[4].type: VJ rules send VJ drive: robot arm1 (kind arm) takes no VJ drive command"),
     ("{gesture: fist, type: VJ, command: forward, speed: [0.1, 1.0]}",
      "{gesture: fist, type: VJ, command: forward, speed: [1.0, 0.1]}",
      "sets.rover1.rules[0].speed: expected [v_min, v_max]"),
@@ -77,7 +77,7 @@ def test_cli_rejects_a_bad_file_without_a_traceback(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "interpreter", "--command-sets", str(path)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "sets.rover1.rules[7].command: 'moonwalk' is not one of u_turn" in r.stderr
+    assert "sets.rover1.rules[7].command: robot rover1 (kind rover) takes no SP moonwalk command" in r.stderr
 
 
 def test_a_nan_angle_on_the_wire_is_refused_by_name():

@@ -38,7 +38,7 @@ def describe(rule) -> str:
     if rule.ctype == "VJ":
         return f"VJ {rule.command}"
     if rule.ctype == "MM" and rule.command == "gripper":
-        return f"MM gripper {rule.closure[0]:g}"
+        return f"MM gripper {rule.args['closure']:g}"
     return f"{rule.ctype} {rule.command}"
 
 
@@ -64,7 +64,7 @@ def test_arm_and_hand_tables(cfg):
     hand = cfg.sets["hand1"].rules
     rows = table("Hand (`hand1`)")
     assert [(r[0], r[2].split(" close")[0].split(" open")[0]) for r in rows] == [
-        (r.gesture, "[" + ", ".join(f"{c:g}" for c in r.closure) + "]") for r in hand]
+        (r.gesture, "[" + ", ".join(f"{c:g}" for c in r.args["closure"]) + "]") for r in hand]
 
 
 def test_fsm_table(cfg):
