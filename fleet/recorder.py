@@ -199,28 +199,34 @@ class Recorder:
                 self._fail(e)
 
     def _apply(self, op: tuple) -> None:
-        kind = op[0]
-        if kind == "open":
-            if self.stopped.is_set():
-                return
-            self.file = McapFile(op[1], fsync=self.cfg.fsync)
-            self.files.append(op[1])
-            self.log.info("recording to %s", op[1])
-        elif kind == "chunk":
-            self.file.write_chunk(op[1])
-            topics = {c.id: c.topic for c in self.file.channels.values()}
-            with self._lock:
-                self.flushed += op[1].n
-                for cid, idx in op[1].index.items():
-                    self.flushed_by_key[topics[cid]] += len(idx) // 2
-        elif kind == "metadata":
-            self.file.add_metadata(op[1], op[2])
-        elif kind == "attachment":
-            self.file.add_attachment(op[1], op[2], op[3], op[4])
-        elif kind == "finish":
-            self.file.finish()
-            self.file.close()
-            self.log.info("finished %s: %d messages", self.file.path, self.file.messages)
+        """One writer operation: ``(name, *args)`` -> the ``_op_<name>`` method (WRITER_OPS)."""
+        WRITER_OPS[op[0]](self, *op[1:])
+
+    def _op_open(self, path: str) -> None:
+        if self.stopped.is_set():
+            return
+        self.file = McapFile(path, fsync=self.cfg.fsync)
+        self.files.append(path)
+        self.log.info("recording to %s", path)
+
+    def _op_chunk(self, chunk) -> None:
+        self.file.write_chunk(chunk)
+        topics = {c.id: c.topic for c in self.file.channels.values()}
+        with self._lock:
+            self.flushed += chunk.n
+            for cid, idx in chunk.index.items():
+                self.flushed_by_key[topics[cid]] += len(idx) // 2
+
+    def _op_metadata(self, name: str, data: dict[str, str]) -> None:
+        self.file.add_metadata(name, data)
+
+    def _op_attachment(self, name: str, media_type: str, data: bytes, log_ns: int) -> None:
+        self.file.add_attachment(name, media_type, data, log_ns)
+
+    def _op_finish(self) -> None:
+        self.file.finish()
+        self.file.close()
+        self.log.info("finished %s: %d messages", self.file.path, self.file.messages)
 
     def _fail(self, e: Exception) -> None:
         """Stop recording, keep what is on disk, say why in status and log."""
@@ -262,3 +268,13 @@ class Recorder:
             "publish_time_fallbacks": self.undecoded,
             "drops": self.not_recorded,
         }
+
+
+# What the receive thread queues for the writer thread ("stop" ends the writer loop).
+WRITER_OPS = {
+    "open": Recorder._op_open,
+    "chunk": Recorder._op_chunk,
+    "metadata": Recorder._op_metadata,
+    "attachment": Recorder._op_attachment,
+    "finish": Recorder._op_finish,
+}

@@ -23,10 +23,9 @@ from runtime.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
-from .evaluation import myo_split, reps_split
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
-from .sources.live import McapSource, SessionSource, SimSource, open_dataset
+from .sources.live import McapSource, SessionSource, SimSource, Source, open_dataset
 from .sources.recording import LoadError
 from .sources.sim import Nuisances
 
@@ -55,7 +54,7 @@ def build_parser():
     return p
 
 
-def make_source(args):
+def make_source(args) -> Source:
     kind, _, arg = args.source.partition(":")
     if kind == "sim":
         sc = scripts.load(args.script) if args.script else scripts.default_script()
@@ -110,20 +109,11 @@ class SleeveShell:
         self.calibrate_from_source()
 
     def calibrate_from_source(self) -> None:
-        """The sim calibrates from its operator script, a recorded session from its training split."""
-        if isinstance(self.source, SimSource) and self.source.script.calibration is not None:
-            parts, how = self.source.calibration_parts(), "from script"
-        elif isinstance(self.source, SessionSource):
-            # a recorded session calibrates on its reference training split (evaluation.py)
-            sess = self.source.session
-            if sess.format == "reps":  # every repetition but the last trains
-                reps = sorted({seg.rep for seg in sess.segments})
-                split = reps_split(sess, sess.signals, False, tuple(reps[:-1]) or tuple(reps))
-            else:
-                split = myo_split(sess, sess.signals, False)
-            parts, how = split[0], "from dataset training split"
-        else:
+        """From the data the source carries (the sim's script, a session's training split), if any."""
+        found = self.source.training_parts()
+        if found is None:
             return
+        parts, how = found
         model = calibrate(parts, self.source.fs, self.names, DEFAULTS, model_store.new_model_id(self.agent.id))
         model_store.save(model, self.model_path)
         self.use(model, how)
@@ -167,7 +157,7 @@ class SleeveShell:
             k += n
 
     def _note_source_warnings(self) -> None:
-        ws = getattr(self.source, "warnings", None)
+        ws = self.source.warnings
         while ws and self.warnings_seen < len(ws):
             self.agent.last_error = ws[self.warnings_seen]
             self.agent.rlog.warning("source", f"source: {ws[self.warnings_seen]}")
@@ -249,18 +239,16 @@ class SleeveShell:
             if not 0 < secs <= 600:
                 raise ValueError(f"seconds {secs} must be in (0, 600]")
             label = self.names.index(name)
-            if isinstance(self.source, SimSource):
-                self.source.perform(label, REACTION_S + secs + 0.5)
+            self.source.perform(label, REACTION_S + secs + 0.5)  # the sim performs; a person is prompted
             self.recording = {"label": label, "need": int(secs * self.source.fs), "have": 0, "chunks": [],
                               "skip": int(REACTION_S * self.source.fs)}
             return {"ok": True, "recording": name, "seconds": secs, "reaction_s": REACTION_S}
         if action == "perform":  # drive the simulated operator live (a demo without a person)
-            if not isinstance(self.source, SimSource):
-                raise ValueError("perform drives the simulated sleeve only")
             name, secs = str(req["gesture"]), float(req.get("seconds", 2.0))
             if name not in self.names:
                 raise ValueError(f"gesture {name!r} is not one of {', '.join(self.names)}")
-            self.source.perform(self.names.index(name), secs)
+            if not self.source.perform(self.names.index(name), secs):
+                raise ValueError(f"perform drives the simulated sleeve only, not a {self.source.kind} source")
             return {"ok": True, "performing": name, "seconds": secs}
         if action == "status":
             r = self.recording

@@ -1,21 +1,25 @@
 """Sources as streams of blocks for the agent: the sim, a recorded session, an MCAP recording.
 
-Every source yields ``Block``s: samples (n, channels), the ground-truth label
-(or -1), and IMU readings as (offset in samples from the block start,
-forearm, upper_arm). The agent shell paces and stamps them.
+Every source is a :class:`Source`: it yields ``Block``s (samples (n, channels),
+the ground-truth label (or -1), and IMU readings as (offset in samples from
+the block start, forearm, upper_arm)), may offer its own calibration data
+(``training_parts``) and may be driven (``perform``: only the sim can). The
+agent shell paces and stamps the blocks and asks only these questions, so a
+new source needs no change to the shell.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Protocol, Sequence
 
 import numpy as np
 
 from protocol.messages import EmgBlock, ImuSample, decode
 from protocol.schema import ProtocolError
 
+from ..evaluation import myo_split, reps_split
 from .myo_readings import load_session, session_folders
 from .recording import LoadError, Session
 from .reps import load_reps
@@ -31,7 +35,31 @@ class Block:
     t_ns: int | None = None  # the recording's own time of the first sample (mcap), else None
 
 
-class SimSource:
+Parts = list[tuple[np.ndarray, int]]   # (raw EMG recording, gesture index) per calibration part
+
+
+class Source(Protocol):
+    """What the sleeve agent needs of a source (subclass it for the defaults)."""
+
+    kind: str
+    fs: float
+    n_channels: int
+    class_names: tuple[str, ...]
+    warnings: Sequence[str] = ()   # problems met while reading; the agent logs each once
+
+    def blocks(self) -> Iterator[Block]: ...
+
+    def training_parts(self) -> tuple[Parts, str] | None:
+        """Calibration data this source carries itself, and how it was got; None if none."""
+        return None
+
+    def perform(self, gesture: int, seconds: float) -> bool:
+        """Have the operator hold a gesture next; False when no one can be driven (a person
+        or a recording plays)."""
+        return False
+
+
+class SimSource(Source):
     kind = "sim"
 
     def __init__(self, script: Script, fs: float = 1000.0, n_channels: int = 16, block_ms: float = 10.0,
@@ -52,10 +80,16 @@ class SimSource:
             parts.append((x, seg.gesture))
         return parts
 
-    def perform(self, gesture: int, seconds: float) -> None:
+    def training_parts(self) -> tuple[Parts, str] | None:
+        if self.script.calibration is None:
+            return None
+        return self.calibration_parts(), "from script"
+
+    def perform(self, gesture: int, seconds: float) -> bool:
         """Interactive drive: hold this gesture next, for this long (then the script resumes)."""
         seg = ScriptSegment(gesture, seconds, (0.3, 1.0), (0.0,) * 3, (0.0,) * 3, "prompted")
         self.sim.interrupt([seg])
+        return True
 
     def blocks(self) -> Iterator[Block]:
         while True:
@@ -67,7 +101,7 @@ class SimSource:
             yield Block(x, int(labels[-1]), [(i - (self.sim.k - len(x)), fa, ua) for i, fa, ua in imu])
 
 
-class SessionSource:
+class SessionSource(Source):
     """A recorded session played file by file (labels from the data)."""
 
     kind = "dataset"
@@ -77,6 +111,16 @@ class SessionSource:
         self.class_names = session.class_names
         self.block = max(1, int(round(block_ms * self.fs / 1000)))
         self.loop = loop
+
+    def training_parts(self) -> tuple[Parts, str]:
+        """The session's reference training split (evaluation.py)."""
+        sess = self.session
+        if sess.format == "reps":  # every repetition but the last trains
+            reps = sorted({seg.rep for seg in sess.segments})
+            split = reps_split(sess, sess.signals, False, tuple(reps[:-1]) or tuple(reps))
+        else:
+            split = myo_split(sess, sess.signals, False)
+        return split[0], "from dataset training split"
 
     def blocks(self) -> Iterator[Block]:
         while True:
@@ -101,7 +145,7 @@ def open_dataset(path: str, fmt: str = "auto") -> Session:
     return load_session(folders[0])
 
 
-class McapSource:
+class McapSource(Source):
     """EMG and IMU messages of one sleeve from an MCAP recording, in log order."""
 
     kind = "mcap"
