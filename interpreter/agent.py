@@ -9,6 +9,7 @@ every change and at --state-hz, and operator feedback.
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from collections import deque
@@ -16,14 +17,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from protocol.keys import check_id
+from protocol.keys import Keys, check_id
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
 from runtime.agent import Agent
 from runtime.service import open_agent, service_parser
 
 from .config import DEFAULT_FILE, InterpreterConfig, load_config
 from .core import Interpreter
-from .yamlnode import ConfigError
+from .robot_kinds import KnownKinds, from_status, load_file
+from .yamlnode import ConfigError, load_yaml
 
 
 class InterpreterShell:
@@ -94,9 +96,39 @@ def parse_renames(pairs: list[str]) -> dict[str, str]:
     return out
 
 
-def load(args) -> InterpreterConfig:
-    cfg = load_config(args.command_sets or args.config or DEFAULT_FILE)
-    return cfg.with_robot_ids(parse_renames(args.robot))
+def load(args, session=None) -> InterpreterConfig:
+    """The command-set file checked against the capability tables: shipped, listed in the
+    file, --robot-kinds files, and (with a session) what the robots advertise."""
+    path = args.command_sets or args.config or DEFAULT_FILE
+    renames = parse_renames(args.robot)
+    given = KnownKinds()
+    for f in args.robot_kinds:
+        given = given.merged(load_file(f))
+    if session is not None:
+        ids = [renames.get(r, r) for r in load_yaml(path).mapping().req("robots").keys()]
+        given = given.merged(from_status(ask_robots(session, Keys(args.namespace), ids, args.ask_robots),
+                                         "--ask-robots"))
+    return load_config(path, given).with_robot_ids(renames)
+
+
+def ask_robots(session, keys: Keys, ids: list[str], timeout_s: float) -> dict:
+    """robot id -> the capabilities its status advertises, for those that answer within timeout_s."""
+    found: dict = {}
+    deadline = time.monotonic() + timeout_s
+    while len(found) < len(ids) and time.monotonic() < deadline:
+        for rid in ids:
+            if rid in found:
+                continue
+            for r in session.get(keys.status("robot", rid), timeout=min(1.0, timeout_s)):
+                try:
+                    table = json.loads(r.ok.payload.to_bytes()).get("capabilities") if r.ok else None
+                except (ValueError, AttributeError):
+                    table = None
+                if table is not None:
+                    found[rid] = table
+        if len(found) < len(ids):
+            time.sleep(0.2)
+    return found
 
 
 def describe(cfg: InterpreterConfig) -> str:
@@ -117,20 +149,29 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"command-set file (default {DEFAULT_FILE.name}; --config is an alias)")
     p.add_argument("--robot", action="append", default=[], metavar="OLD=NEW",
                    help="send a configured robot's commands to another robot id (repeatable)")
+    p.add_argument("--robot-kinds", action="append", default=[], metavar="FILE",
+                   help="capability tables of robot kinds (repeatable; `sleevelink robot --capabilities`)")
+    p.add_argument("--ask-robots", type=float, default=0.0, metavar="S",
+                   help="first ask the configured robots' status for their capabilities, waiting up to S s "
+                        "(they win over the files)")
     p.add_argument("--initial-set", help="command set selected at start (default: the file's initial_set)")
     p.add_argument("--state-hz", type=float, default=5.0, help="state publication rate (>= 5 Hz by default)")
     p.add_argument("--check", action="store_true", help="validate the command-set file, print its sets and exit")
     args = p.parse_args(argv)
+    if not 0.1 <= args.state_hz <= 1000:
+        print("sleevelink interpreter: --state-hz must be within [0.1, 1000]", file=sys.stderr)
+        return 2
+    # asking the robots needs the session first; the agent answers status meanwhile
+    agent = open_agent("interpreter", args) if args.ask_robots > 0 and not args.check else None
     try:
         check_id(args.sleeve, "--sleeve")
-        cfg = load(args)
+        cfg = load(args, agent.session if agent is not None else None)
         if args.initial_set is not None and args.initial_set not in cfg.sets:
             raise ConfigError(f"--initial-set {args.initial_set!r}: no such set ({', '.join(cfg.sets)})")
     except ValueError as e:  # ConfigError, or a bad id
         print(f"sleevelink interpreter: {e}", file=sys.stderr)
-        return 2
-    if not 0.1 <= args.state_hz <= 1000:
-        print("sleevelink interpreter: --state-hz must be within [0.1, 1000]", file=sys.stderr)
+        if agent is not None:
+            agent.close()
         return 2
     if args.initial_set:
         cfg = replace(cfg, initial_set=args.initial_set)
@@ -138,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         print(describe(cfg))
         return 0
     core = Interpreter(cfg, iid=args.id, sleeve=args.sleeve)
-    agent = open_agent("interpreter", args)
+    agent = agent or open_agent("interpreter", args)
     shell = InterpreterShell(agent, core)
     agent.every(1.0 / args.state_hz, shell.publish_state, name="state")
     agent.log.info("sleeve %s, command sets %s, robots %s", args.sleeve, cfg.path, ", ".join(cfg.robots))

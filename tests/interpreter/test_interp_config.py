@@ -92,3 +92,56 @@ def test_cli_check_prints_the_sets():
     assert r.returncode == 0, r.stderr
     assert "  arm1_fsm: robot arm7 (arm), fsm, selected by pitch > 60 + tripod" in r.stdout
     assert "  rover2: robot rover2 (rover), 11 rules, selected by pitch > 60 + pinch" in r.stdout
+
+
+def test_the_shipped_robot_kinds_file_is_what_the_robots_declare():
+    """The interpreter's table of the known kinds is `sleevelink robot --capabilities`, unedited."""
+    from interpreter.robot_kinds import SHIPPED as KINDS_FILE, load_file
+    from robot_agents.cli import capability_tables
+    from robot_agents.registry import BUILT_IN, capabilities
+
+    assert KINDS_FILE.read_text() == capability_tables(list(BUILT_IN))
+    assert load_file(KINDS_FILE).tables == {k: capabilities(k) for k in BUILT_IN}
+
+
+def test_rules_are_checked_against_the_robots_capabilities(tmp_path):
+    cfg = load_config()
+    rules = {(r.gesture, r.sends): r for r in cfg.sets["rover1"].rules}
+    assert all(r.sends in cfg.robots["rover1"].capabilities for r in cfg.sets["rover1"].rules)
+    pg = next(r for r in cfg.sets["arm1"].rules if r.ctype == "PG")
+    assert pg.sends == ("PG", "pick") and not pg.continuous          # the arm points at objects
+    assert next(r for r in cfg.sets["rover1"].rules if r.ctype == "PG").sends == ("PG", "goal")
+    assert {r.sends: r.continuous for r in cfg.sets["hand1"].rules}[("MM", "fingers")] is True
+    assert rules  # every rule resolved to a (ctype, name)
+    path, line = broken(tmp_path, "{gesture: supination, type: SP, command: u_turn}",
+                        "{gesture: supination, type: SP, command: u_turn, args: {direction: up}}")
+    with pytest.raises(ConfigError, match=rf"{path}:{line}: sets.rover1.rules\[7\].args: "
+                                          r"args.direction: 'up' is not one of left, right"):
+        load_config(path)
+
+
+KIND_TABLE = """\
+kind: crane
+commands:
+  - {type: HOIST, name: lift, continuous: false, args: {height: {type: number, min: 0, max: 3}}}
+"""
+
+
+def test_a_command_set_brings_an_unknown_kind_with_its_table(tmp_path):
+    (tmp_path / "crane.yaml").write_text(KIND_TABLE)
+    sets = tmp_path / "sets.yaml"
+    base = ("vocabulary: biosleeve16\nrobot_kinds: [crane.yaml]\nrobots:\n  c1: {kind: crane}\n"
+            "select: {gestures: {}}\ninitial_set: c1\nsets:\n  c1:\n    robot: c1\n    rules:\n")
+    sets.write_text(base + "      - {gesture: fist, type: HOIST, command: lift, args: {height: 1.5}}\n")
+    cfg = load_config(sets)
+    assert cfg.robots["c1"].capabilities.kind == "crane" and cfg.sets["c1"].rules[0].args == {"height": 1.5}
+    sets.write_text(base + "      - {gesture: fist, type: HOIST, command: lift, args: {height: 9}}\n")
+    with pytest.raises(ConfigError, match=rf"{sets}:11: sets.c1.rules\[0\].args: args.height: 9 out of range"):
+        load_config(sets)
+    sets.write_text(base.replace("robot_kinds: [crane.yaml]\n", ""))
+    with pytest.raises(ConfigError, match=rf"{sets}:3: robots.c1.kind: no capability table for robot kind 'crane'"):
+        load_config(sets)
+    (tmp_path / "crane.yaml").write_text(KIND_TABLE.replace("type: number", "type: numbr"))
+    sets.write_text(base + "      - {gesture: fist, type: HOIST, command: lift, args: {height: 1.5}}\n")
+    with pytest.raises(ConfigError, match=rf"crane.yaml:3: commands\[0\]: type 'numbr' is not one of number"):
+        load_config(sets)
