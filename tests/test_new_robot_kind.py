@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -297,3 +298,19 @@ def test_a_drone_defined_here_is_driven_end_to_end_over_zenoh(procs, tmp_path):
     assert len(states) > 25 and {m.kind for m in states} == {"drone"}
     assert max(m.pose[2] for m in states) == pytest.approx(1.5, abs=ARRIVED_M)
     drone.send_signal(signal.SIGTERM)
+
+
+def test_an_installed_plugin_kind_is_found_by_its_entry_point(procs, tmp_path):
+    """A distribution declaring `drone = ...` in the group sleevelink.robot_kinds needs no registration."""
+    dist = tmp_path / "sleevelink_drone-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: sleevelink-drone\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[sleevelink.robot_kinds]\ndrone = tests.test_new_robot_kind:DroneCore\n")
+    env = {"PYTHONPATH": os.pathsep.join([str(tmp_path), str(Path(__file__).resolve().parents[1])])}
+    p = procs.sleevelink("robot", "--capabilities", "drone", env=env, stderr=subprocess.DEVNULL)
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 0, out
+    table = yaml.safe_load(out)["kinds"][0]
+    assert table["kind"] == "drone" and {c["type"] for c in table["commands"]} == {"TRAJ", "SP", "STOP"}
+    p = procs.sleevelink("robot", "--help", env=env)
+    assert "rover,arm,hand,drone" in p.communicate(timeout=60)[0]
