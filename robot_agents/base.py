@@ -255,7 +255,7 @@ class RobotCore(ABC):
             return []
         try:
             spec = self.capabilities.command(cmd.ctype, cmd.name)
-            checked = replace(cmd, args={**cmd.args, **spec.check_args(cmd.args)})
+            checked = replace(cmd, args=spec.check_args(cmd.args))  # normalised: lists are tuples
             events = self.handlers[spec.key](self, checked, now_ns) or []
         except (Rejected, ProtocolError) as e:
             self.gate.counters.rejected += 1
