@@ -19,13 +19,14 @@ import numpy as np
 
 from protocol.keys import Keys, check_id
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, Message, Perception, RobotEvent, RobotState
+from protocol.yamlfile import read
 from runtime.agent import Agent
 from runtime.service import open_agent, service_parser
 
 from .config import DEFAULT_FILE, InterpreterConfig, load_config
 from .core import Interpreter
+from .config import ConfigError
 from .robot_kinds import KnownKinds, from_status, load_file
-from .yamlnode import ConfigError, load_yaml
 
 
 class InterpreterShell:
@@ -105,7 +106,9 @@ def load(args, session=None) -> InterpreterConfig:
     for f in args.robot_kinds:
         given = given.merged(load_file(f))
     if session is not None:
-        ids = [renames.get(r, r) for r in load_yaml(path).mapping().req("robots").keys()]
+        doc, _where = read(path, "command sets", ConfigError)
+        robots = doc.get("robots") if isinstance(doc, dict) else None
+        ids = [renames.get(r, r) for r in (robots if isinstance(robots, dict) else {})]
         given = given.merged(from_status(ask_robots(session, Keys(args.namespace), ids, args.ask_robots),
                                          "--ask-robots"))
     return load_config(path, given).with_robot_ids(renames)

@@ -24,10 +24,13 @@ from pathlib import Path
 from typing import Any
 
 from protocol.capabilities import Capabilities, from_json
-
-from .yamlnode import ConfigError, Node, load_yaml
+from protocol.yamlfile import Where, read
 
 SHIPPED = Path(__file__).parent / "command_sets" / "robot_kinds.yaml"
+
+
+class ConfigError(ValueError):
+    """A command-set (or robot kinds) file that cannot be used; the message names file, line and field."""
 
 
 @dataclass(frozen=True)
@@ -51,49 +54,42 @@ class KnownKinds:
                 f"(`sleevelink robot --capabilities {kind}` prints a built-in kind's table)")
 
 
-def tables_of(node: Node) -> KnownKinds:
-    """The tables in one parsed file; an error names the file, line and field."""
-    items = node.req("kinds").seq() if node.is_map() and node.has("kinds") else [node]
+def load_file(path: str | Path) -> KnownKinds:
+    """The tables of one file; an error names the file, line and field."""
+    doc, where = read(path, "robot kinds", ConfigError)
+    many = isinstance(doc, dict) and set(doc) == {"kinds"} and isinstance(doc["kinds"], list)
+    items = [(("kinds", i), t) for i, t in enumerate(doc["kinds"])] if many else [((), doc)]
     out = KnownKinds()
-    for item in items:
-        caps = _table(item)
+    for path_, table in items:
+        caps = _table(table, where.at(*path_))
         out.tables[caps.kind] = caps
-        out.sources[caps.kind] = f"{item.file}:{item.line}"
+        out.sources[caps.kind] = f"{where.file}:{where.line(path_)}"
     return out
 
 
-def _table(item: Node) -> Capabilities:
-    item.mapping(("kind", "commands"))
-    raw: dict[str, Any] = item.plain()
+def _table(table: Any, where: Where) -> Capabilities:
     try:
-        return from_json(raw, item.field or "capabilities")
+        return from_json(table, "")
     except ValueError as e:
+        problem = str(e).removeprefix(": ").removeprefix(".")
         # name the line of the command that failed: check them one at a time
-        for i, c in enumerate(item.req("commands").seq()):
+        commands = table.get("commands") if isinstance(table, dict) else None
+        for i, c in enumerate(commands if isinstance(commands, list) else []):
             try:
-                from_json({"kind": raw["kind"], "commands": [c.plain()]})
+                from_json({"kind": table.get("kind"), "commands": [c]}, "")
             except ValueError as one:
-                raise c.error(str(one).split(": ", 1)[-1].removeprefix("commands[0]: ")) from None
-        raise item.error(str(e)) from None
+                raise where.error(["commands", i], str(one).split("commands[0]: ", 1)[-1]) from None
+        raise where.error([], problem) from None
 
 
-def load_file(path: str | Path) -> KnownKinds:
-    return tables_of(load_yaml(path))
-
-
-def load_robot_kinds(listed: Node | None, base_dir: Path) -> KnownKinds:
+def load_robot_kinds(listed: list[str], base_dir: Path, where: Where) -> KnownKinds:
     """The shipped tables, then those of the files a command-set file lists."""
     known = load_file(SHIPPED)
-    if listed is None:
-        return known
-    for entry in listed.seq():
-        path = base_dir / entry.string()
-        try:
-            known = known.merged(load_file(path))
-        except ConfigError as e:
-            if not path.exists():
-                raise entry.error(f"no robot kinds file {path}") from None
-            raise e
+    for i, name in enumerate(listed):
+        path = base_dir / name
+        if not path.is_file():
+            raise where.error([i], f"no robot kinds file {path}")
+        known = known.merged(load_file(path))
     return known
 
 
@@ -102,7 +98,7 @@ def from_status(tables: dict[str, Any], where: str) -> KnownKinds:
     out = KnownKinds()
     for rid, data in tables.items():
         try:
-            caps: Capabilities = from_json(data, f"{where} {rid}: capabilities")
+            caps = from_json(data, f"{where} {rid}: capabilities")
         except ValueError as e:
             raise ConfigError(str(e)) from None
         out.tables[caps.kind] = caps

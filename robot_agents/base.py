@@ -53,9 +53,10 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import msgspec
 import numpy as np
 
 from protocol.capabilities import STOP, Arg, Capabilities, Command
@@ -199,6 +200,7 @@ class RobotCore(ABC):
         self.gate = CommandGate(deadman_ms=self.params.deadman_ms)
         self.latency = LatencyTracker()
         self.now_ns = 0
+        self.last_step_ns = 0   # the core's clock at the last control step
         self.steps = 0
         self.last_cmd_seq = -1
         self.applied_decision_t_ns = 0
@@ -255,7 +257,7 @@ class RobotCore(ABC):
             return []
         try:
             spec = self.capabilities.command(cmd.ctype, cmd.name)
-            checked = replace(cmd, args=spec.check_args(cmd.args))  # normalised: lists are tuples
+            checked = msgspec.structs.replace(cmd, args=spec.check_args(cmd.args))  # lists become tuples
             events = self.handlers[spec.key](self, checked, now_ns) or []
         except (Rejected, ProtocolError) as e:
             self.gate.counters.rejected += 1
@@ -289,6 +291,7 @@ class RobotCore(ABC):
 
     def control_step(self, now_ns: int) -> list[RobotEvent]:
         """Deadman check, then one physics step."""
+        prev_ns, self.last_step_ns = self.last_step_ns, now_ns
         self.now_ns = max(self.now_ns, now_ns)
         events: list[RobotEvent] = []
         if self.gate.deadman_due(now_ns):
@@ -296,8 +299,10 @@ class RobotCore(ABC):
             self.gate.last_continuous_ns = None
             self.gate.counters.deadman_trips += 1
             self.halt("deadman")
+            # step_ms: since the step before, on the core's clock; that step found the command
+            # fresh, so age_ms <= deadman_ms + step_ms at any speed of the host
             events.append(self.event("deadman", f"no fresh continuous command for {age_ms:.0f} ms",
-                                     age_ms=age_ms))
+                                     age_ms=age_ms, step_ms=(now_ns - prev_ns) / 1e6 if prev_ns else 0.0))
         if self.gate.estop_engaged:
             self.halt("estop")  # anything a procedure set since is dropped again
         events += self.physics_step(now_ns)

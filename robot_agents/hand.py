@@ -19,15 +19,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import msgspec
 import numpy as np
 import pybullet as p
 
 from protocol.capabilities import number, vector
 from protocol.messages import RobotCommand, RobotEvent
+from protocol.schema import Float, Vec
 
 from .base import RobotCore, command
 from .params import RobotParams, param
-from .world import World, WorldError
+from .world import World
 
 URDF = Path(__file__).parent / "urdf" / "hand.urdf"
 GROUPS = ("f1", "f2", "f3", "f45")
@@ -37,6 +39,14 @@ RELAX_RAD = 0.03  # how far a finger pressing at twice its limit gives way per s
 FINGER_SPEED = 3.0  # rad/s: open to closed in about half a second
 DEFAULT_FORCE_LIMIT = 4.0  # N per finger
 TORQUE_LEVER_M = 0.06  # motor torque cap = force limit x this lever (about a finger's length)
+ForceLimit = Float(0.1, 100.0)
+
+
+class HandSection(msgspec.Struct, forbid_unknown_fields=True):
+    """The world file's ``hand`` section."""
+
+    base: Vec(3, -1e3, 1e3) = (0.0, 0.0, 0.0)
+    force_limit_n: ForceLimit = DEFAULT_FORCE_LIMIT
 
 
 @dataclass(frozen=True)
@@ -55,17 +65,10 @@ class HandCore(RobotCore):
         super().__init__(rid, params)
         force_limit_n = self.params.force_limit
         self.world = world if isinstance(world, World) else World.load(world or self.default_world)
-        section = self.world.spec.sections.get("hand", {}) or {}
-        fname = Path(self.world.spec.path).name
-        if not isinstance(section, dict):
-            raise WorldError(f"{fname}: hand: expected a mapping")
-        base = section.get("base", [0.0, 0.0, 0.0])
-        if not (isinstance(base, list) and len(base) == 3 and all(isinstance(v, (int, float)) for v in base)):
-            raise WorldError(f"{fname}: hand.base: expected a list of 3 numbers, got {base!r}")
-        limit = force_limit_n if force_limit_n is not None else section.get("force_limit_n", DEFAULT_FORCE_LIMIT)
-        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not 0.1 <= limit <= 100:
-            raise WorldError(f"{fname}: hand.force_limit_n: {limit!r} must be a number in [0.1, 100]")
-        self.force_limit = float(limit)
+        section = self.world.spec.section("hand", HandSection, HandSection())
+        # the command line's limit (range-checked by HandParams) overrides the world's
+        self.force_limit = section.force_limit_n if force_limit_n is None else force_limit_n
+        base = section.base
         self.client = self.world.p._client
         self.body = p.loadURDF(str(URDF), base, useFixedBase=True, physicsClientId=self.client)
         self.n_joints = p.getNumJoints(self.body, physicsClientId=self.client)

@@ -263,7 +263,7 @@ def test_a_drone_defined_here_is_driven_end_to_end_over_zenoh(procs, tmp_path):
             time.sleep(0.03)
         _wait(lambda: cmds, 20, "the interpreter's TRAJ follow")
         assert [(m.ctype, m.name) for m in cmds] == [("TRAJ", "follow")]
-        assert cmds[0].args["waypoints"] == ((1.0, 0.0, 1.0), (1.0, 1.0, 1.5))
+        assert cmds[0].args["waypoints"] == [[1.0, 0.0, 1.0], [1.0, 1.0, 1.5]]
 
         st = _wait(lambda: (s := _status(session, keys, "robot", "drone1"))["counters"]["applied"] >= 1
                    and s["mode"] == "hover" and s, 30, "the drone to fly the trajectory")

@@ -1,6 +1,7 @@
 import math
 
 import msgpack
+import msgspec
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -42,7 +43,7 @@ def test_every_message_type_has_an_example():
 def test_round_trip(msg):
     back = decode(encode(msg))
     assert type(back) is type(msg)
-    for name, value in vars(msg).items():
+    for name, value in msgspec.structs.asdict(msg).items():
         got = getattr(back, name)
         if isinstance(value, np.ndarray):
             assert got.dtype == value.dtype and got.shape == value.shape
@@ -112,6 +113,11 @@ def test_wrong_schema_version_and_type():
         decode(_wire(EXAMPLES[4], type="nope"))
     with pytest.raises(ProtocolError, match="expected 'gesture'"):
         decode(encode(EXAMPLES[4]), GestureDecision)
+    no_type = msgpack.unpackb(encode(EXAMPLES[4]), raw=False)
+    del no_type["type"]
+    for expected in (None, Feedback):
+        with pytest.raises(ProtocolError, match="type: None is not a known message type"):
+            decode(msgpack.packb(no_type), expected)
 
 
 def test_a_command_type_and_robot_kind_unknown_to_the_contract_round_trip():
@@ -119,7 +125,7 @@ def test_a_command_type_and_robot_kind_unknown_to_the_contract_round_trip():
     cmd = RobotCommand(ctype="TRAJ", name="follow", args={"waypoints": [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]})
     back = decode(encode(cmd))
     assert (back.ctype, back.name) == ("TRAJ", "follow")
-    assert back.args["waypoints"] == ((0.0, 1.0, 2.0), (3.0, 4.0, 5.0))
+    assert back.args["waypoints"] == [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]
     assert decode(encode(RobotState(kind="drone"))).kind == "drone"
 
 
