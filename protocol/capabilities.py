@@ -156,6 +156,14 @@ def points(size: int, lo: float = -math.inf, hi: float = math.inf, max_len: int 
     return Arg("points", lo, hi, size=size, max_len=max_len, **kw)
 
 
+# Args the robot's command gate reads, not the command's handler: confirmation before
+# autonomy (robot_agents/pending.py holds the command until a CTL confirm).
+GATE_ARGS = {
+    "confirm": string("pending", doc="hold the command until CTL confirm"),
+    "confirm_timeout_ms": number(1.0, 600_000.0, doc="drop it if no confirm comes within this"),
+}
+
+
 @dataclass(frozen=True)
 class Command:
     """One command a kind accepts: (ctype, name), its arguments, continuous or not."""
@@ -178,7 +186,11 @@ class Command:
         return f"{self.ctype} {self.name}"
 
     def check_args(self, args: dict[str, Any], where: str = "args") -> dict[str, Any]:
-        """The arguments checked and normalised; ProtocolError names the first bad one."""
+        """The arguments checked and normalised; ProtocolError names the first bad one.
+        The command gate's own args (GATE_ARGS) may ride on any command that is not continuous."""
+        gate = {} if self.continuous else {k: a.check(f"{where}.{k}", args[k]) for k, a in GATE_ARGS.items()
+                                           if k in args}
+        args = {k: v for k, v in args.items() if k not in gate}
         unknown = sorted(set(args) - set(self.args))
         if unknown:
             raise ProtocolError(f"{where}.{unknown[0]}: {self.label()} takes no such argument "
@@ -189,7 +201,7 @@ class Command:
                 out[name] = a.check(f"{where}.{name}", args[name])
             elif a.required:
                 raise ProtocolError(f"{where}.{name}: missing for {self.label()}")
-        return out
+        return {**out, **gate}
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"type": self.ctype, "name": self.name, "continuous": self.continuous,

@@ -32,6 +32,8 @@ EVENTS = (
     "procedure_started", "procedure_done", "procedure_failed",
     "goal_accepted", "goal_progress", "goal_reached", "goal_failed",
     "grasp_result", "placed", "cmd_rejected", "contact", "mode",
+    "pending", "pending_expired", "confirmed", "cancelled",
+    "lease_granted", "lease_refused", "lease_released", "lease_expired", "lease_taken_over",
 )
 # Degrees, as the papers state arm angles (seed 000 §III, §IV-C).
 ROLL_YAW = (-180.0, 180.0)
@@ -55,7 +57,7 @@ class Message(msgspec.Struct, kw_only=True, tag_field="type"):
         return msgspec.msgpack.decode(encode(self))
 
     @classmethod
-    def from_wire(cls, m: dict[str, Any]) -> "Message":
+    def from_wire(cls, m: dict[str, Any]) -> Message:
         """A wire map checked as :func:`decode` checks bytes."""
         return decode(_ENCODER.encode(m), cls)
 

@@ -35,7 +35,7 @@ class Where:
         self.error_type = error
         self.prefix = prefix
 
-    def at(self, *path: Any) -> "Where":
+    def at(self, *path: Any) -> Where:
         """The same file seen from the sub-document at ``path`` (a section read on its own)."""
         return Where(self.file, self.lines, self.error_type, (*self.prefix, *path))
 

@@ -10,6 +10,7 @@ from protocol.messages import Estop, encode
 from protocol.qos import QOS
 from runtime.agent import zenoh_qos
 from runtime.session import ZenohSettings, add_zenoh_args
+
 from .status import DEFAULT_CONNECT
 
 

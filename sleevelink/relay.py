@@ -13,6 +13,8 @@ import os
 import signal
 import threading
 
+import zenoh
+
 from protocol.qos import QOS
 from runtime.agent import zenoh_qos
 from runtime.session import ZenohSettings, add_zenoh_args

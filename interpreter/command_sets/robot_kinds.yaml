@@ -111,6 +111,36 @@ kinds:
         required: false
         doc: m/s, default 0.4
     doc: 'navigate there: A* on the rover''s own occupancy grid (seed 000 §IV-D)'
+  - type: CTL
+    name: acquire
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: renew
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: release
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: take_over
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: confirm
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: cancel
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
 - kind: arm
   commands:
   - type: STOP
@@ -227,6 +257,36 @@ kinds:
         size: 3
         required: false
         doc: where (z ignored); default the pick spot
+  - type: CTL
+    name: acquire
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: renew
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: release
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: take_over
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: confirm
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: cancel
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
 - kind: hand
   commands:
   - type: STOP
@@ -268,3 +328,33 @@ kinds:
     continuous: false
     args: {}
     doc: hold the fingers where they are
+  - type: CTL
+    name: acquire
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: renew
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: release
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: take_over
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: confirm
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'
+  - type: CTL
+    name: cancel
+    continuous: false
+    args: {}
+    doc: 'lease and confirmation: handled by the command gate'

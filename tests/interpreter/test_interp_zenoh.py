@@ -2,7 +2,6 @@
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -12,15 +11,10 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, InterpreterState, decode, encode
-from runtime.session import ZenohSettings
+from runtime.children import stop
+from runtime.session import ZenohSettings, free_port
 
 NS = f"itest{os.getpid()}"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture
@@ -33,12 +27,7 @@ def interpreter():
     try:
         yield ep
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=5)
+        stop(proc)
 
 
 def test_interpreter_process_turns_gestures_into_robot_commands(interpreter):
@@ -79,14 +68,14 @@ def test_interpreter_process_turns_gestures_into_robot_commands(interpreter):
         send("fist", 80.0, 4)                # forearm vertical + fist: select the arm
         send("supination", 0.0, 4)           # scan, once
         deadline = time.time() + 10
-        while len(got) < 8 and time.time() < deadline:
+        while len(got) < 9 and time.time() < deadline:
             time.sleep(0.05)
         time.sleep(0.3)
         with lock:
             cmds = [(r, c.ctype, c.name, dict(c.args)) for r, c in got]
         assert cmds == ([("rover1", "VJ", "drive", {"linear": pytest.approx(0.55), "angular": 0.0})] * 5
                         + [("rover1", "VJ", "stop", {}), ("rover1", "STOP", "stop", {}),
-                           ("arm1", "SP", "scan", {})])
+                           ("rover1", "CTL", "release", {}), ("arm1", "SP", "scan", {})])
         assert all(c.source == "i1" and c.ttl_ms == 500 for _r, c in got)
 
         replies = list(session.get(keys.status("interpreter", "i1"), timeout=5.0))
