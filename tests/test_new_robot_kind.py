@@ -37,10 +37,12 @@ from protocol.capabilities import number, points
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, ImuSample, RobotCommand, RobotState, decode, encode
 from robot_agents.base import Rejected, RobotCore, command
+from robot_agents.lease import CONTROL_COMMANDS
 from robot_agents.params import RobotParams, param
 from robot_agents.world import World
 
 ARRIVED_M = 0.05
+GATE = {("CTL", n) for n in CONTROL_COMMANDS}   # lease and confirmation: every kind takes them
 
 
 @dataclass(frozen=True)
@@ -136,7 +138,7 @@ def test_the_drone_registers_through_the_public_api_and_its_table_is_its_handler
     registry.register(DroneCore)
     assert "drone" in registry.kinds() and registry.core_class("drone") is DroneCore
     caps = registry.capabilities("drone")
-    assert set(caps.commands) == {("TRAJ", "follow"), ("SP", "land"), ("STOP", "stop")}
+    assert set(caps.commands) == {("TRAJ", "follow"), ("SP", "land"), ("STOP", "stop"), *GATE}
     assert caps.get("TRAJ", "follow").to_json()["args"]["waypoints"] == {
         "type": "points", "min": -50.0, "max": 50.0, "size": 3, "max_len": 32, "doc": "m, world frame"}
     with pytest.raises(ValueError, match="built in"):
@@ -146,7 +148,7 @@ def test_the_drone_registers_through_the_public_api_and_its_table_is_its_handler
     assert isinstance(core, DroneCore) and core.params == DroneParams(max_speed=3.0)
     core.now_ns = T0
     events = core.handle(_cmd(1, T0, "TRAJ", "follow", waypoints=[[1.0, 0.0, 1.0], [1.0, 1.0, 1.0]], speed=2.0), T0)
-    assert [e.event for e in events] == ["procedure_started"]
+    assert [e.event for e in events] == ["lease_granted", "procedure_started"]  # the first source holds it
     events = core.run(1.5)
     assert [e.event for e in events] == ["goal_reached"]
     assert core.state().pose[:3] == pytest.approx((1.0, 1.0, 1.0), abs=ARRIVED_M)
@@ -214,7 +216,7 @@ def test_a_drone_defined_here_is_driven_end_to_end_over_zenoh(procs, tmp_path):
         # its status lists its capabilities, with the new command type's argument spec
         assert st["robot_kind"] == "drone"
         table = {(cmd["type"], cmd["name"]): cmd for cmd in st["capabilities"]["commands"]}
-        assert set(table) == {("TRAJ", "follow"), ("SP", "land"), ("STOP", "stop")}
+        assert set(table) == {("TRAJ", "follow"), ("SP", "land"), ("STOP", "stop"), *GATE}
         assert table[("TRAJ", "follow")]["args"]["waypoints"]["type"] == "points"
 
         # a command set giving the drone what it lacks is refused at load time, file:line
@@ -261,9 +263,10 @@ def test_a_drone_defined_here_is_driven_end_to_end_over_zenoh(procs, tmp_path):
             imu.put(encode(ImuSample(t_ns=t, forearm=(0.0, 0.0, 0.0))))
             gesture.put(encode(GestureDecision(t_ns=t + 1, class_name="fist")))
             time.sleep(0.03)
-        _wait(lambda: cmds, 20, "the interpreter's TRAJ follow")
-        assert [(m.ctype, m.name) for m in cmds] == [("TRAJ", "follow")]
-        assert cmds[0].args["waypoints"] == [[1.0, 0.0, 1.0], [1.0, 1.0, 1.5]]
+        _wait(lambda: [m for m in cmds if m.ctype != "CTL"], 60, "the interpreter's TRAJ follow")
+        motion = [m for m in cmds if m.ctype != "CTL"]   # CTL: the interpreter's lease renewals
+        assert [(m.ctype, m.name) for m in motion] == [("TRAJ", "follow")]
+        assert motion[0].args["waypoints"] == [[1.0, 0.0, 1.0], [1.0, 1.0, 1.5]]
 
         st = _wait(lambda: (s := _status(session, keys, "robot", "drone1"))["counters"]["applied"] >= 1
                    and s["mode"] == "hover" and s, 30, "the drone to fly the trajectory")
@@ -311,6 +314,6 @@ def test_an_installed_plugin_kind_is_found_by_its_entry_point(procs, tmp_path):
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 0, out
     table = yaml.safe_load(out)["kinds"][0]
-    assert table["kind"] == "drone" and {c["type"] for c in table["commands"]} == {"TRAJ", "SP", "STOP"}
+    assert table["kind"] == "drone" and {c["type"] for c in table["commands"]} == {"TRAJ", "SP", "STOP", "CTL"}
     p = procs.sleevelink("robot", "--help", env=env)
     assert "rover,arm,hand,drone" in p.communicate(timeout=60)[0]

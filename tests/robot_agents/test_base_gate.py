@@ -5,6 +5,7 @@ from __future__ import annotations
 from protocol.capabilities import number
 from protocol.messages import Estop, RobotCommand
 from robot_agents.base import Rejected, RobotCore, command
+from robot_agents.lease import CONTROL_COMMANDS
 from robot_agents.params import RobotParams
 
 T0 = 5_000_000_000_000
@@ -155,9 +156,10 @@ def test_commands_outside_the_capability_table_or_its_arg_spec_are_rejected_by_n
 
 
 def test_the_capability_table_is_the_handler_table_and_is_in_status():
-    assert set(Recorder.handlers) == set(Recorder.capabilities.commands)
+    gate = {("CTL", n) for n in CONTROL_COMMANDS}   # the lease's and confirmation's, every kind's
+    assert set(Recorder.handlers) == set(Recorder.capabilities.commands) - gate
     assert set(Recorder.capabilities.commands) == {("VJ", "drive"), ("SP", "dance"), ("SP", "refuse"),
-                                                   ("STOP", "stop")}
+                                                   ("STOP", "stop"), *gate}
     table = Recorder().status()["capabilities"]
     assert table["kind"] == "recorder_bot"
     drive = next(c for c in table["commands"] if c["name"] == "drive")
