@@ -12,11 +12,13 @@ from dataclasses import dataclass
 
 import msgspec
 
-from protocol.schema import Float, Int, Name, Vec
+from protocol.schema import Float, Int, Name, OneOf, Vec
 
 from .world import World
 
 DEFAULT_URDF = "franka_panda/panda.urdf"
+GRIPPER, DEXTEROUS_HAND = "gripper", "dexterous_hand"
+END_EFFECTORS = (GRIPPER, DEXTEROUS_HAND)  # seed 002 §3.1: the two end effectors
 
 
 class CameraSpec(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -38,6 +40,7 @@ class RobotSection(msgspec.Struct, forbid_unknown_fields=True):
     home: Vec(7, -3.2, 3.2)
     urdf: Name(1024) = DEFAULT_URDF
     base: Vec(3, -1e3, 1e3) = (0.0, 0.0, 0.0)
+    end_effector: OneOf(END_EFFECTORS) = GRIPPER  # the Panda's gripper, or the hand on its flange
 
 
 class WorkspaceSection(msgspec.Struct, forbid_unknown_fields=True):
@@ -57,6 +60,7 @@ class ArmWorld:
     workspace_min: tuple[float, float, float]
     workspace_max: tuple[float, float, float]
     camera: CameraSpec
+    end_effector: str = GRIPPER
 
     @property
     def table_box(self):
@@ -82,4 +86,5 @@ def arm_world(world: World) -> ArmWorld:
     if not tables:
         raise spec.where.error(["table"], "an arm world needs a table")
     return ArmWorld(world=world, urdf=robot.urdf, base=robot.base, home=robot.home, table=tables[0],
-                    workspace_min=ws.min, workspace_max=ws.max, camera=spec.section("camera", CameraSpec))
+                    workspace_min=ws.min, workspace_max=ws.max, camera=spec.section("camera", CameraSpec),
+                    end_effector=robot.end_effector)

@@ -12,9 +12,9 @@ the timeout drop it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import msgspec
-from typing import Any
 
 from protocol.messages import RobotCommand
 

@@ -195,6 +195,17 @@ kinds:
         size: 3
         doc: rad
     doc: 'seed 002 §2.3: move the target by dp and turn the wrist by drot[2]'
+  - type: MM
+    name: joints
+    continuous: true
+    args:
+      servo_deg:
+        type: vector
+        min: 0.0
+        max: 180.0
+        size: 6
+        doc: 'seed 004: servos 0-4 of the 5R arm + the gripper'
+    doc: 'seed 004 §2.4.3: servo angles mapped onto the Panda''s joints'
   - type: PG
     name: pick
     continuous: false
