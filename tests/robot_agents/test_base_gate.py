@@ -5,7 +5,7 @@ from __future__ import annotations
 from protocol.capabilities import number
 from protocol.messages import Estop, RobotCommand
 from robot_agents.base import Rejected, RobotCore, command
-from robot_agents.lease import CONTROL_COMMANDS
+from robot_agents.lease import CONTROL_COMMANDS, Lease
 from robot_agents.params import RobotParams
 
 T0 = 5_000_000_000_000
@@ -17,12 +17,14 @@ class Recorder(RobotCore):
 
     kind = "recorder_bot"
 
-    def __init__(self, **kw):
+    def __init__(self, lease_ms: float = 0.0, **kw):
         super().__init__("rec", RobotParams(**kw))
+        self.lease = Lease(lease_ms)   # as the shell does with --lease-ms
         self.applied, self.halts, self.moving = [], [], False
 
     @command("VJ", "drive", continuous=True, args={"linear": number(-1, 1), "angular": number(-1, 1)})
     @command("SP", "dance")
+    @command("SP", "u_turn")
     def _apply(self, cmd, now_ns):
         self.applied.append(cmd.seq)
         self.moving = True
@@ -158,8 +160,8 @@ def test_commands_outside_the_capability_table_or_its_arg_spec_are_rejected_by_n
 def test_the_capability_table_is_the_handler_table_and_is_in_status():
     gate = {("CTL", n) for n in CONTROL_COMMANDS}   # the lease's and confirmation's, every kind's
     assert set(Recorder.handlers) == set(Recorder.capabilities.commands) - gate
-    assert set(Recorder.capabilities.commands) == {("VJ", "drive"), ("SP", "dance"), ("SP", "refuse"),
-                                                   ("STOP", "stop"), *gate}
+    assert set(Recorder.capabilities.commands) == {("VJ", "drive"), ("SP", "dance"), ("SP", "u_turn"),
+                                                   ("SP", "refuse"), ("STOP", "stop"), *gate}
     table = Recorder().status()["capabilities"]
     assert table["kind"] == "recorder_bot"
     drive = next(c for c in table["commands"] if c["name"] == "drive")

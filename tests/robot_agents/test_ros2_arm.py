@@ -85,4 +85,4 @@ def test_core_holds_once_per_stop_and_refuses_what_does_not_map():
     core.estop(Estop(engaged=False), 310)
     events = core.handle(RobotCommand(seq=3, t_ns=320, ctype="MM", name="gripper", args={"closure": 1.0},
                                       source="t"), 320)
-    assert events[0].event == "cmd_rejected" and "no gripper" in events[0].detail
+    assert events[0].event == "cmd_rejected" and "takes no MM gripper command" in events[0].detail
