@@ -5,30 +5,41 @@ msgspec Structs below (types and ranges from protocol.schema); protocol.yamlfile
 converts it and every problem raises ConfigError as ``file:line: field: problem``.
 The checks that span fields (a set's robot exists, a rule's command suits its
 robot, gestures are in the vocabulary) follow in the loader functions.
+Every rule is checked against the capability table of the robot it commands
+(protocol/capabilities.py; robot_kinds.py says where tables come from): the
+command it will send must be one the robot accepts, with arguments that fit
+its spec. Nothing here branches on a kind's name.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import msgspec
 import numpy as np
 
+from protocol.capabilities import Capabilities, Command, check_ctype
 from protocol.keys import check_id
-from protocol.messages import PROCEDURES
-from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, Str, Vec
+from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, ProtocolError, Str, Vec
 from protocol.vocabulary import Vocabulary, load_vocabulary
 from protocol.yamlfile import Where, convert, read
 
 from .clutch import ClutchDoc, ConfirmDoc, Controls, LeaseDoc, controls
 from .intent import IntentConfig, check_intent
+from .robot_kinds import ConfigError, KnownKinds, load_robot_kinds
 
 HERE = Path(__file__).parent
 DEFAULT_FILE = HERE / "command_sets" / "biosleeve16.yaml"
-RULE_TYPES = ("MM", "VJ", "SP", "PG")
-VJ_COMMANDS = ("forward", "backward", "left", "right")
-MM_COMMANDS = ("ee", "fingers", "gripper")
+# VJ rule direction -> (the drive argument it sets, its sign)
+VJ_DIRECTIONS = {"forward": ("linear", 1.0), "backward": ("linear", -1.0),
+                 "left": ("angular", 1.0), "right": ("angular", -1.0)}
+VJ_DRIVE = ("VJ", "drive")
+MM_EE = ("MM", "ee")
+PG_COMMANDS = (("PG", "pick"), ("PG", "goal"))   # the default PG command: the first the robot takes
+FSM_COMMANDS = (("FSM", "delta"), ("FSM", "gripper"))
+GRASP_TARGETS = {("MM", "fingers"): "fingers", ("MM", "gripper"): "gripper"}  # first the robot takes
 FSM_ROLES = tuple(f"G{i}" for i in range(1, 13))
 END_EFFECTORS = ("gripper", "dexterous_hand")
 # seed 002 §3.3's methods: name -> (translation frame, rotation frame) among {C} camera,
@@ -40,13 +51,8 @@ FSM_METHODS = {
     "Base": ("B", "B"),
     "Tool": ("T", "T"),
 }
-ROBOT_KINDS = ("rover", "arm", "hand")
 Note = Str(4096)
 Pitch = Float(-90.0, 90.0)
-
-
-class ConfigError(ValueError):
-    """A command-set file that cannot be used; the message names file, line and field."""
 
 
 class _Section(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True):
@@ -78,7 +84,7 @@ class MimicConfig(_Section):
 class RobotSettings(_Section):
     """One entry of ``robots``."""
 
-    kind: OneOf(ROBOT_KINDS)
+    kind: Name(64)                                      # an id; what it can do is its capability table
     shoulder: Vec(3, -1e3, 1e3) = (0.0, 0.0, 1.4)       # operator's shoulder in this robot's world frame, m
     yaw_offset_deg: Float(-180.0, 180.0) = 0.0          # forearm yaw (IMU) that points along this world's +x
     ground_z: Float(-1e3, 1e3) = 0.0                    # height of the ground plane for PG goals
@@ -90,6 +96,7 @@ class RobotSettings(_Section):
 
 class RobotConfig(RobotSettings, frozen=True, kw_only=True):
     id: str
+    capabilities: Any = None                            # the kind's Capabilities
     line: int = 0
 
 
@@ -102,7 +109,7 @@ class _RuleCondition(msgspec.Struct, frozen=True, kw_only=True):
 class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=True):
     """One rule as written."""
 
-    ctype: OneOf(RULE_TYPES) = msgspec.field(name="type")
+    ctype: Name(16) = msgspec.field(name="type")             # VJ, MM, SP, PG or any type the robot takes
     pitch_bin: Name(64) | None = None         # a bin named in pitch_bins (seed 000 §III)
     command: Name(64) | None = None
     speed: Vec(2, 0.0, 10.0) | None = None                   # VJ v_min, v_max (m/s or rad/s)
@@ -114,11 +121,12 @@ class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=T
 
 
 class Rule(_RuleCondition, frozen=True, kw_only=True):
-    ctype: str                            # MM, VJ, SP, PG
-    command: str                          # VJ direction, SP procedure, PG goal/pick, MM ee/fingers/gripper
+    ctype: str                            # the rule's type: VJ, MM, SP, PG, or any the robot takes
+    command: str                          # VJ direction, else the name of the command it sends
     speed: tuple = (0.0, 0.0)             # VJ v_min, v_max (m/s or rad/s)
-    closure: tuple = ()                   # MM fingers (4) or gripper (1)
-    args: dict = {}
+    args: dict = {}                       # fixed args of the command (MM closure, SP options...)
+    sends: tuple = ("STOP", "stop")       # the (ctype, name) it sends, in the robot's capabilities
+    continuous: bool = False              # sent every window while held (the capability says so)
     pitch_bin: int | None = None          # the sleeve's pitch bin (seed 000 §III), an index into pitch_bins
     line: int = 0
 
@@ -177,7 +185,7 @@ class GraspSettings(_Section):
 
 
 class GraspConfig(GraspSettings, frozen=True, kw_only=True):
-    target: str                            # gripper (arm) or fingers (hand)
+    target: str                            # gripper or fingers: the MM command the robot takes
 
 
 class CommandSetDoc(_Section):
@@ -235,6 +243,7 @@ class ConfigDoc(_Section):
     pitch_bins: PitchBinsConfig | None = None
     heading: HeadingConfig = HeadingConfig()
     intent: IntentConfig = IntentConfig()  # intent.py: onset confirmation, gates, latch
+    robot_kinds: ListOf(Name(4096), 64) = []       # capability table files (paths from this file)
     note: Note = ""
 
 
@@ -258,6 +267,7 @@ class CommandSet:
 @dataclass(frozen=True)
 class InterpreterConfig:
     path: str
+    kinds: KnownKinds                     # the capability tables the file was checked against
     vocabulary: Vocabulary
     safety: Safety
     robots: dict                          # id -> RobotConfig
@@ -289,16 +299,19 @@ class InterpreterConfig:
         return replace(self, robots=robots, sets=sets)
 
 
-def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
+def load_config(path: str | Path = DEFAULT_FILE, kinds: KnownKinds | None = None) -> InterpreterConfig:
+    """``kinds``: capability tables given from outside (``--robot-kinds FILE``, robots'
+    status); they win over the file's ``robot_kinds`` and the shipped known kinds."""
     raw, where = read(path, "command sets", ConfigError)
     doc = convert(raw, ConfigDoc, where)
+    known = load_robot_kinds(doc.robot_kinds, Path(path).parent, where.at("robot_kinds")).merged(kinds)
     try:
         vocab = load_vocabulary(doc.vocabulary)
     except ValueError as e:
         raise where.error(["vocabulary"], str(e)) from None
     if not doc.robots:
         raise where.error(["robots"], "at least one robot is needed")
-    robots = {rid: _robot(rid, r, where.at("robots", rid)) for rid, r in doc.robots.items()}
+    robots = {rid: _robot(rid, r, known, where.at("robots", rid)) for rid, r in doc.robots.items()}
     if not doc.sets:
         raise where.error(["sets"], "at least one command set is needed")
     bins = _pitch_bins(doc.pitch_bins, where.at("pitch_bins"))
@@ -314,7 +327,7 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     if doc.initial_set not in sets:
         raise where.error(["initial_set"], f"no command set {doc.initial_set!r} (sets: {', '.join(sets)})")
     return InterpreterConfig(
-        path=str(path), vocabulary=vocab, safety=doc.safety, robots=robots,
+        path=str(path), kinds=known, vocabulary=vocab, safety=doc.safety, robots=robots,
         select_min_pitch_deg=doc.select.min_pitch_deg, select=select,
         sets=sets, initial_set=doc.initial_set, feedback=doc.feedback, pitch_bins=bins,
         intent=check_intent(doc.intent, vocab.names, where.at("intent")),
@@ -348,6 +361,12 @@ def _gesture(where: Where, path: list, name: str, vocab: Vocabulary) -> str:
     return name
 
 
+def _required(where: Where, path: list, value: str | None, what: str) -> str:
+    if value is None:
+        raise where.error(path, f"missing ({what})")
+    return value
+
+
 def _one_of(where: Where, path: list, value: str | None, choices: tuple[str, ...]) -> str:
     if value is None:
         raise where.error(path, f"missing (one of {', '.join(choices)})")
@@ -356,15 +375,22 @@ def _one_of(where: Where, path: list, value: str | None, choices: tuple[str, ...
     return value
 
 
-def _robot(rid: str, r: RobotSettings, where: Where) -> RobotConfig:
+def _robot(rid: str, r: RobotSettings, known: KnownKinds, where: Where) -> RobotConfig:
     try:
         check_id(rid, "robot id")
     except ValueError as e:
         raise where.error([], str(e)) from None
+    try:
+        check_id(r.kind, "robot kind")
+    except ValueError as e:
+        raise where.error(["kind"], str(e)) from None
+    caps = known.get(r.kind)
+    if caps is None:
+        raise where.error(["kind"], known.missing(r.kind))
     m = r.mimic
     if any(lo >= hi for lo, hi in zip(m.workspace_min, m.workspace_max)):
         raise where.error(["mimic"], "workspace_min must be below workspace_max on every axis")
-    return RobotConfig(**msgspec.structs.asdict(r), id=rid, line=where.line([]) or 0)
+    return RobotConfig(**msgspec.structs.asdict(r), id=rid, capabilities=caps, line=where.line([]) or 0)
 
 
 def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, earlier: dict,
@@ -378,9 +404,11 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
         base = earlier.get(d.like)
         if base is None:
             raise where.error(["like"], f"no earlier command set {d.like!r} to copy rules from")
-        if robots[base.robot].kind != robot.kind:
-            raise where.error(["like"], f"set {d.like!r} is for a {robots[base.robot].kind}, "
-                                        f"robot {rid} is a {robot.kind}")
+        for r in base.rules:
+            if r.sends not in robot.capabilities:
+                raise where.error(["like"], f"set {d.like!r} has a rule (line {r.line}) sending "
+                                            f"{' '.join(r.sends)}, which robot {rid} (kind {robot.kind}) "
+                                            "does not take")
         rules = base.rules
     if d.rules is not None:
         rules = tuple(_rule(r, vocab, robot, where.at("rules", i), bins) for i, r in enumerate(d.rules))
@@ -408,42 +436,73 @@ def _rule_body(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) 
     gesture = _gesture(where, ["gesture"], d.gesture, vocab)
     if gesture == vocab.rest:
         raise where.error(["gesture"], f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
-    ctype, kind = d.ctype, robot.kind
-    rule = {"gesture": gesture, "ctype": ctype, "pitch_above": d.pitch_above,
+    try:
+        check_ctype(d.ctype)
+    except ValueError as e:
+        raise where.error(["type"], str(e)) from None
+    rule = {"gesture": gesture, "ctype": d.ctype, "pitch_above": d.pitch_above,
             "pitch_at_or_below": d.pitch_at_or_below, "line": where.line([]) or 0}
-    if ctype == "VJ":
-        if kind != "rover":
-            raise where.error(["type"], f"VJ drives a rover; robot {robot.id} is a {kind}")
-        command = _one_of(where, ["command"], d.command, VJ_COMMANDS)
-        if d.speed is None:
-            raise where.error(["speed"], "missing ([v_min, v_max])")
-        top = 5.0 if command in ("forward", "backward") else 10.0  # RobotCommand: 5 m/s, 10 rad/s
-        if d.speed[1] > top:
-            raise where.error(["speed", 1], f"{d.speed[1]} out of range [0.0, {top}]")
-        if d.speed[0] > d.speed[1]:
-            raise where.error(["speed"], "expected [v_min, v_max] with v_min <= v_max")
-        return Rule(**rule, command=command, speed=d.speed)
-    if ctype == "SP":
-        command = _one_of(where, ["command"], d.command, PROCEDURES)
-        return Rule(**rule, command=command, args=d.args or {})
-    if ctype == "PG":
-        if kind == "hand":
-            raise where.error(["type"], f"PG needs a rover or an arm; robot {robot.id} is a hand")
-        return Rule(**rule, command="goal" if kind == "rover" else "pick")
-    command = _one_of(where, ["command"], d.command, MM_COMMANDS)
-    want = {"ee": "arm", "gripper": "arm", "fingers": "hand"}[command]
-    if kind != want:
-        raise where.error(["command"], f"MM {command} needs an {want}; robot {robot.id} is a {kind}")
-    closure: tuple = ()
-    if command == "fingers":
-        if not isinstance(d.closure, list):
-            raise where.error(["closure"], "expected 4 closures [f1, f2, f3, f45] in 0..1")
-        closure = tuple(d.closure)
-    elif command == "gripper":
-        if not isinstance(d.closure, float):
-            raise where.error(["closure"], "expected one closure in 0..1")
-        closure = (d.closure,)
-    return Rule(**rule, command=command, closure=closure)
+    return RULE_KINDS.get(d.ctype, _fixed_rule)(d, rule, robot, where)
+
+
+def _takes(robot: RobotConfig, where: Where, path: list, key: tuple[str, str], why: str = "") -> Command:
+    """The robot's declared command, or an error at ``path`` saying what it takes instead."""
+    c = robot.capabilities.get(*key)
+    if c is None:
+        raise where.error(path, f"{why}robot {robot.id} (kind {robot.kind}) takes no {' '.join(key)} command; "
+                                f"it takes {robot.capabilities.summary()}")
+    return c
+
+
+def _vj_rule(d: RuleDoc, rule: dict, robot: RobotConfig, where: Where) -> Rule:
+    """VJ: a direction, speeds [v_min, v_max] set by force (seed 000 eq. 1); sends VJ drive."""
+    drive = _takes(robot, where, ["type"], VJ_DRIVE, "VJ rules send VJ drive: ")
+    command = _one_of(where, ["command"], d.command, tuple(VJ_DIRECTIONS))
+    if d.speed is None:
+        raise where.error(["speed"], "missing ([v_min, v_max])")
+    which = VJ_DIRECTIONS[command][0]
+    top = drive.args[which].max if which in drive.args else 0.0   # the drive's own range
+    if d.speed[1] > top:
+        raise where.error(["speed", 1], f"{d.speed[1]} out of range [0.0, {top}]")
+    if d.speed[0] > d.speed[1]:
+        raise where.error(["speed"], "expected [v_min, v_max] with v_min <= v_max")
+    return Rule(**rule, command=command, speed=d.speed, sends=VJ_DRIVE, continuous=drive.continuous)
+
+
+def _pg_rule(d: RuleDoc, rule: dict, robot: RobotConfig, where: Where) -> Rule:
+    """PG: point to an object or a goal on the ground (seed 000 §IV-D); the robot's
+    capabilities say which unless ``command`` does."""
+    if d.command is not None:
+        key = ("PG", d.command)
+        if key not in PG_COMMANDS:
+            raise where.error(["command"], f"{d.command!r} is not one of {', '.join(k[1] for k in PG_COMMANDS)}")
+        _takes(robot, where, ["command"], key)
+    else:
+        key = next((k for k in PG_COMMANDS if k in robot.capabilities), None)
+        if key is None:
+            raise where.error(["type"], f"PG sends PG pick or PG goal; robot {robot.id} (kind {robot.kind}) "
+                                        f"takes neither (it takes {robot.capabilities.summary()})")
+    return Rule(**rule, command=key[1], sends=key)
+
+
+def _fixed_rule(d: RuleDoc, rule: dict, robot: RobotConfig, where: Where) -> Rule:
+    """Any other rule sends (type, command) with the rule's fixed args (MM ``closure`` is
+    shorthand for args.closure); continuous commands go out every window while held."""
+    key = (d.ctype, _required(where, ["command"], d.command, "the command to send"))
+    c = _takes(robot, where, ["command"], key)
+    args, path = dict(d.args or {}), ["args"]
+    if d.closure is not None:
+        args["closure"], path = d.closure, ["closure"]
+    if key != MM_EE:  # MM ee's position comes from the arm angles
+        try:
+            args = c.check_args(args, "args")
+        except ProtocolError as e:
+            raise where.error(path, str(e)) from None
+    return Rule(**rule, command=key[1], args=args, sends=key, continuous=c.continuous)
+
+
+# rule type -> how its rule is read; every other type is a command with fixed args
+RULE_KINDS = {"VJ": _vj_rule, "PG": _pg_rule}
 
 
 def _check_overlaps(rules: tuple, where: Where) -> None:
@@ -457,8 +516,8 @@ def _check_overlaps(rules: tuple, where: Where) -> None:
 
 
 def _fsm(d: FsmDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> FsmConfig:
-    if robot.kind != "arm":
-        raise where.error([], f"the FSM teleoperates an arm; robot {robot.id} is a {robot.kind}")
+    for key in FSM_COMMANDS:
+        _takes(robot, where, [], key, "the FSM (seed 002) sends FSM delta and FSM gripper: ")
     roles = {}
     for role in FSM_ROLES:
         if role not in d.gestures:
@@ -477,14 +536,16 @@ def _fsm(d: FsmDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> FsmC
 
 
 def _grasp(d: GraspSettings, robot: RobotConfig, where: Where) -> GraspConfig:
-    if robot.kind not in ("arm", "hand"):
-        raise where.error([], f"the fuzzy grasp drives an arm gripper or a hand; robot {robot.id} is a {robot.kind}")
-    if d.follow_arm and robot.kind != "arm":
-        raise where.error(["follow_arm"], "only an arm can follow the operator's arm")
+    target = next((t for k, t in GRASP_TARGETS.items() if k in robot.capabilities), None)
+    if target is None:
+        raise where.error([], f"the fuzzy grasp sends MM fingers or MM gripper; robot {robot.id} "
+                              f"(kind {robot.kind}) takes neither (it takes {robot.capabilities.summary()})")
+    if d.follow_arm:
+        _takes(robot, where, ["follow_arm"], MM_EE, "following the operator's arm sends MM ee: ")
     for side in ("flexor", "extensor"):
         c = getattr(d, side)
         if c.max <= c.min:
             raise where.error([side, "max"], f"max {c.max} must be above min {c.min} (eq. 24 range)")
     if d.flexor.channel == d.extensor.channel:
         raise where.error(["extensor"], "flexor and extensor must be different channels")
-    return GraspConfig(**msgspec.structs.asdict(d), target="gripper" if robot.kind == "arm" else "fingers")
+    return GraspConfig(**msgspec.structs.asdict(d), target=target)
