@@ -81,8 +81,8 @@ def default_blueprint(sleeves: list[str]) -> rrb.Blueprint:
 
 
 def sleeves_in(topics: list[str], namespace: str) -> list[str]:
-    prefix = f"{namespace}/sleeve/"
-    return sorted({t[len(prefix):].split("/")[0] for t in topics if t.startswith(prefix)})
+    keys = Keys(namespace)
+    return sorted({p.id for p in map(keys.parse, topics) if p is not None and p.kind == "sleeve"})
 
 
 class ScalarBatches:

@@ -14,6 +14,7 @@ from protocol.messages import RobotEvent
 from tests.interpreter.interp_stream import STEP_MS, T0, commands, feedback, run, stream
 from tests.interpreter.interp_stream import seg as plain_seg
 
+
 def seg(gesture, ms, **kw):
     """A segment with the muscles clearly active (myo8.yaml's intent gate wants rho_norm >= 0.05)."""
     return plain_seg(gesture, ms, rho_norm=0.5, **kw)

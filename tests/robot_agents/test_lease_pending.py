@@ -17,6 +17,7 @@ from tests.interpreter.interp_stream import stream
 from tests.robot_agents.rover_helpers import rover
 from tests.robot_agents.test_base_gate import MS, T0, Recorder
 
+
 def seg(gesture, ms, **kw):
     """A segment with the muscles clearly active (myo8.yaml's intent gate wants rho_norm >= 0.05)."""
     return plain_seg(gesture, ms, rho_norm=0.5, **kw)

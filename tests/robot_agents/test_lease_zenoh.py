@@ -118,7 +118,7 @@ def test_two_interpreters_one_rover_lease_refusal_expiry_take_over_and_estop(tmp
     logs = {}
     try:
         for kind, aid in (("robot", "rover1"), ("interpreter", "i1"), ("interpreter", "i2")):
-            wait_for(lambda: status(s, kind, aid), 60, f"{aid} status")
+            wait_for(lambda kind=kind, aid=aid: status(s, kind, aid), 60, f"{aid} status")
         s1, s2 = Sleeve(s, "s1"), Sleeve(s, "s2")
 
         def lease():
