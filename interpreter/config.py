@@ -31,6 +31,15 @@ VJ_COMMANDS = ("forward", "backward", "left", "right")
 MM_COMMANDS = ("ee", "fingers", "gripper")
 FSM_ROLES = tuple(f"G{i}" for i in range(1, 13))
 END_EFFECTORS = ("gripper", "dexterous_hand")
+# seed 002 §3.3's methods: name -> (translation frame, rotation frame) among {C} camera,
+# {B} base, {T} tool; "hybrid" rotation is {C} for a gripper and {T} for a dexterous hand
+FSM_METHODS = {
+    "Hybrid_All": ("C", "hybrid"),        # the FSM with the hybrid reference frame
+    "Hybrid_Discrete": ("C", "hybrid"),   # the hybrid frame, one DOF while held
+    "Camera": ("C", "C"),
+    "Base": ("B", "B"),
+    "Tool": ("T", "T"),
+}
 ROBOT_KINDS = ("rover", "arm", "hand")
 Note = Str(4096)
 Pitch = Float(-90.0, 90.0)
@@ -94,6 +103,7 @@ class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=T
     """One rule as written."""
 
     ctype: OneOf(RULE_TYPES) = msgspec.field(name="type")
+    pitch_bin: Name(64) | None = None         # a bin named in pitch_bins (seed 000 §III)
     command: Name(64) | None = None
     speed: Vec(2, 0.0, 10.0) | None = None                   # VJ v_min, v_max (m/s or rad/s)
     # MM gripper (1) or fingers (4). A list, not a Vec: msgspec (<= 0.23) crashes on a union of
@@ -109,10 +119,13 @@ class Rule(_RuleCondition, frozen=True, kw_only=True):
     speed: tuple = (0.0, 0.0)             # VJ v_min, v_max (m/s or rad/s)
     closure: tuple = ()                   # MM fingers (4) or gripper (1)
     args: dict = {}
+    pitch_bin: int | None = None          # the sleeve's pitch bin (seed 000 §III), an index into pitch_bins
     line: int = 0
 
-    def matches(self, gesture: str, pitch: float | None) -> bool:
+    def matches(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> bool:
         if gesture != self.gesture:
+            return False
+        if self.pitch_bin is not None and pitch_bin != self.pitch_bin:
             return False
         if self.pitch_above is None and self.pitch_at_or_below is None:
             return True
@@ -127,6 +140,7 @@ class FsmSettings(_Section):
     """Seed 002 §2.3 FSM teleoperation of an arm: its tunables."""
 
     end_effector: OneOf(END_EFFECTORS) = "gripper"  # rotation in {C} for a gripper, {T} for a dexterous hand
+    method: OneOf(tuple(FSM_METHODS)) = "Hybrid_All"  # seed 002 §3.3: Hybrid_All, Hybrid_Discrete, Camera, Base, Tool
     dp0_m: Float(1e-7, 0.1) = 0.0004                # seed 002 §3.1: 0.02 m/s x 0.02 s
     theta0_rad: Float(1e-7, 0.5) = 0.0016           # seed 002 §3.1: 0.08 rad/s x 0.02 s
     rate_hz: Float(1.0, 1000.0) = 50.0              # the step sizes are per control tick at this rate
@@ -183,6 +197,28 @@ class Feedback(_Section):
     force_full_scale_n: Float(1e-6, 1e6) = 20.0    # grasp force giving full vibration intensity
 
 
+class PitchBinsConfig(_Section):
+    """Seed 000 §III: the sleeve's forearm pitch bins (its --pitch-edges), named for the rules.
+    Bin k holds edges[k-1] < pitch <= edges[k]."""
+
+    edges: ListOf(Pitch, 63, 1)
+    names: ListOf(Name(64), 64, 2)
+    note: Note = ""
+
+    def bin_of(self, pitch: float) -> int:
+        return int(np.searchsorted(np.asarray(self.edges, float), pitch, side="left"))
+
+
+class HeadingConfig(_Section):
+    """Heading re-zero: the IMU's yaw drifts (seed 000 §V traced wrong picks to it). Holding
+    ``gesture`` for ``hold_windows`` windows while pointing at the selected robot sets the yaw
+    bias so that the forearm's yaw points at the robot's reported position."""
+
+    gesture: Name(64) | None = None
+    hold_windows: Int(1, 100) = 6
+    note: Note = ""
+
+
 class SelectDoc(_Section):
     gestures: dict[Name(64), Name()]
     min_pitch_deg: Pitch = 60.0                    # seed 000 eq. 6: forearm vertical
@@ -196,6 +232,8 @@ class ConfigDoc(_Section):
     sets: dict[Name(), CommandSetDoc]
     safety: Safety = Safety()
     feedback: Feedback = Feedback()
+    pitch_bins: PitchBinsConfig | None = None
+    heading: HeadingConfig = HeadingConfig()
     intent: IntentConfig = IntentConfig()  # intent.py: onset confirmation, gates, latch
     note: Note = ""
 
@@ -210,9 +248,9 @@ class CommandSet:
     controls: Controls = Controls()      # clutch, confirm, take-over poses (clutch.py)
     line: int = 0
 
-    def rule_for(self, gesture: str, pitch: float | None) -> tuple[int, Rule] | None:
+    def rule_for(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> tuple[int, Rule] | None:
         for i, r in enumerate(self.rules):
-            if r.matches(gesture, pitch):
+            if r.matches(gesture, pitch, pitch_bin):
                 return i, r
         return None
 
@@ -228,6 +266,8 @@ class InterpreterConfig:
     sets: dict                            # name -> CommandSet
     initial_set: str
     feedback: Feedback
+    pitch_bins: PitchBinsConfig | None = None
+    heading: HeadingConfig = HeadingConfig()
     intent: IntentConfig = IntentConfig()
 
     def with_robot_ids(self, renames: dict[str, str]) -> InterpreterConfig:
@@ -261,9 +301,10 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     robots = {rid: _robot(rid, r, where.at("robots", rid)) for rid, r in doc.robots.items()}
     if not doc.sets:
         raise where.error(["sets"], "at least one command set is needed")
+    bins = _pitch_bins(doc.pitch_bins, where.at("pitch_bins"))
     sets: dict[str, CommandSet] = {}
     for name, d in doc.sets.items():
-        sets[name] = _command_set(name, d, vocab, robots, sets, where.at("sets", name))
+        sets[name] = _command_set(name, d, vocab, robots, sets, where.at("sets", name), bins)
     select = {}
     for g, name in doc.select.gestures.items():
         _gesture(where.at("select", "gestures"), [g], g, vocab)
@@ -275,9 +316,29 @@ def load_config(path: str | Path = DEFAULT_FILE) -> InterpreterConfig:
     return InterpreterConfig(
         path=str(path), vocabulary=vocab, safety=doc.safety, robots=robots,
         select_min_pitch_deg=doc.select.min_pitch_deg, select=select,
-        sets=sets, initial_set=doc.initial_set, feedback=doc.feedback,
+        sets=sets, initial_set=doc.initial_set, feedback=doc.feedback, pitch_bins=bins,
         intent=check_intent(doc.intent, vocab.names, where.at("intent")),
+        heading=_heading(doc.heading, vocab, where.at("heading")),
     )
+
+
+def _pitch_bins(d: PitchBinsConfig | None, where: Where) -> PitchBinsConfig | None:
+    if d is None:
+        return None
+    e = d.edges
+    if any(b <= a for a, b in zip(e, e[1:])) or e[0] <= -90.0 or e[-1] >= 90.0:
+        raise where.error(["edges"], "expected increasing degrees inside (-90, 90), as the sleeve's --pitch-edges")
+    if len(d.names) != len(e) + 1 or len(set(d.names)) != len(d.names):
+        raise where.error(["names"], f"expected {len(e) + 1} different names, one a bin (edges {list(e)})")
+    return d
+
+
+def _heading(d: HeadingConfig, vocab: Vocabulary, where: Where) -> HeadingConfig:
+    if d.gesture is not None:
+        _gesture(where, ["gesture"], d.gesture, vocab)
+        if d.gesture == vocab.rest:
+            raise where.error(["gesture"], f"{d.gesture!r} is rest, which maps to nothing")
+    return d
 
 
 def _gesture(where: Where, path: list, name: str, vocab: Vocabulary) -> str:
@@ -307,7 +368,7 @@ def _robot(rid: str, r: RobotSettings, where: Where) -> RobotConfig:
 
 
 def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, earlier: dict,
-                 where: Where) -> CommandSet:
+                 where: Where, bins: PitchBinsConfig | None) -> CommandSet:
     rid = d.robot
     if rid not in robots:
         raise where.error(["robot"], f"no robot {rid!r} in robots ({', '.join(robots)})")
@@ -322,7 +383,7 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
                                         f"robot {rid} is a {robot.kind}")
         rules = base.rules
     if d.rules is not None:
-        rules = tuple(_rule(r, vocab, robot, where.at("rules", i)) for i, r in enumerate(d.rules))
+        rules = tuple(_rule(r, vocab, robot, where.at("rules", i), bins) for i, r in enumerate(d.rules))
     _check_overlaps(rules, where)
     fsm = _fsm(d.fsm, vocab, robot, where.at("fsm")) if d.fsm is not None else None
     grasp = _grasp(d.grasp, robot, where.at("grasp")) if d.grasp is not None else None
@@ -333,7 +394,17 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
                       line=where.line([]) or 0)
 
 
-def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> Rule:
+def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where, bins: PitchBinsConfig | None) -> Rule:
+    rule = _rule_body(d, vocab, robot, where)
+    if d.pitch_bin is None:
+        return rule
+    if bins is None:
+        raise where.error(["pitch_bin"], "no pitch_bins section names the sleeve's bins")
+    names = tuple(bins.names)
+    return msgspec.structs.replace(rule, pitch_bin=names.index(_one_of(where, ["pitch_bin"], d.pitch_bin, names)))
+
+
+def _rule_body(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> Rule:
     gesture = _gesture(where, ["gesture"], d.gesture, vocab)
     if gesture == vocab.rest:
         raise where.error(["gesture"], f"{gesture!r} is rest, which maps to no command (seed 000 §V)")
@@ -378,7 +449,7 @@ def _rule(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> Ru
 def _check_overlaps(rules: tuple, where: Where) -> None:
     seen: dict[tuple, Rule] = {}
     for r in rules:
-        key = (r.gesture, r.pitch_above, r.pitch_at_or_below)
+        key = (r.gesture, r.pitch_above, r.pitch_at_or_below, r.pitch_bin)
         if key in seen:
             raise where.error([], f"rules on lines {seen[key].line} and {r.line} map {r.gesture!r} "
                                   "under the same pitch condition")
