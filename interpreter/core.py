@@ -47,6 +47,7 @@ class Interpreter:
         self.hold_key: tuple | None = None       # (what, gesture, rule) held over consecutive windows
         self.hold_count = 0
         self.continuous: str | None = None       # the continuous command now streaming: VJ, MM ee, MM hand...
+        self.stream_lost = False                 # the sleeve announced its EMG stream lost
         self.cmd_seq: Counter = Counter()
         self.objects: dict[str, tuple] = {}
         self.poses: dict[str, tuple] = {}
@@ -155,6 +156,10 @@ class Interpreter:
         prev_t = self.last_decision_t_ns
         self.last_decision_t_ns = d.t_ns
         self.counts["decisions"] += 1
+        if d.rejected and d.reason == "stream_lost":
+            self._on_stream_lost(d, out)
+            return
+        self.stream_lost = False
         s = self.cfg.safety
         gesture = d.class_name
         if d.rejected or d.confidence < s.min_confidence:
@@ -187,6 +192,18 @@ class Interpreter:
                 self._pg(d, angles, out)
         if follow:
             self._follow(d, angles, out)
+
+    def _on_stream_lost(self, d: GestureDecision, out: Output) -> None:
+        """The sleeve lost its EMG: stop the robot now rather than wait for its deadman."""
+        self.counts["stream_lost"] += 1
+        self.hold_key, self.hold_count = None, 0
+        if self.stream_lost:
+            return
+        self.stream_lost = True
+        self.continuous = None
+        self.mm_ref = None
+        out.append(self._cmd(self.active.robot, "STOP", "stop", {}, d.t_ns))
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s, "sleeve stream lost"))
 
     # -- CS, seed 000 eq. 6 -----------------------------------------------
     def _select_pose(self, gesture: str, d: GestureDecision, out: Output) -> None:

@@ -128,6 +128,8 @@ class GestureDecision(Message):
     window_ms: float = spec(Float(1.0, 10_000.0), 200.0)
     model_id: str = spec(Str(max_len=128), "")
     label: int = spec(Optional(Int(-1, 1000), -1), -1)  # ground truth, when the source knows it
+    # why a rejected decision was rejected: "" (unsure), "stream_lost", "gap", "flat_channel:3", ...
+    reason: str = spec(Optional(Str(max_len=128), ""), "")
 
 
 @dataclass(kw_only=True)

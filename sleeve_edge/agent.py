@@ -1,9 +1,17 @@
-"""`sleevelink sleeve --id s1 --source sim|dataset:PATH|mcap:PATH`: the edge sleeve agent (thin shell).
+"""`sleevelink sleeve --id s1 --source sim|dataset:PATH|mcap:PATH|lsl:PROP=VALUE|brainflow:BOARD`: the edge sleeve agent.
 
 Publishes emg blocks (decimated or off), imu, one gesture decision per window,
 and answers calibration queries on Keys.sleeve_calibration(id). The model is
-stored on this host (--model-dir) and reloaded at start; the simulated sleeve
-calibrates itself from its operator script when no compatible model is stored.
+--model FILE, or the one stored on this host (--model-dir), reloaded at start;
+the simulated sleeve calibrates itself from its operator script when no
+compatible model is stored. A live source (LSL, BrainFlow) without a model
+streams, reports its health and rate in status and waits for calibration.
+
+Every source's stream health (health.py) is checked block by block: while it
+is unhealthy every decision goes out rejected with the reason, and a lost
+stream is announced on the gesture key (a rejected decision, reason
+"stream_lost", every ANNOUNCE_S) until samples come back; then the pipeline
+starts afresh (filter settling, a full window) and decisions resume.
 """
 
 from __future__ import annotations
@@ -17,13 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.messages import EmgBlock, Feedback, ImuSample
+from protocol.messages import EmgBlock, Feedback, GestureDecision, ImuSample
+from protocol.vocabulary import load_vocabulary
+from runtime.agent import now_ns
 from runtime.service import open_agent, service_parser
 
 from . import model_store
 from .calibration import calibrate
 from .core import EdgeCore
 from .evaluation import myo_split, reps_split
+from .health import StreamHealth
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, open_dataset
@@ -32,11 +43,19 @@ from .sources.sim import Nuisances
 
 
 REACTION_S = 0.5  # a prompted recording starts this long after the prompt (human reaction time)
+ANNOUNCE_S = 0.1  # while the stream is lost, "stream_lost" goes out this often
 
 
 def build_parser():
     p = service_parser("sleevelink sleeve", "edge sleeve agent: EMG + IMU -> on-device gesture decisions")
-    p.add_argument("--source", default="sim", help="sim | dataset:PATH | mcap:PATH")
+    p.add_argument("--source", default="sim",
+                   help="sim | dataset:PATH | mcap:PATH | lsl:type=EMG | lsl:name=NAME | "
+                        "brainflow:BOARD[,serial_port=...,mac_address=...]")
+    p.add_argument("--imu-source", help="lsl:type=IMU: arm angles from a second LSL stream")
+    p.add_argument("--model", type=Path, help="a model file (from `dataset train` or calibration) to use")
+    p.add_argument("--vocabulary", default="biosleeve16",
+                   help="live sources without a model: the gestures to calibrate (biosleeve16, myo8 or a YAML file)")
+    p.add_argument("--resolve-timeout", type=float, default=10.0, help="lsl: seconds to wait for the stream")
     p.add_argument("--script", help="operator script (YAML) for the simulated sleeve")
     p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
     p.add_argument("--recalibrate", action="store_true",
@@ -55,22 +74,57 @@ def build_parser():
     return p
 
 
+def _sim(args, _arg):
+    sc = scripts.load(args.script) if args.script else scripts.default_script()
+    nz = Nuisances.off() if args.no_nuisances else Nuisances()
+    return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
+
+
+def _lsl(args, arg):
+    from .sources.lsl import LslSource  # pylsl loads liblsl: only when asked for
+
+    return LslSource(arg, args.imu_source, args.resolve_timeout)
+
+
+def _brainflow(args, arg):
+    from .sources.brainflow import BrainFlowSource
+
+    return BrainFlowSource(arg)
+
+
+# kind -> (needs an argument, factory)
+SOURCES = {
+    "sim": (False, _sim),
+    "dataset": (True, lambda args, arg: SessionSource(open_dataset(arg), args.block_ms, loop=not args.once)),
+    "mcap": (True, lambda args, arg: McapSource(arg, None, loop=not args.once)),
+    "lsl": (True, _lsl),
+    "brainflow": (True, _brainflow),
+}
+
+
 def make_source(args):
     kind, _, arg = args.source.partition(":")
-    if kind == "sim":
-        sc = scripts.load(args.script) if args.script else scripts.default_script()
-        nz = Nuisances.off() if args.no_nuisances else Nuisances()
-        return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
-    if kind == "dataset" and arg:
-        return SessionSource(open_dataset(arg), args.block_ms, loop=not args.once)
-    if kind == "mcap" and arg:
-        return McapSource(arg, None, loop=not args.once)
-    raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH or mcap:PATH")
+    if kind not in SOURCES or (SOURCES[kind][0] and not arg):
+        raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH, mcap:PATH, lsl:PROP=VALUE "
+                         "or brainflow:BOARD")
+    if args.imu_source and kind != "lsl":
+        raise ValueError("--imu-source: only with an lsl: source")
+    return SOURCES[kind][1](args, arg)
 
 
 def compatible(model, source) -> bool:
     return (model.settings in (DEFAULTS, ONE_SHOT) and model.n_channels == source.n_channels
             and abs(model.fs - source.fs) < 1e-6 and model.class_names == tuple(source.class_names or model.class_names))
+
+
+def mismatch(model, source, what: str) -> str | None:
+    """Why this model cannot decide on this source's stream, or None."""
+    if model.n_channels != source.n_channels or abs(model.fs - source.fs) > 1e-6 * max(model.fs, 1.0):
+        return (f"{what}: trained for {model.n_channels} channels at {model.fs:g} Hz; the source streams "
+                f"{source.n_channels} channels at {source.fs:g} Hz")
+    if source.class_names and tuple(source.class_names) != model.class_names:
+        return f"{what}: classes {', '.join(model.class_names)}; the source's are {', '.join(source.class_names)}"
+    return None
 
 
 class SleeveShell:
@@ -90,9 +144,15 @@ class SleeveShell:
         self.recording: dict | None = None
         self.recorded: list[tuple[np.ndarray, int]] = []
         self.names = tuple(source.class_names)
+        if not self.names and getattr(source, "live", False):
+            self.names = load_vocabulary(args.vocabulary).names
         self.feedback = Counter()
         self.last_feedback = ""
         self.warnings_seen = 0
+        self.health = StreamHealth(source.fs, source.n_channels)
+        self.rejected = Counter()
+        self.next_t_ns: int | None = None
+        self.last_announce_ns = 0
 
     # -- model -------------------------------------------------------------
     def load_or_calibrate(self) -> None:
@@ -130,13 +190,16 @@ class SleeveShell:
 
     def use(self, model, how: str) -> None:
         self.core = EdgeCore(model, self.args.pitch_bins)
-        self.names = self.names or model.class_names
+        self.names = model.class_names if getattr(self.source, "live", False) else (self.names or model.class_names)
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
 
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:
         self.started = time.monotonic()  # rates count from the first sample, not from calibration
+        if getattr(self.source, "live", False):
+            self.run_live()
+            return
         speed = self.args.speed
         fs = self.source.fs
         t_start = time.time_ns()
@@ -162,9 +225,44 @@ class SleeveShell:
                 # a block handed over late counts its lateness as latency instead of hiding it
                 t_first = t_start + int(k * 1e9 / fs)
             with self.agent.lock:
+                self.health.step(t_first, block.samples, now_ns())
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()
             k += n
+
+    def run_live(self) -> None:
+        """A live source sets its own pace: blocks as they arrive, an empty one when a poll found nothing."""
+        for block in self.source.blocks():
+            if self.agent.stopping:
+                return
+            now = now_ns()
+            with self.agent.lock:
+                if not len(block.samples):
+                    self.health.tick(now)
+                    if self.health.lost:
+                        self._announce_lost(now)
+                    continue
+                # stamps never run backwards: a block stamped (by jitter) before the last one's end follows it
+                t_first = block.t_ns if self.next_t_ns is None else max(block.t_ns, self.next_t_ns)
+                self.next_t_ns = t_first + int(round(len(block.samples) * 1e9 / self.source.fs))
+                if self.health.step(t_first, block.samples, now) and self.core:
+                    # back after a loss: the filter and the window start afresh on the new samples
+                    self.core = EdgeCore(self.core.model, self.args.pitch_bins)
+                self._guard(self.on_block, block, t_first)
+                self._note_source_warnings()
+
+    def _announce_lost(self, now: int) -> None:
+        if now - self.last_announce_ns < ANNOUNCE_S * 1e9:
+            return
+        self.last_announce_ns = now
+        m = self.core.model if self.core else None
+        rest = m.class_names[self.core.rest_index] if m else ("rest" if "rest" in self.names else self.names[0])
+        d = GestureDecision(t_ns=now, class_name=rest, class_index=self.names.index(rest) if rest in self.names else 0,
+                            confidence=0.0, rejected=True, reason="stream_lost",
+                            window_ms=m.settings.window_ms if m else DEFAULTS.window_ms,
+                            model_id=m.model_id if m else "")
+        self.rejected["stream_lost"] += 1
+        self.pub_gesture.put(d)
 
     def _note_source_warnings(self) -> None:
         ws = getattr(self.source, "warnings", None)
@@ -211,6 +309,10 @@ class SleeveShell:
             self._record(block)
         if self.core:
             for d in self.core.step(emg):
+                reasons = self.health.reasons(d.t_ns)
+                if reasons:  # a dead electrode, a gap, a drifting clock: never a command
+                    d.rejected, d.reason = True, reasons[0]
+                    self.rejected[reasons[0].split(":")[0]] += 1
                 self.pub_gesture.put(d)
 
     # -- calibration over Zenoh --------------------------------------------
@@ -290,20 +392,31 @@ class SleeveShell:
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
             "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
+            "health": self.health.status(), "rejected": dict(self.rejected),
+            "waiting_for_calibration": self.core is None,
+            "source_info": self.source.describe() if hasattr(self.source, "describe") else {},
         }
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        load_vocabulary(args.vocabulary)  # a bad --vocabulary is one line before anything opens
+        model = model_store.load(args.model) if args.model else None
         source = make_source(args)
-    except (ValueError, LoadError, scripts.ScriptError) as e:
+        why = model and mismatch(model, source, str(args.model.with_suffix(".json")))
+        if why:
+            raise model_store.ModelError(why)
+    except (ValueError, LoadError, scripts.ScriptError) as e:  # ModelError is a ValueError
         print(f"sleevelink sleeve: {e}", file=sys.stderr)
         return 2
     agent = open_agent("sleeve", args)
     shell = SleeveShell(agent, source, args)
     agent.status_extra = shell.status
-    shell.load_or_calibrate()
+    if model is not None:
+        shell.use(model, f"from {args.model}")
+    else:
+        shell.load_or_calibrate()
     agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)
     agent.subscribe(agent.keys.sleeve_feedback(agent.id), Feedback, shell.on_feedback)
     threading.Thread(target=shell.run, name="sleeve-source", daemon=True).start()

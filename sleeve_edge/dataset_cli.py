@@ -20,6 +20,7 @@ from typing import Any
 from tqdm import tqdm
 
 from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
+from . import model_store
 from .training import train
 from .settings import DEFAULTS, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
@@ -55,6 +56,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--reject-threshold", type=float)
     e.add_argument("--peers", action="store_true", help="also evaluate seed 000's and LibEMG's pipelines")
     e.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
+    t = sub.add_parser("train", help="train the live defaults on a session's training part (or all of PATH) "
+                                     "and write a model file the sleeve agent uses (`sleeve --model`)")
+    t.add_argument("path", type=Path, help="dataset folder or one session's folder")
+    t.add_argument("--format", choices=FORMATS, default="myo-readings")
+    t.add_argument("--session", help="train on this session's training part (its id, e.g. 12345-1); "
+                                     "default: every part of every session in PATH")
+    t.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
+    t.add_argument("--out", type=Path, required=True, help="MODEL.json (a MODEL.npz is written beside it)")
     c = sub.add_parser("cv", help="choose settings by cross-validation inside the training split only")
     c.add_argument("path", type=Path)
     c.add_argument("--format", choices=FORMATS, default="myo-readings")
@@ -196,12 +205,55 @@ def sim_main(args: argparse.Namespace) -> int:
     return 0
 
 
+def train_main(args: argparse.Namespace) -> int:
+    """The model of `dataset eval`'s split, written in the agent's safe format (model_store)."""
+    try:
+        train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
+        warnings: list[str] = []
+        sessions = load_sessions(args.path, args.format, warnings)
+        if args.session and args.session not in {x.id for x in sessions}:
+            raise LoadError(f"{args.path}: no session {args.session!r} (found {', '.join(x.id for x in sessions)})")
+        chosen = [x for x in sessions if x.id == args.session] if args.session else sessions
+        fmt = "reps" if args.format == "reps" else "myo"
+        parts, test, ids = [], [], []
+        for sess, tr, te in splits(chosen, "within-session", DEFAULTS, fmt, train_reps):
+            parts.extend(tr)
+            test.extend(te)
+            ids.append(sess.id)
+        if not args.session:  # a model for use: all of the data
+            parts, test = parts + test, []
+        first = chosen[0]
+        names = first.class_names
+        if any(x.class_names != names or x.fs != first.fs or x.n_channels != first.n_channels for x in chosen):
+            raise LoadError(f"{args.path}: sessions differ in classes, rate or channels; choose one with --session")
+        model = train(parts, first.fs, first.n_channels, names, DEFAULTS, f"{'+'.join(ids)[:100]}-train")
+    except (ValueError, LoadError) as e:
+        print(f"sleevelink dataset train: {e}", file=sys.stderr)
+        return 2
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    report = {"sessions": ids, "part": "training part" if args.session else "all", "dataset": str(args.path)}
+    if test:
+        correct, total = score(model, test)
+        report.update(test_accuracy=correct / total if total else None, n_test_windows=total)
+    model.report.update(report)
+    out = args.out.with_suffix("")
+    model_store.save(model, out)
+    acc = report.get("test_accuracy")
+    print(f"model {model.model_id}: {model.report['n_train_windows']} training windows of {', '.join(ids)} "
+          f"({report['part']}), {first.n_channels} channels at {first.fs:g} Hz"
+          + (f"; test part accuracy {acc * 100:.2f} %" if acc is not None else ""))
+    print(f"written {out}.json and {out}.npz")
+    return 0
+
+
+ACTIONS = {"cv": cv_main, "sim": sim_main, "train": train_main}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.action == "cv":
-        return cv_main(args)
-    if args.action == "sim":
-        return sim_main(args)
+    if args.action in ACTIONS:
+        return ACTIONS[args.action](args)
     try:
         s = defaults_for(args.protocol == "one-shot").with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
                            vote=args.vote, reject_threshold=args.reject_threshold,

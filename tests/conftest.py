@@ -14,6 +14,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
+# LSL discovery stays on this machine in every test and every process a test starts (they
+# inherit the environment): liblsl reads this file when it first loads, before any outlet.
+LSL_CONFIG = ROOT / "tests" / "data" / "lsl_api.cfg"
+os.environ["LSLAPICFG"] = str(LSL_CONFIG)
 
 
 def free_port() -> int:

@@ -33,7 +33,7 @@ def stream(segments: list[dict], t0: int = T0) -> list:
             out.append((t, 1, GestureDecision(
                 t_ns=t, class_name=s["gesture"], rho=rho, rho_min=s["rho_range"][0],
                 rho_max=s["rho_range"][1], confidence=s.get("confidence", 1.0),
-                rejected=s.get("rejected", False))))
+                rejected=s.get("rejected", False), reason=s.get("reason", ""))))
             t += STEP_MS * 1_000_000
         start = end
     out.sort(key=lambda x: (x[0], x[1]))  # at one instant the arm angles come first

@@ -134,6 +134,19 @@ def test_vj_switching_direction_and_rejected_windows_stop(cfg):
         ("rover1", "VJ", "stop", {})]
 
 
+def test_stream_lost_stops_the_robot_at_once_and_once(cfg):
+    core = Interpreter(cfg)
+    outs = run(core, stream([seg("fist", 100, rho=(5, 5), rho_range=(1, 3)),
+                             seg("rest", 200, rejected=True, reason="stream_lost"),
+                             seg("fist", 50, rho=(5, 5), rho_range=(1, 3))]))
+    drive = ("rover1", "VJ", "drive", {"linear": 1.0, "angular": 0.0})
+    # the first "stream lost" stops the rover explicitly (no wait for its deadman); the next
+    # three announcements add nothing; the returning stream drives again
+    assert commands(outs) == [drive] * 2 + [("rover1", "STOP", "stop", {})] + [drive]
+    assert [f.text for f in feedback(outs)] == ["sleeve stream lost"]
+    assert core.counts["stream_lost"] == 4
+
+
 def test_pg_rejected_and_no_object_feedback(cfg):
     core = Interpreter(cfg)
     outs = run(core, stream([seg("point", 150, forearm=(0, -3, 0))]))   # 1.4 / sin 3 deg = 26.75 m

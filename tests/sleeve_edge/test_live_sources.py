@@ -1,0 +1,129 @@
+"""Live sleeves: a real LSL outlet streaming a real recorded session, and BrainFlow's synthetic board.
+
+LSL discovery stays on this machine (tests/conftest.py sets LSLAPICFG to
+tests/data/lsl_api.cfg for this process and every process it starts).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from protocol.keys import Keys
+from protocol.messages import GestureDecision, decode
+from tests.conftest import ROOT, endpoint, free_port, open_client, wait_for
+
+sys.path.insert(0, str(Path(__file__).parent))
+from lsl_outlet import recorded_test_part  # noqa: E402
+
+SESSION = ROOT / "tests" / "data" / "myo-sample" / "_readings_right_hand" / "12345-1"
+OUTLET = Path(__file__).parent / "lsl_outlet.py"
+K = Keys()
+# The sleeve declares a stream lost after HealthLimits.lost_after_ms = 250 ms without samples,
+# checked every poll (20 ms). The issue allows 500 ms: the 230 ms left is the margin for the
+# outlet's last chunk in flight and the agent process being scheduled late on a loaded machine.
+LOST_WITHIN_MS = 500
+
+
+def status(session, aid="s1"):
+    replies = list(session.get(K.status("sleeve", aid), timeout=5.0))
+    return json.loads(replies[0].ok.payload.to_bytes())
+
+
+def read_line(p: subprocess.Popen, timeout: float = 60.0) -> dict:
+    """The outlet's next JSON line (it prints one at its first sample and one at its stop)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = p.stdout.readline()
+        if line.startswith("{"):
+            return json.loads(line)
+        if not line and p.poll() is not None:
+            raise AssertionError(f"outlet exited with {p.returncode}")
+    raise AssertionError("no line from the outlet")
+
+
+def scored_accuracy(decisions, starts, labels, scored, fs, window_ms):
+    """Accuracy of the decisions whose whole window lies in one labelled stretch of the test part."""
+    w = int(round(window_ms * fs / 1000))
+    correct = total = 0
+    for d in decisions:
+        # the decision's window ends at sample i: which outlet run stamped it, and where
+        t0, first = max((s for s in starts if s[0] <= d.t_ns + 10**6), key=lambda s: s[0])
+        i = first + int(round((d.t_ns - t0) * fs / 1e9))
+        a = i - w + 1
+        if a < 0 or i >= len(labels) or not scored[a:i + 1].all() or (labels[a:i + 1] != labels[i]).any():
+            continue  # a transition, or outside the offline test part
+        total += 1
+        correct += int((0 if d.rejected else d.class_index) == labels[i])
+    return correct, total
+
+
+@pytest.mark.slow
+def test_lsl_real_session_matches_offline_and_reports_loss(procs, tmp_path):
+    model = tmp_path / "m.json"
+    out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "train", str(SESSION),
+                          "--session", "12345-1", "--out", str(model)], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    ev = tmp_path / "eval.json"
+    out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "eval", str(SESSION), "--json", str(ev)],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    offline = json.loads(ev.read_text())["mean_accuracy"]
+
+    x, labels, scored, fs = recorded_test_part(SESSION)
+    cut = int(len(x) * 0.6)
+    a = procs.start([sys.executable, str(OUTLET), str(SESSION), "--start", "0", "--stop", str(cut)])
+    port = free_port()
+    agent = procs.sleevelink("sleeve", "--id", "s1", "--source", "lsl:type=EMG", "--model", str(model),
+                             "--listen", endpoint(port), "--emg-every", "0")
+    session = open_client(port, timeout=90.0)  # it resolves the stream first; a loaded machine is slow
+    got: list[GestureDecision] = []
+    sub = session.declare_subscriber(K.sleeve_gesture("s1"), lambda s: got.append(decode(s.payload.to_bytes())))
+    starts = [(read_line(a)["t0_ns"], 0)]
+    stop = read_line(a, timeout=120)
+    # (a machine loaded enough to stall the outlet for lost_after_ms makes an earlier, real loss:
+    # the loss of this test is the one declared after the outlet's stop)
+    st = wait_for(lambda: (s := status(session))["health"]["state"] == "lost" and
+                  s["health"]["lost_at_ns"] > stop["t_ns"] and s, timeout=10, what="lost")
+    losses = st["health"]["lost"]
+    lost_ms = (st["health"]["lost_at_ns"] - stop["t_ns"]) / 1e6
+    assert lost_ms <= LOST_WITHIN_MS, f"stream declared lost {lost_ms:.0f} ms after the outlet stopped"
+    time.sleep(1.0)  # lost for a while: only "stream lost" may go out
+    b = procs.start([sys.executable, str(OUTLET), str(SESSION), "--start", str(cut)])
+    starts.append((read_line(b)["t0_ns"], cut))
+    back = wait_for(lambda: (s := status(session))["health"]["back"] == losses and s, timeout=30, what="back")
+    assert back["health"]["state"] != "lost" and back["health"]["back_at_ns"] > st["health"]["lost_at_ns"]
+    read_line(b, timeout=120)
+    # the second outlet's end is a second loss
+    final = wait_for(lambda: (s := status(session))["health"]["lost"] > losses and s["health"]["state"] == "lost"
+                     and s, timeout=10, what="lost again")
+    sub.undeclare()
+    session.close()
+    assert agent.poll() is None
+    first_lost = next(i for i, d in enumerate(got) if d.reason == "stream_lost" and d.t_ns > stop["t_ns"])
+    assert (got[first_lost].t_ns - stop["t_ns"]) / 1e6 <= LOST_WITHIN_MS
+    resumed = next(i for i, d in enumerate(got) if i > first_lost and d.reason != "stream_lost")
+    lost_run = got[first_lost:resumed]
+    assert len(lost_run) >= 8  # announced every 100 ms for over a second
+    assert all(d.rejected and d.reason == "stream_lost" for d in lost_run)
+    assert got[resumed].t_ns >= starts[1][0], "a decision between the loss and the return"
+    after = [d for d in got[resumed:] if not d.rejected]
+    assert len(after) > 100, "decisions did not resume"
+
+    lost_again = next(i for i, d in enumerate(got) if i > resumed and d.reason == "stream_lost"
+                      and d.t_ns >= final["health"]["lost_at_ns"])
+    assert all(d.reason == "stream_lost" for d in got[lost_again:])
+    live = [d for d in got if d.reason != "stream_lost"]
+    correct, total = scored_accuracy(live, starts, labels, scored, fs, live[0].window_ms)
+    assert total > 0.6 * scored.sum() / (fs * 0.025)  # most of the test part's windows were decided
+    acc = correct / total
+    print(f"live accuracy {acc * 100:.2f} % over {total} windows, offline {offline * 100:.2f} %, "
+          f"lost after {lost_ms:.0f} ms; {final['health']['lost'] - 2} losses by stalls")
+    assert abs(acc - offline) <= 0.03
+    assert final["fs"] == fs and final["channels"] == 8 and final["source_info"]["stream"] == "test-sleeve"
