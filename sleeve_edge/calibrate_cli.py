@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=6.0, help="seconds per gesture (seed 000: 6)")
     p.add_argument("--one-shot", action="store_true", help="one 2 s example per gesture (seed 003)")
     p.add_argument("--gestures", help="comma-separated gesture names (default: the sleeve's vocabulary)")
+    p.add_argument("--countdown", type=int, default=3, help="seconds counted down before each gesture (0: none)")
     p.add_argument("--classifier", choices=("svm", "lda", "l1"),
                    help="default: the sleeve's default (svm; lda for --one-shot)")
     p.add_argument("--png", type=Path, default=Path("confusion.png"), help="where to save the confusion matrix")
@@ -68,6 +69,10 @@ def main(argv: list[str] | None = None) -> int:
         gestures = [g.strip() for g in args.gestures.split(",")] if args.gestures else start["gestures"]
         for i, g in enumerate(gestures, 1):
             print(f"[{i}/{len(gestures)}] get ready: {g}", file=sys.stderr)
+            for n in range(args.countdown, 0, -1):
+                print(f"  {n} ...", file=sys.stderr, flush=True)
+                time.sleep(1.0)
+            print(f"  now: {g}", file=sys.stderr, flush=True)
             rec = ask(session, key, action="record", gesture=g, seconds=seconds)
             time.sleep(rec.get("reaction_s", 0.0))
             with tqdm(total=100, desc=f"hold {g}", unit="%", file=sys.stderr, leave=False) as bar:

@@ -127,3 +127,61 @@ def test_lsl_real_session_matches_offline_and_reports_loss(procs, tmp_path):
           f"lost after {lost_ms:.0f} ms; {final['health']['lost'] - 2} losses by stalls")
     assert abs(acc - offline) <= 0.03
     assert final["fs"] == fs and final["channels"] == 8 and final["source_info"]["stream"] == "test-sleeve"
+
+
+@pytest.mark.slow
+def test_brainflow_synthetic_waits_for_calibration_then_decides(procs, tmp_path):
+    port = free_port()
+    models = tmp_path / "models"
+    agent = procs.sleevelink("sleeve", "--id", "s1", "--source", "brainflow:synthetic", "--model-dir", str(models),
+                             "--listen", endpoint(port), "--emg-every", "0")
+    session = open_client(port, timeout=90.0)
+    # no model: it streams and reports its health and the board's rate, and decides nothing
+    st = wait_for(lambda: (s := status(session))["health"]["measured_rate_hz"] and s, timeout=30, what="rate")
+    assert st["waiting_for_calibration"] and st["decisions"] == 0
+    assert st["fs"] == 250.0 and st["channels"] == 16 and st["source_info"]["board"] == "Synthetic"
+    assert abs(st["health"]["measured_rate_hz"] - 250.0) < 12.5 and st["health"]["state"] == "ok"
+    cal = subprocess.run([sys.executable, "-m", "sleevelink.cli", "calibrate", "--sleeve", "s1", "--connect",
+                          endpoint(port), "--seconds", "1.5", "--gestures", "rest,fist", "--countdown", "0",
+                          "--png", str(tmp_path / "c.png")], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert cal.returncode == 0, cal.stderr
+    assert "cross-validated accuracy" in cal.stdout and (tmp_path / "c.png").is_file()
+    wait_for(lambda: status(session)["decisions"] > 20, timeout=30, what="decisions after calibration")
+    session.close()
+    agent.terminate()
+    agent.wait(timeout=30)
+
+    # the stored model, given with --model, is used from the first sample
+    port = free_port()
+    procs.sleevelink("sleeve", "--id", "s2", "--source", "brainflow:synthetic", "--model", str(models / "s1.json"),
+                     "--listen", endpoint(port), "--emg-every", "0")
+    session = open_client(port, timeout=90.0)
+    got = []
+    sub = session.declare_subscriber(K.sleeve_gesture("s2"), lambda s: got.append(decode(s.payload.to_bytes())))
+    wait_for(lambda: len(got) > 40, timeout=60, what="decisions published")
+    st = status(session, "s2")
+    sub.undeclare()
+    session.close()
+    assert st["calibration"].startswith("from ") and not st["waiting_for_calibration"]
+    assert st["fs"] == 250.0 and st["channels"] == 16 and st["health"]["nominal_rate_hz"] == 250.0
+    assert {d.class_name for d in got} <= {"rest", "fist"}
+    ts = [d.t_ns for d in got]
+    assert all(b > a for a, b in zip(ts, ts[1:]))
+
+
+def test_a_model_for_another_stream_is_one_clear_line(procs, tmp_path):
+    model = tmp_path / "m"
+    out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "train", str(SESSION), "--out",
+                          str(model) + ".json"], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    bad = subprocess.run([sys.executable, "-m", "sleevelink.cli", "sleeve", "--id", "s1", "--source",
+                          "brainflow:synthetic", "--model", str(model) + ".json"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines()[-1] == (
+        f"sleevelink sleeve: {model}.json: trained for 8 channels at 200 Hz; the source streams 16 channels at 250 Hz")
+    for source, why in (("lsl:kind=EMG", "expected lsl:PROP=VALUE"), ("brainflow:toaster", "not a BrainFlow board"),
+                        ("brainflow:synthetic,port=1", "expected KEY=VALUE")):
+        r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "sleeve", "--id", "s1", "--source", source],
+                           cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and why in r.stderr, r.stderr
