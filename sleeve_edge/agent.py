@@ -56,6 +56,8 @@ def build_parser():
     p.add_argument("--vocabulary", default="biosleeve16",
                    help="live sources without a model: the gestures to calibrate (biosleeve16, myo8 or a YAML file)")
     p.add_argument("--resolve-timeout", type=float, default=10.0, help="lsl: seconds to wait for the stream")
+    p.add_argument("--lsl-out", action="store_true",
+                   help="also send decisions and feedback cues as LSL streams (for LabRecorder, haptic drivers)")
     p.add_argument("--script", help="operator script (YAML) for the simulated sleeve")
     p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
     p.add_argument("--recalibrate", action="store_true",
@@ -153,6 +155,11 @@ class SleeveShell:
         self.rejected = Counter()
         self.next_t_ns: int | None = None
         self.last_announce_ns = 0
+        self.lsl_out = None
+        if args.lsl_out:
+            from .lsl_out import LslOut  # pylsl loads liblsl: only when asked for
+
+            self.lsl_out = LslOut(agent.id)
 
     # -- model -------------------------------------------------------------
     def load_or_calibrate(self) -> None:
@@ -262,7 +269,12 @@ class SleeveShell:
                             window_ms=m.settings.window_ms if m else DEFAULTS.window_ms,
                             model_id=m.model_id if m else "")
         self.rejected["stream_lost"] += 1
+        self.publish(d)
+
+    def publish(self, d: GestureDecision) -> None:
         self.pub_gesture.put(d)
+        if self.lsl_out:
+            self.lsl_out.decision(d)
 
     def _note_source_warnings(self) -> None:
         ws = getattr(self.source, "warnings", None)
@@ -276,6 +288,8 @@ class SleeveShell:
         """Cues from the interpreter: a hardware sleeve would vibrate; here they are counted."""
         self.feedback[msg.cue] += 1
         self.last_feedback = msg.text
+        if self.lsl_out:
+            self.lsl_out.feedback(msg, now_ns())
 
     def _guard(self, fn, *a) -> None:
         try:
@@ -313,7 +327,7 @@ class SleeveShell:
                 if reasons:  # a dead electrode, a gap, a drifting clock: never a command
                     d.rejected, d.reason = True, reasons[0]
                     self.rejected[reasons[0].split(":")[0]] += 1
-                self.pub_gesture.put(d)
+                self.publish(d)
 
     # -- calibration over Zenoh --------------------------------------------
     def _record(self, block) -> None:
@@ -395,6 +409,7 @@ class SleeveShell:
             "health": self.health.status(), "rejected": dict(self.rejected),
             "waiting_for_calibration": self.core is None,
             "source_info": self.source.describe() if hasattr(self.source, "describe") else {},
+            "lsl_out": self.lsl_out.sent if self.lsl_out else None,
         }
 
 

@@ -185,3 +185,47 @@ def test_a_model_for_another_stream_is_one_clear_line(procs, tmp_path):
         r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "sleeve", "--id", "s1", "--source", source],
                            cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and why in r.stderr, r.stderr
+
+
+SIM_SCRIPT = """
+vocabulary: biosleeve16
+calibration: {seconds_per_gesture: 2, gestures: [rest, fist], force: [0.4, 1.0]}
+timeline:
+  - {gesture: rest, duration_s: 1.0, force: 0.5}
+  - {gesture: fist, duration_s: 1.0, force: 0.8}
+"""
+
+
+def test_lsl_out_carries_decisions_and_feedback_cues(procs, tmp_path):
+    import pylsl
+
+    from protocol.messages import Feedback, encode
+
+    script = tmp_path / "op.yaml"
+    script.write_text(SIM_SCRIPT)
+    port = free_port()
+    procs.sleevelink("sleeve", "--id", "s7", "--source", "sim", "--script", str(script), "--model-dir",
+                     str(tmp_path / "models"), "--listen", endpoint(port), "--emg-every", "0", "--lsl-out")
+    found = pylsl.resolve_byprop("name", "sleevelink-s7-gestures", 1, 90.0)
+    assert found and found[0].type() == "Gestures" and found[0].nominal_srate() == pylsl.IRREGULAR_RATE
+    gestures = pylsl.StreamInlet(found[0])
+    cues = pylsl.StreamInlet(pylsl.resolve_byprop("name", "sleevelink-s7-feedback", 1, 30.0)[0])
+    cues.open_stream(timeout=10.0)
+    session = open_client(port, timeout=60.0)
+    samples, stamps = [], []
+    deadline = time.monotonic() + 60
+    while len(samples) < 40 and time.monotonic() < deadline:
+        chunk, ts = gestures.pull_chunk(timeout=1.0)
+        samples += [json.loads(c[0]) for c in chunk]
+        stamps += ts
+    assert len(samples) >= 40
+    assert {s["class_name"] for s in samples} <= {"rest", "fist"} and all(0 <= s["confidence"] <= 1 for s in samples)
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+    assert abs(stamps[-1] - pylsl.local_clock()) < 5.0  # on LSL's clock, beside the EMG
+    session.put(K.sleeve_feedback("s7"), encode(Feedback(t_ns=time.time_ns(), cue="vibration", intensity=0.8,
+                                                         duration_s=0.2, text="command set arm")))
+    cue, _t = cues.pull_sample(timeout=30.0)
+    assert json.loads(cue[0]) == {"cue": "vibration", "intensity": 0.8, "duration_s": 0.2, "text": "command set arm"}
+    st = status(session, "s7")
+    assert st["lsl_out"]["feedback"] == 1 and st["lsl_out"]["gestures"] >= 40
+    session.close()
