@@ -118,7 +118,8 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
             continue
         model = model or (m, sess)
         rows.append({"id": res.id, "accuracy": res.accuracy, "n_test_windows": res.n_test_windows,
-                     "n_train_windows": res.n_train_windows})
+                     "n_train_windows": res.n_train_windows,
+                     **{k: v for k, v in res.metrics.items() if k not in ("accuracy", "n_decisions")}})
     if not rows:
         raise LoadError(f"no session could be evaluated ({'; '.join(warnings[-3:])})")
     accs = [r["accuracy"] for r in rows]
@@ -131,6 +132,10 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
         "features": list(s.features), "classifier": s.classifier, "reject_threshold": s.reject_threshold,
         "onset_detect": s.onset_detect,
         "compute_ms_per_window": compute, "controller_delay_ms": s.delay_ms(compute),
+        # the field's metrics (metrics.py), each the mean over the sessions
+        **{k: statistics.fmean(r[k] for r in rows) for k in ("active_error_rate", "instability", "rejection_rate")},
+        "f1_per_class": {c: statistics.fmean(r["f1_per_class"][c] for r in rows if c in r["f1_per_class"])
+                         for c in dict.fromkeys(c for r in rows for c in r["f1_per_class"])},
     }
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from .features import extract
 from .filters import StreamingFilter, filter_offline
+from .metrics import offline_metrics
 from .postprocess import vote_sequence
 from .settings import Settings
 from .sources.recording import Session
@@ -82,18 +83,25 @@ class SessionResult:
     accuracy: float
     n_test_windows: int
     n_train_windows: int
+    metrics: dict | None = None  # metrics.offline_metrics of the test part
 
 
-def score_predictions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
-    """(truth, decided) label arrays of every test part's windows, after rejection and vote."""
+def decisions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
+    """(truth, decided, rejected) arrays of every test part's windows, after rejection and vote."""
     s = model.settings
     for x, label in test_parts:
         f = window_features(x, model.fs, s)
         if not len(f):
             continue
         pred, conf = model.classifier.predict(f)
-        pred = np.where(conf < s.reject_threshold, rest, pred)
-        yield np.full(len(f), label), vote_sequence(pred, s.vote)
+        rejected = conf < s.reject_threshold
+        yield np.full(len(f), label), vote_sequence(np.where(rejected, rest, pred), s.vote), rejected
+
+
+def score_predictions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
+    """(truth, decided) label arrays of every test part's windows, after rejection and vote."""
+    for truth, pred, _rejected in decisions(model, test_parts, rest):
+        yield truth, pred
 
 
 def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int, int]:
@@ -108,9 +116,11 @@ def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int,
 def evaluate_split(session: Session, train_parts: list[Part], test_parts: list[Part],
                    s: Settings) -> tuple[SessionResult, EdgeModel]:
     model = train(train_parts, session.fs, session.n_channels, session.class_names, s)
-    correct, total = score(model, test_parts)
-    acc = correct / total if total else float("nan")
-    return SessionResult(session.id, acc, total, model.report["n_train_windows"]), model
+    scored = list(decisions(model, test_parts))
+    m = offline_metrics(scored, session.class_names) if scored else None
+    total = m["n_decisions"] if m else 0
+    acc = m["accuracy"] if m else float("nan")
+    return SessionResult(session.id, acc, total, model.report["n_train_windows"], m), model
 
 
 def participant(session_id: str) -> str:
