@@ -31,7 +31,7 @@ from runtime.agent import now_ns
 from runtime.service import open_agent, service_parser
 
 from . import model_store
-from .calibration import calibrate
+from .calibration import calibrate, calibrate_adapted, load_recordings, save_recordings
 from .core import EdgeCore
 from .evaluation import myo_split, reps_split
 from .health import StreamHealth
@@ -386,7 +386,16 @@ class SleeveShell:
             if len({label for _, label in self.recorded}) < 2:
                 raise ValueError("record at least two gestures before training")
             s = defaults_for(bool(req.get("one_shot"))).with_(classifier=req.get("classifier"))
-            model = calibrate(self.recorded, self.source.fs, self.names, s, model_store.new_model_id(self.agent.id))
+            history = self.model_path.with_name(self.model_path.name + ".sessions")
+            model_id = model_store.new_model_id(self.agent.id)
+            if req.get("adapt"):  # a returning user: the earlier calibrations and these few recordings
+                earlier = load_recordings(history, self.source.fs, self.source.n_channels, self.names)
+                if not earlier:
+                    raise ValueError(f"no earlier calibration of this sleeve in {history} to adapt from")
+                model = calibrate_adapted(self.recorded, earlier, self.source.fs, self.names, s, model_id)
+            else:
+                model = calibrate(self.recorded, self.source.fs, self.names, s, model_id)
+            save_recordings(history, model_id, self.recorded, self.source.fs, self.names)
             model_store.save(model, self.model_path)
             self.use(model, "operator")
             return {"ok": True, "model_id": model.model_id, "report": model.report, "path": str(self.model_path)}

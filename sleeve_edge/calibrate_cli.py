@@ -34,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sleeve", required=True, help="id of the running sleeve agent")
     p.add_argument("--seconds", type=float, default=6.0, help="seconds per gesture (seed 000: 6)")
     p.add_argument("--one-shot", action="store_true", help="one 2 s example per gesture (seed 003)")
+    p.add_argument("--adapt", action="store_true",
+                   help="a returning user: one recording a gesture, adapted with the sleeve's earlier calibrations")
     p.add_argument("--gestures", help="comma-separated gesture names (default: the sleeve's vocabulary)")
     p.add_argument("--countdown", type=int, default=3, help="seconds counted down before each gesture (0: none)")
     p.add_argument("--classifier", choices=("svm", "lda", "l1"),
@@ -84,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                         break
                     time.sleep(0.1)
         print("training on the sleeve ...", file=sys.stderr)
-        req = {"action": "train", "one_shot": args.one_shot}
+        req = {"action": "train", "one_shot": args.one_shot, "adapt": args.adapt}
         if args.classifier:
             req["classifier"] = args.classifier
         done = ask(session, key, timeout=300.0, **req)

@@ -19,7 +19,9 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
+from .adaptation import METHODS as ADAPT_METHODS
+from .evaluation import (PROTOCOLS, adapt_splits, compute_ms_per_window, evaluate_adapted, evaluate_split, score,
+                         splits, training_folds)
 from . import model_store
 from .training import train
 from .settings import DEFAULTS, Settings, defaults_for
@@ -48,6 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--format", choices=FORMATS, default="myo-readings")
     e.add_argument("--protocol", choices=PROTOCOLS, default="within-session")
     e.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
+    e.add_argument("--adapt-reps", type=int, metavar="K",
+                   help="cross-session: also train on the new session's first K repetitions (a returning user)")
+    e.add_argument("--adapt", choices=ADAPT_METHODS, default="aligned",
+                   help="with --adapt-reps: feature-space alignment per session (default) or plain pooling")
     e.add_argument("--window-ms", type=float)
     e.add_argument("--step-ms", type=float)
     e.add_argument("--features", help="a feature set name or comma-separated feature names")
@@ -104,12 +110,17 @@ def load_sessions(path: Path, fmt: str, warnings: list[str]) -> list[Session]:
 
 
 def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_reps: tuple[int, ...],
-        name: str, warnings: list[str]) -> dict[str, Any]:
+        name: str, warnings: list[str], adapt: tuple[int, str] | None = None) -> dict[str, Any]:
     rows, model = [], None
-    todo = list(splits(sessions, protocol, s, fmt, train_reps))
-    for sess, tr, te in tqdm(todo, desc=name, unit="session", file=sys.stderr):
+    if adapt:
+        todo = [(sess, (lambda a=(sess, old, new, te): evaluate_adapted(*a, s, adapt[1])))
+                for sess, old, new, te in adapt_splits(sessions, s, fmt, adapt[0], train_reps)]
+    else:
+        todo = [(sess, (lambda a=(sess, tr, te): evaluate_split(*a, s)))
+                for sess, tr, te in splits(sessions, protocol, s, fmt, train_reps)]
+    for sess, evaluate in tqdm(todo, desc=name, unit="session", file=sys.stderr):
         try:
-            res, m = evaluate_split(sess, tr, te, s)
+            res, m = evaluate()
         except ValueError as e:
             warnings.append(f"session {sess.id} not evaluated ({name}): {e}")
             continue
@@ -127,6 +138,7 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
     compute = compute_ms_per_window(m, next(iter(sess.signals.values())))
     return {
         "name": name, "protocol": protocol, "sessions": rows,
+        "adapt_reps": adapt[0] if adapt else None, "adapt": adapt[1] if adapt else None,
         "mean_accuracy": statistics.fmean(accs), "median_accuracy": statistics.median(accs),
         "min_accuracy": min(accs), "window_ms": s.window_ms, "step_ms": s.step_ms, "vote": s.vote,
         "features": list(s.features), "classifier": s.classifier, "reject_threshold": s.reject_threshold,
@@ -264,9 +276,12 @@ def main(argv: list[str] | None = None) -> int:
                            vote=args.vote, reject_threshold=args.reject_threshold,
                            features=args.features)
         train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
+        if args.adapt_reps is not None and args.protocol != "cross-session":
+            raise ValueError("--adapt-reps: only with --protocol cross-session")
     except ValueError as e:
         print(f"sleevelink dataset eval: {e}", file=sys.stderr)
         return 2
+    adapt = (args.adapt_reps, args.adapt) if args.adapt_reps is not None else None
     warnings: list[str] = []
     try:
         sessions = load_sessions(args.path, args.format, warnings)
@@ -276,11 +291,11 @@ def main(argv: list[str] | None = None) -> int:
     fmt = "reps" if args.format == "reps" else "myo"
     try:
         results = [run(sessions, args.protocol, s, fmt, train_reps,
-                       "default" if argv_has_no_settings(args) else "chosen", warnings)]
+                       "default" if argv_has_no_settings(args) else "chosen", warnings, adapt)]
         if args.peers:
             for name, kw in PEERS.items():
-                results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name, warnings))
-    except LoadError as e:
+                results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name, warnings, adapt))
+    except (LoadError, ValueError) as e:
         print(f"sleevelink dataset eval: {e}", file=sys.stderr)
         return 2
     for w in warnings:

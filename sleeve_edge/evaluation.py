@@ -5,7 +5,11 @@ on test; the rest file 0.txt: first two thirds train, last third test. The
 rest runs between repetitions in files 1..7 are not used. One-shot:
 repetition 1 of each gesture and the first 2 s of 0.txt train; same test part.
 Cross-session: each session is tested (same test part) by a model trained on
-the training parts of the participant's other sessions.
+the training parts of the participant's other sessions; with K adaptation
+repetitions (a returning user, adaptation.py) the model also sees the new
+session's first K repetitions of each gesture and the first K/4 of its rest
+file's training part (the same share of rest as the four training
+repetitions have), and is tested on the same test part.
 
 reps (LibEMG): repetitions in --train-reps train, the others test; one-shot
 trains on the first 2 s of the first training repetition of each class.
@@ -27,6 +31,7 @@ from .metrics import offline_metrics
 from .postprocess import vote_sequence
 from .settings import Settings
 from .sources.recording import Session
+from .adaptation import adapt
 from .model_store import EdgeModel
 from .training import Part, train, window_features
 from .windows import to_samples
@@ -44,17 +49,19 @@ def _is_rest_file(source: str) -> bool:
     return source.replace("\\", "/").rsplit("/", 1)[-1] == "0.txt"
 
 
-def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool) -> tuple[list[Part], list[Part]]:
+def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
+              reps: int = 4) -> tuple[list[Part], list[Part]]:
+    """reps < 4: train on gesture repetitions 1..reps and that share of the rest file's training part."""
     train_parts, test_parts = [], []
     for seg in session.segments:
         x = sig[seg.source][seg.start:seg.stop]
         if _is_rest_file(seg.source):
             cut = int(round(len(x) * 2 / 3))
-            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:cut]
+            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:int(round(cut * min(reps, 4) / 4))]
             train_parts.append((head, seg.label))
             test_parts.append((x[cut:], seg.label))
         elif seg.label != 0:
-            if seg.rep <= (1 if one_shot else 4):
+            if seg.rep <= (1 if one_shot else min(reps, 4)):
                 train_parts.append((x, seg.label))
             elif seg.rep >= 5:  # one-shot leaves repetitions 2-4 unused: the test part is the same
                 test_parts.append((x, seg.label))
@@ -121,6 +128,30 @@ def evaluate_split(session: Session, train_parts: list[Part], test_parts: list[P
     total = m["n_decisions"] if m else 0
     acc = m["accuracy"] if m else float("nan")
     return SessionResult(session.id, acc, total, model.report["n_train_windows"], m), model
+
+
+def evaluate_adapted(session: Session, earlier: list[list[Part]], new: list[Part], test_parts: list[Part],
+                     s: Settings, method: str) -> tuple[SessionResult, EdgeModel]:
+    model = adapt(earlier, new, session.fs, session.n_channels, session.class_names, s, method)
+    scored = list(decisions(model, test_parts))
+    m = offline_metrics(scored, session.class_names) if scored else None
+    return SessionResult(session.id, m["accuracy"] if m else float("nan"), m["n_decisions"] if m else 0,
+                         model.report["n_train_windows"], m), model
+
+
+def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, train_reps: tuple[int, ...] = ()):
+    """(session, earlier sessions' training parts, the new session's first k repetitions, its test part)."""
+    if fmt == "reps":
+        raise ValueError("--adapt-reps: the myo-readings format only (its repetitions are numbered per file)")
+    if not 1 <= k <= 4:
+        raise ValueError(f"--adapt-reps {k}: 1 to 4 (the training repetitions of the reference split)")
+    sig = {sess.id: filtered(sess, s) for sess in sessions}
+    for sess in sessions:
+        others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]
+        if not others:
+            continue
+        new, _ = myo_split(sess, sig[sess.id], False, reps=k)
+        yield sess, [myo_split(o, sig[o.id], False)[0] for o in others], new, myo_split(sess, sig[sess.id], False)[1]
 
 
 def participant(session_id: str) -> str:

@@ -229,3 +229,31 @@ def test_lsl_out_carries_decisions_and_feedback_cues(procs, tmp_path):
     st = status(session, "s7")
     assert st["lsl_out"]["feedback"] == 1 and st["lsl_out"]["gestures"] >= 40
     session.close()
+
+
+@pytest.mark.slow
+def test_calibrate_adapt_uses_the_earlier_calibration(procs, tmp_path):
+    script = tmp_path / "op.yaml"
+    script.write_text(SIM_SCRIPT)
+    port = free_port()
+    procs.sleevelink("sleeve", "--id", "s8", "--source", "sim", "--script", str(script), "--model-dir",
+                     str(tmp_path / "models"), "--listen", endpoint(port), "--emg-every", "0")
+    session = open_client(port, timeout=90.0)
+    wait_for(lambda: status(session, "s8")["calibration"] == "from script", timeout=90, what="calibrated")
+
+    def calibrate(*extra):
+        return subprocess.run([sys.executable, "-m", "sleevelink.cli", "calibrate", "--sleeve", "s8", "--connect",
+                               endpoint(port), "--seconds", "1.5", "--gestures", "rest,fist", "--countdown", "0",
+                               "--png", str(tmp_path / "c.png"), "--json", str(tmp_path / "r.json"), *extra],
+                              cwd=ROOT, capture_output=True, text=True, timeout=300)
+
+    first = calibrate("--adapt")  # nothing to adapt from yet: one clear line
+    assert first.returncode == 2 and "no earlier calibration" in first.stderr
+    assert calibrate().returncode == 0
+    again = calibrate("--adapt")
+    assert again.returncode == 0, again.stderr
+    assert "adapted (aligned) from 1 earlier calibration(s)" in again.stdout
+    report = json.loads((tmp_path / "r.json").read_text())["report"]
+    assert report["adaptation"] == "aligned" and report["accuracy_on_new_recordings"] > 0.9
+    assert len(list((tmp_path / "models" / "s8.sessions").glob("*.npz"))) == 2
+    session.close()
