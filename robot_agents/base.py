@@ -35,12 +35,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
-
-import numpy as np
+from typing import Any
 
 from protocol.messages import Estop, RobotCommand, RobotEvent, RobotState
+from runtime.stats import percentiles
 
 CONTROL_HZ = 240.0
 CONTINUOUS = ("VJ", "MM", "FSM")
@@ -80,12 +80,7 @@ class LatencyTracker:
             self._ms.append((applied_t_ns - decision_t_ns) / 1e6)
 
     def summary(self) -> dict[str, Any]:
-        if not self._ms:
-            return {"n": 0}
-        a = np.asarray(self._ms)
-        p50, p95, p99 = np.percentile(a, [50, 95, 99])
-        return {"n": int(a.size), "p50_ms": round(float(p50), 3), "p95_ms": round(float(p95), 3),
-                "p99_ms": round(float(p99), 3), "max_ms": round(float(a.max()), 3)}
+        return percentiles(self._ms)
 
 
 @dataclass
@@ -144,6 +139,7 @@ class RobotCore(ABC):
         self.gate = CommandGate(deadman_ms=deadman_ms)
         self.latency = LatencyTracker()
         self.now_ns = 0
+        self.last_step_ns = 0   # the core's clock at the last control step
         self.steps = 0
         self.last_cmd_seq = -1
         self.applied_decision_t_ns = 0
@@ -189,7 +185,7 @@ class RobotCore(ABC):
         """Kind-specific command-line flags."""
 
     @classmethod
-    def from_args(cls, world, rid: str, args) -> "RobotCore":
+    def from_args(cls, world, rid: str, args) -> RobotCore:
         raise NotImplementedError(f"{cls.__name__} does not build from the command line")
 
     # -- what the shell and tests call --------------------------------------
@@ -243,6 +239,7 @@ class RobotCore(ABC):
 
     def control_step(self, now_ns: int) -> list[RobotEvent]:
         """Deadman check, then one physics step."""
+        prev_ns, self.last_step_ns = self.last_step_ns, now_ns
         self.now_ns = max(self.now_ns, now_ns)
         events: list[RobotEvent] = []
         if self.gate.deadman_due(now_ns):
@@ -250,8 +247,10 @@ class RobotCore(ABC):
             self.gate.last_continuous_ns = None
             self.gate.counters.deadman_trips += 1
             self.halt("deadman")
+            # step_ms: since the step before, on the core's clock; that step found the command
+            # fresh, so age_ms <= deadman_ms + step_ms at any speed of the host
             events.append(self.event("deadman", f"no fresh continuous command for {age_ms:.0f} ms",
-                                     age_ms=age_ms))
+                                     age_ms=age_ms, step_ms=(now_ns - prev_ns) / 1e6 if prev_ns else 0.0))
         if self.gate.estop_engaged:
             self.halt("estop")  # anything a procedure set since is dropped again
         events += self.physics_step(now_ns)
@@ -285,7 +284,7 @@ class RobotCore(ABC):
             "deadman": self.gate.status(self.now_ns),
             "estop": self.gate.estop_engaged,
             "counters": self.gate.counters.as_dict(),
-            "latency": self.latency.summary(),
+            "latency_ms": self.latency.summary(),
             "sim_steps": self.steps,
             **self.status_fields(),
         }

@@ -41,7 +41,6 @@ from .sources.live import McapSource, SessionSource, SimSource, open_dataset
 from .sources.recording import LoadError
 from .sources.sim import Nuisances
 
-
 REACTION_S = 0.5  # a prompted recording starts this long after the prompt (human reaction time)
 ANNOUNCE_S = 0.1  # while the stream is lost, "stream_lost" goes out this often
 
@@ -133,7 +132,7 @@ class SleeveShell:
     def __init__(self, agent, source, args):
         self.agent, self.source, self.args = agent, source, args
         k = agent.keys
-        self.pub_emg = agent.publisher(k.sleeve_emg(agent.id), express=False)
+        self.pub_emg = agent.publisher(k.sleeve_emg(agent.id))
         self.pub_imu = agent.publisher(k.sleeve_imu(agent.id))
         self.pub_gesture = agent.publisher(k.sleeve_gesture(agent.id))
         self.model_path = (args.model_dir or model_store.default_dir()) / agent.id
@@ -292,22 +291,16 @@ class SleeveShell:
             self.lsl_out.feedback(msg, now_ns())
 
     def _guard(self, fn, *a) -> None:
-        try:
-            fn(*a)
-        except Exception as e:  # a bad block never stops the stream
+        e = self.agent.guarded(fn, *a, what="block", lock=False)  # a bad block never stops the stream
+        if e is not None:
             self.drops[type(e).__name__] += 1
-            self.agent.handler_errors += 1
-            self.agent.last_error = f"{type(e).__name__}: {e}"
-            self.agent.rlog.warning(f"block:{type(e).__name__}", f"block dropped: {e}")
 
     def on_block(self, block, t_first: int) -> None:
         fs = self.source.fs
         emg = EmgBlock(t_ns=t_first, fs=fs, samples=block.samples.astype(np.float32), label=block.label)
         self.samples += len(block.samples)
         self.blocks += 1
-        every = self.args.emg_every
-        if every > 0 and self.blocks % every == 0:
-            self.pub_emg.put(emg)
+        imus = []
         for off, fa, ua in block.imu:
             try:
                 imu = ImuSample(t_ns=t_first + int(off * 1e9 / fs), forearm=fa, upper_arm=ua)
@@ -316,11 +309,10 @@ class SleeveShell:
                 self.drops["imu_out_of_range"] += 1
                 self.agent.rlog.warning("imu", f"imu sample dropped: {e}")
                 continue
-            self.pub_imu.put(imu)
+            imus.append(imu)
             if self.core:
                 self.core.step(imu)
-        if self.recording is not None:
-            self._record(block)
+        # the control path first: the decisions leave before the block's telemetry (protocol/qos.py)
         if self.core:
             for d in self.core.step(emg):
                 reasons = self.health.reasons(d.t_ns)
@@ -328,6 +320,13 @@ class SleeveShell:
                     d.rejected, d.reason = True, reasons[0]
                     self.rejected[reasons[0].split(":")[0]] += 1
                 self.publish(d)
+        every = self.args.emg_every
+        if every > 0 and self.blocks % every == 0:
+            self.pub_emg.put(emg)
+        for imu in imus:
+            self.pub_imu.put(imu)
+        if self.recording is not None:
+            self._record(block)
 
     # -- calibration over Zenoh --------------------------------------------
     def _record(self, block) -> None:

@@ -27,12 +27,12 @@ import numpy as np
 
 from .features import extract
 from .filters import StreamingFilter, filter_offline
+from .adaptation import adapt
 from .metrics import offline_metrics
+from .model_store import EdgeModel
 from .postprocess import vote_sequence
 from .settings import Settings
 from .sources.recording import Session
-from .adaptation import adapt
-from .model_store import EdgeModel
 from .training import Part, train, window_features
 from .windows import to_samples
 

@@ -7,14 +7,20 @@ loopback. Nothing injects commands: every robot command comes from a gesture
 decision on simulated EMG. The demo only watches, then judges each step on what
 the fleet published, and reports latency against a bare three-hop Zenoh relay
 measured in the same run.
+
+The report's top level carries what says whether the run held on this machine:
+``latency_ratio_p99`` (decision-to-actuation p99 over the bare relay's p99),
+``deadman_stops`` and ``false_deadman_stops`` (stops while the operator held a
+commanding gesture: the control path, not the operator, went quiet),
+``load_average`` and ``yardstick_pybullet_steps_per_s`` (sleevelink/yardstick.py,
+before and after the run).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
-import socket
+import os
 import struct
 import subprocess
 import sys
@@ -27,46 +33,38 @@ from typing import Any
 import yaml
 import zenoh
 
-from protocol.keys import Keys
-from sleevelink.launcher import LaunchError, Launcher
-from runtime.logs import setup_logging
-from sleevelink.manifest import load_manifest
-from protocol.messages import EmgBlock, GestureDecision, RobotState, decode
+import deploy
+from protocol.keys import Keys, parse_key
+from protocol.messages import EmgBlock, GestureDecision, RobotEvent, RobotState, decode
+from protocol.qos import QOS
 from protocol.schema import ProtocolError
-from runtime.session import SessionError, ZenohSettings
+from runtime.agent import zenoh_qos
+from runtime.discovery import wait_alive
+from runtime.logs import setup_logging
+from runtime.session import SessionError, ZenohSettings, free_port, loopback
+from runtime.stats import percentiles
+from sleevelink.launcher import Launcher, LaunchError
+from sleevelink.manifest import load_manifest
 
 from .demo_checks import CHECKS, Evidence, Record
 from .scenario import Scenario, ScenarioError, load_scenario
+from .yardstick import pybullet_steps_per_s
 
-ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SCENARIO = ROOT / "deploy" / "scenarios" / "field-day.yaml"
+DEFAULT_SCENARIO = "field-day"
 PING_HZ = 100.0
 STARTUP_TIMEOUT_S = 90.0
+DEADMAN_MS = 300.0   # the robots' default (robot_agents --deadman-ms)
+YARDSTICK_S = 1.0
+VIZ_TIMEOUT_S = 300.0
 
 
 class DemoError(RuntimeError):
     """The deployment did not come up; the message says which part, agents.log says why."""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def percentiles(values_ms: list[float]) -> dict[str, float | int]:
-    if not values_ms:
-        return {"n": 0, "p50": None, "p95": None, "p99": None}
-    v = sorted(values_ms)
-
-    def q(p: float) -> float:  # nearest-rank percentile
-        return round(v[min(len(v) - 1, max(0, math.ceil(p / 100 * len(v)) - 1))], 3)
-    return {"n": len(v), "p50": q(50), "p95": q(95), "p99": q(99), "max": round(v[-1], 3)}
-
-
 def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> Path:
     """The deployment: one process per agent, all peers of the recorder's listening port."""
-    hub = f"tcp/127.0.0.1:{port}"
+    hub, keys = loopback(port), Keys(namespace)
     operator = out / "operator.yaml"
     operator.write_text(yaml.safe_dump(scenario.operator_script(), sort_keys=False))
     extra = scenario.agent_args
@@ -88,8 +86,7 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
     relay = [sys.executable, "-m", "sleevelink.relay"]
     for i in (1, 2):  # the bare three-hop path: demo -> relay1 -> relay2 -> demo
         agents.append({"command": relay, "id": f"relay{i}",
-                       "args": ["--from-key", f"{namespace}/bench/hop{i - 1}", "--to-key",
-                                f"{namespace}/bench/hop{i}"]})
+                       "args": ["--from-key", keys.bench(f"hop{i - 1}"), "--to-key", keys.bench(f"hop{i}")]})
     doc = {"name": f"demo-{scenario.name}", "namespace": namespace,
            "zenoh": {"mode": "peer", "connect": [hub]}, "agents": agents}
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -107,7 +104,7 @@ class Observer:
         self.hop_ms: list[float] = []
         self._lock = threading.Lock()
         self._subs = [session.declare_subscriber(keys.all(), self._on_sample),
-                      session.declare_subscriber(f"{keys.namespace}/bench/hop2", self._on_hop)]
+                      session.declare_subscriber(keys.bench("hop2"), self._on_hop)]
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
@@ -138,7 +135,7 @@ class Observer:
 
 
 def ping_loop(session: zenoh.Session, keys: Keys, stop: threading.Event) -> None:
-    pub = session.declare_publisher(f"{keys.namespace}/bench/hop0", express=True)
+    pub = session.declare_publisher(keys.bench("hop0"), **zenoh_qos(QOS["robot_cmd"]))
     period = 1.0 / PING_HZ
     while not stop.wait(period):
         pub.put(struct.pack("<q", time.time_ns()) + bytes(56))
@@ -170,21 +167,43 @@ def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> d
             "counts": {t: dict(c) for t, c in sorted(counts.items())}}
 
 
-def wait_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    missing = expected
-    while time.monotonic() < deadline:
-        alive = set()
-        for reply in session.liveliness().get(keys.all_alive(), timeout=1.0):
-            if reply.ok is not None:
-                parsed = keys.parse_alive(str(reply.ok.key_expr))
-                if parsed:
-                    alive.add(parsed)
-        missing = expected - alive
-        if not missing:
-            return
-        time.sleep(0.5)
-    raise DemoError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
+def deadman_stops(records: list[Record], scenario: Scenario, t0_ns: int, window_ms: float) -> list[dict[str, Any]]:
+    """Every deadman stop, and whether it was false: the operator held commanding (non-rest)
+    gestures over the whole deadman time plus one window before it, so decisions kept
+    asking for motion and only a late control path can have let the deadman expire."""
+    held = [(a, b) for a, b, g in scenario.gesture_spans() if g != "rest"]
+    lookback_s = (DEADMAN_MS + window_ms) / 1e3
+    out = []
+    for r in records:
+        m = r.msg
+        if not (isinstance(m, RobotEvent) and m.event == "deadman"):
+            continue
+        t = (m.t_ns - t0_ns) / 1e9
+        out.append({"robot": parse_key(r.key).id, "t_s": round(t, 3), "age_ms": m.data.get("age_ms"),
+                    "false": _covered(held, t - lookback_s, t)})
+    return out
+
+
+def _covered(spans: list[tuple[float, float]], lo: float, hi: float) -> bool:
+    """Whether consecutive spans cover [lo, hi] without a gap."""
+    t = lo
+    for a, b in sorted(spans):
+        if a <= t + 1e-9 < b:
+            t = b
+            if t >= hi:
+                return True
+    return False
+
+
+def _window_ms(records: list[Record]) -> float:
+    w = [r.msg.window_ms for r in records if isinstance(r.msg, GestureDecision)]
+    return max(w) if w else 240.0
+
+
+def require_alive(session: zenoh.Session, keys: Keys, expected: set[tuple[str, str]], timeout: float) -> None:
+    missing = wait_alive(session, keys, expected, timeout)
+    if missing:
+        raise DemoError(f"agents not up after {timeout:.0f} s: {', '.join(f'{k}:{i}' for k, i in sorted(missing))}")
 
 
 def judge(scenario: Scenario, records: list[Record], keys: Keys, t0_ns: int) -> list[dict[str, Any]]:
@@ -212,18 +231,19 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     logfile = open(out / "agents.log", "w")
     launcher = Launcher(manifest, out=logfile)
     t_start = time.monotonic()
+    yardstick = [round(pybullet_steps_per_s(YARDSTICK_S))]  # before the fleet starts
     launcher.start()
     stop = threading.Event()
     report: dict[str, Any] = {"scenario": scenario.name, "ok": False}
     try:
-        settings = ZenohSettings(mode="peer", connect=[f"tcp/127.0.0.1:{port}"])
+        settings = ZenohSettings(mode="peer", connect=[loopback(port)])
         session = _open_retrying(settings)
         with session:
             observer = Observer(session, keys)
             expected = {("robot", a.id) for a in manifest.agents if a.service == "robot"}
             expected |= {("sleeve", "s1"), ("interpreter", "i1"), ("recorder", "rec1")}
             _say(log, f"waiting for {len(expected)} agents")
-            wait_alive(session, keys, expected, STARTUP_TIMEOUT_S)
+            require_alive(session, keys, expected, STARTUP_TIMEOUT_S)
             threading.Thread(target=ping_loop, args=(session, keys, stop), daemon=True).start()
             _say(log, "agents up; the sleeve calibrates from its operator script")
             t0_ns = _wait_timeline_start(observer, launcher)
@@ -238,11 +258,18 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
             report["latency_ms"] = lat
             report["zenoh_3hop_ms"] = hop
             report["latency_ratio_p99"] = round(lat["p99"] / hop["p99"], 2) if lat["p99"] and hop["p99"] else None
+            stops = deadman_stops(records, scenario, t0_ns, _window_ms(records))
+            report["deadman_stops"] = len(stops)
+            report["false_deadman_stops"] = sum(s["false"] for s in stops)
+            report["deadman"] = stops
+            report["load_average"] = [round(x, 2) for x in os.getloadavg()]  # 1, 5, 15 min, as the run ends
             report["bad_payloads"] = dict(observer.bad)
     finally:
         stop.set()
         launcher.stop()
         logfile.close()
+    yardstick.append(round(pybullet_steps_per_s(YARDSTICK_S)))  # and after it stopped
+    report["yardstick_pybullet_steps_per_s"] = yardstick
     crashed = {c.spec.id: c.exit_codes for c in launcher.children
                if any(code not in (0, -15) for code in c.exit_codes)}
     report["crashed_agents"] = crashed
@@ -250,7 +277,8 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     report["rrd"] = _to_rrd(report["mcap"], out, spawn_viewer)
     report["agents_log"] = str(out / "agents.log")
     report["duration_s"] = round(time.monotonic() - t_start, 1)
-    report["ok"] = bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
+    report["ok"] = (bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
+                    and report.get("false_deadman_stops") == 0)
     return report
 
 
@@ -302,7 +330,12 @@ def _to_rrd(mcaps: list[str], out: Path, spawn: bool) -> str | None:
         return None
     rrd = out / "field-day.rrd"
     cmd = [sys.executable, "-m", "sleevelink.cli", "viz", mcaps[0], "-o", str(rrd)]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=VIZ_TIMEOUT_S)
+    except subprocess.TimeoutExpired:  # a starved host: the report stands without the .rrd
+        print(f"viz: the .rrd was not written in {VIZ_TIMEOUT_S:.0f} s (make it later with"
+              f" `sleevelink viz {mcaps[0]} -o {rrd}`)", file=sys.stderr)
+        return None
     if done.returncode != 0:
         print(f"viz failed: {done.stderr.strip()[-500:]}", file=sys.stderr)
         return None
@@ -329,6 +362,10 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
           f"(n={lat.get('n')})", file=out)
     print(f"bare zenoh 3-hop ms:              p50 {hop.get('p50')} p95 {hop.get('p95')} p99 {hop.get('p99')} "
           f"(n={hop.get('n')}); ratio p99 {report.get('latency_ratio_p99')}", file=out)
+    print(f"deadman stops {report.get('deadman_stops')}, false {report.get('false_deadman_stops')};"
+          f" load average {report.get('load_average')};"
+          f" yardstick {report.get('yardstick_pybullet_steps_per_s')} PyBullet steps/s"
+          f" (plane + husky + kuka, before / after)", file=out)
     if report.get("crashed_agents"):
         print(f"crashed agents: {report['crashed_agents']}", file=out)
     print(f"recording: {', '.join(report.get('mcap') or [])}  rerun: {report.get('rrd')}", file=out)
@@ -336,7 +373,9 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
 
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="sleevelink demo", description=__doc__.splitlines()[0])
-    p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario file (default field-day)")
+    p.add_argument("--scenario", default=DEFAULT_SCENARIO,
+                   help=f"scenario file, or an installed one by name: {', '.join(deploy.names('scenarios'))}"
+                        f" (default {DEFAULT_SCENARIO})")
     p.add_argument("--out", default="out/demo", help="folder for the recording, the .rrd and logs")
     p.add_argument("--json", metavar="FILE", help="write the report as JSON")
     p.add_argument("--spawn-viewer", action="store_true", help="open rerun on the recording (needs a display)")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -12,22 +11,15 @@ from pathlib import Path
 
 import pytest
 
+from runtime.session import free_port  # noqa: F401 (tests import these two from here)
+from runtime.session import loopback as endpoint  # noqa: F401
+
 ROOT = Path(__file__).resolve().parents[1]
 SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
 # LSL discovery stays on this machine in every test and every process a test starts (they
 # inherit the environment): liblsl reads this file when it first loads, before any outlet.
 LSL_CONFIG = ROOT / "tests" / "data" / "lsl_api.cfg"
 os.environ["LSLAPICFG"] = str(LSL_CONFIG)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def endpoint(port: int) -> str:
-    return f"tcp/127.0.0.1:{port}"
 
 
 class Procs:
