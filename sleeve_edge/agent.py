@@ -429,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
         source = make_source(args)
         why = model and mismatch(model, source, str(args.model.with_suffix(".json")))
         if why:
+            getattr(source, "close", lambda: None)()  # a board opened for nothing is released
             raise model_store.ModelError(why)
     except (ValueError, LoadError, scripts.ScriptError) as e:  # ModelError is a ValueError
         print(f"sleevelink sleeve: {e}", file=sys.stderr)
