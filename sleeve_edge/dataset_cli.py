@@ -19,10 +19,9 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .adaptation import METHODS as ADAPT_METHODS
-from .evaluation import (PROTOCOLS, adapt_splits, compute_ms_per_window, evaluate_adapted, evaluate_split, score,
-                         splits, training_folds)
 from . import model_store
+from .adaptation import METHODS as ADAPT_METHODS
+from .evaluation import PROTOCOLS, adapt_splits, compute_ms_per_window, evaluate_adapted, evaluate_split, score, splits, training_folds
 from .settings import DEFAULTS, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders

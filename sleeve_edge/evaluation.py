@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .adaptation import adapt
 from .features import extract
 from .filters import StreamingFilter, filter_offline
-from .adaptation import adapt
 from .metrics import offline_metrics
 from .model_store import EdgeModel
 from .postprocess import vote_sequence

@@ -14,7 +14,8 @@ Over N decisions with truth y_i, decision yhat_i and rejection flags r_i:
 
 from __future__ import annotations
 
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 

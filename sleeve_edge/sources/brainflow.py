@@ -15,7 +15,7 @@ stream-health check sees time pass on a silent board.
 from __future__ import annotations
 
 import time
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 

@@ -21,7 +21,7 @@ recovers by itself when an outlet with the same source id comes back.
 from __future__ import annotations
 
 import time
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 
