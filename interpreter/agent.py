@@ -24,7 +24,6 @@ from runtime.stats import percentiles
 
 from .config import DEFAULT_FILE, ConfigError, InterpreterConfig, load_config
 from .core import Interpreter
-from .config import ConfigError
 from .robot_kinds import KnownKinds, from_status, load_file
 
 

@@ -20,7 +20,7 @@ from typing import Any
 import msgspec
 import numpy as np
 
-from protocol.capabilities import Capabilities, Command, check_ctype
+from protocol.capabilities import Command, check_ctype
 from protocol.keys import check_id
 from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, ProtocolError, Str, Vec
 from protocol.vocabulary import Vocabulary, load_vocabulary

@@ -60,6 +60,7 @@ class Interpreter:
         self.hold_key: tuple | None = None       # (what, gesture, rule) held over consecutive windows
         self.hold_count = 0
         self.continuous: tuple | None = None     # (ctype, name) of the continuous command now streaming
+        self.stream_lost = False                 # the sleeve announced its EMG stream lost
         self.cmd_seq: Counter = Counter()
         self.objects: dict[str, tuple] = {}
         self.poses: dict[str, tuple] = {}
@@ -180,6 +181,10 @@ class Interpreter:
         prev_t = self.last_decision_t_ns
         self.last_decision_t_ns = d.t_ns
         self.counts["decisions"] += 1
+        if d.rejected and d.reason == "stream_lost":
+            self._on_stream_lost(d, out)
+            return
+        self.stream_lost = False
         s = self.cfg.safety
         gesture = self.intent.step(d.class_name, d.confidence, d.rejected, d.t_ns, d.rho_norm)  # unsure: rest
         angles = self._angles(d.t_ns)
@@ -221,6 +226,18 @@ class Interpreter:
                 self.continuous = rule.sends
         if follow:
             self._follow(d, angles, out)
+
+    def _on_stream_lost(self, d: GestureDecision, out: Output) -> None:
+        """The sleeve lost its EMG: stop the robot now rather than wait for its deadman."""
+        self.counts["stream_lost"] += 1
+        self.hold_key, self.hold_count = None, 0
+        if self.stream_lost:
+            return
+        self.stream_lost = True
+        self.continuous = None
+        self.mm_ref = None
+        out.append(self._cmd(self.active.robot, "STOP", "stop", {}, d.t_ns))
+        out.append(self._feedback(d.t_ns, "vibration", 1.0, self.cfg.feedback.switch_cue_s, "sleeve stream lost"))
 
     def _check_pitch_bin(self, gesture: str, d: GestureDecision, pitch: float | None) -> None:
         """Seed 000 §III bins come from the sleeve: say so when they are missing, or when they

@@ -43,7 +43,7 @@ class KnownKinds:
     def get(self, kind: str) -> Capabilities | None:
         return self.tables.get(kind)
 
-    def merged(self, other: "KnownKinds | None") -> "KnownKinds":
+    def merged(self, other: KnownKinds | None) -> KnownKinds:
         if other is None:
             return self
         return KnownKinds({**self.tables, **other.tables}, {**self.sources, **other.sources})

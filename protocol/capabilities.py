@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any
 
 from .keys import check_id
 from .schema import ProtocolError
@@ -53,24 +54,24 @@ def _vector(name: str, v: Any, size: int, lo: float, hi: float) -> tuple[float, 
     return tuple(_num(f"{name}[{i}]", x, lo, hi) for i, x in enumerate(v))
 
 
-def _number(a: "Arg", name: str, v: Any) -> float:
+def _number(a: Arg, name: str, v: Any) -> float:
     return _num(name, v, a.min, a.max)
 
 
-def _integer(a: "Arg", name: str, v: Any) -> int:
+def _integer(a: Arg, name: str, v: Any) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
         raise ProtocolError(f"{name}: expected an integer, got {v!r}")
     _num(name, v, a.min, a.max)
     return v
 
 
-def _bool(_a: "Arg", name: str, v: Any) -> bool:
+def _bool(_a: Arg, name: str, v: Any) -> bool:
     if not isinstance(v, bool):
         raise ProtocolError(f"{name}: expected true or false, got {v!r}")
     return v
 
 
-def _string(a: "Arg", name: str, v: Any) -> str:
+def _string(a: Arg, name: str, v: Any) -> str:
     if not isinstance(v, str) or len(v) > a.max_len:
         raise ProtocolError(f"{name}: expected a string of at most {a.max_len} characters, got {v!r}")
     if a.choices and v not in a.choices:
@@ -78,11 +79,11 @@ def _string(a: "Arg", name: str, v: Any) -> str:
     return v
 
 
-def _vec(a: "Arg", name: str, v: Any) -> tuple[float, ...]:
+def _vec(a: Arg, name: str, v: Any) -> tuple[float, ...]:
     return _vector(name, v, a.size, a.min, a.max)
 
 
-def _points(a: "Arg", name: str, v: Any) -> tuple[tuple[float, ...], ...]:
+def _points(a: Arg, name: str, v: Any) -> tuple[tuple[float, ...], ...]:
     if not isinstance(v, (list, tuple)) or not 1 <= len(v) <= a.max_len:
         raise ProtocolError(f"{name}: expected a list of 1..{a.max_len} points, got {v!r}")
     return tuple(_vector(f"{name}[{i}]", p, a.size, a.min, a.max) for i, p in enumerate(v))
@@ -222,7 +223,7 @@ class Capabilities:
         check_id(self.kind, "robot kind")
 
     @classmethod
-    def of(cls, kind: str, commands: Iterable[Command]) -> "Capabilities":
+    def of(cls, kind: str, commands: Iterable[Command]) -> Capabilities:
         table: dict[tuple[str, str], Command] = {}
         for c in commands:
             if c.key in table:

@@ -21,9 +21,7 @@ from msgspec import Meta
 
 from .capabilities import check_ctype
 from .keys import check_id
-from .schema import (
-    Float, FloatList, Int, Map, OneOf, ProtocolError, Str, Vec, check, dotted, explain,
-)
+from .schema import Float, FloatList, Int, Map, OneOf, ProtocolError, Str, Vec, dotted, explain
 
 SCHEMA_VERSION = 1
 MAX_PAYLOAD = 16 * 1024 * 1024
@@ -103,6 +101,8 @@ class GestureDecision(Message, tag="gesture", kw_only=True):
     window_ms: Float(1.0, 10_000.0) = 200.0
     model_id: Str(128) = ""
     label: Int(-1, 1000) = -1  # ground truth, when the source knows it
+    # why a rejected decision was rejected: "" (unsure), "stream_lost", "gap", "flat_channel:3", ...
+    reason: Str(128) = ""
 
 
 class Feedback(Message, tag="feedback", kw_only=True):

@@ -12,8 +12,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 
 def param(default: Any, help: str, lo: float = -math.inf, hi: float = math.inf, *,

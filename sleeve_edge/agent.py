@@ -1,9 +1,17 @@
-"""`sleevelink sleeve --id s1 --source sim|dataset:PATH|mcap:PATH`: the edge sleeve agent (thin shell).
+"""`sleevelink sleeve --id s1 --source sim|dataset:PATH|mcap:PATH|lsl:PROP=VALUE|brainflow:BOARD`: the edge sleeve agent.
 
 Publishes emg blocks (decimated or off), imu, one gesture decision per window,
 and answers calibration queries on Keys.sleeve_calibration(id). The model is
-stored on this host (--model-dir) and reloaded at start; the simulated sleeve
-calibrates itself from its operator script when no compatible model is stored.
+--model FILE, or the one stored on this host (--model-dir), reloaded at start;
+the simulated sleeve calibrates itself from its operator script when no
+compatible model is stored. A live source (LSL, BrainFlow) without a model
+streams, reports its health and rate in status and waits for calibration.
+
+Every source's stream health (health.py) is checked block by block: while it
+is unhealthy every decision goes out rejected with the reason, and a lost
+stream is announced on the gesture key (a rejected decision, reason
+"stream_lost", every ANNOUNCE_S) until samples come back; then the pipeline
+starts afresh (filter settling, a full window) and decisions resume.
 """
 
 from __future__ import annotations
@@ -18,13 +26,16 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.messages import EmgBlock, Feedback, ImuSample
+from protocol.messages import EmgBlock, Feedback, GestureDecision, ImuSample
+from protocol.vocabulary import load_vocabulary
+from runtime.agent import now_ns
 from runtime.service import open_agent, service_parser
 
 from . import model_store
-from .calibration import calibrate
+from .calibration import calibrate, calibrate_adapted, load_recordings, save_recordings
 from .core import EdgeCore
 from .haptics import HapticOut
+from .health import StreamHealth
 from .pitch import parse_edges
 from .settings import DEFAULTS, ONE_SHOT, defaults_for
 from .sources import script as scripts
@@ -33,11 +44,21 @@ from .sources.recording import LoadError
 from .sources.sim import Nuisances
 
 REACTION_S = 0.5  # a prompted recording starts this long after the prompt (human reaction time)
+ANNOUNCE_S = 0.1  # while the stream is lost, "stream_lost" goes out this often
 
 
 def build_parser():
     p = service_parser("sleevelink sleeve", "edge sleeve agent: EMG + IMU -> on-device gesture decisions")
-    p.add_argument("--source", default="sim", help="sim | dataset:PATH | mcap:PATH")
+    p.add_argument("--source", default="sim",
+                   help="sim | dataset:PATH | mcap:PATH | lsl:type=EMG | lsl:name=NAME | "
+                        "brainflow:BOARD[,serial_port=...,mac_address=...]")
+    p.add_argument("--imu-source", help="lsl:type=IMU: arm angles from a second LSL stream")
+    p.add_argument("--model", type=Path, help="a model file (from `dataset train` or calibration) to use")
+    p.add_argument("--vocabulary", default="biosleeve16",
+                   help="live sources without a model: the gestures to calibrate (biosleeve16, myo8 or a YAML file)")
+    p.add_argument("--resolve-timeout", type=float, default=10.0, help="lsl: seconds to wait for the stream")
+    p.add_argument("--lsl-out", action="store_true",
+                   help="also send decisions and feedback cues as LSL streams (for LabRecorder, haptic drivers)")
     p.add_argument("--script", help="operator script (YAML) for the simulated sleeve")
     p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
     p.add_argument("--recalibrate", action="store_true",
@@ -61,6 +82,34 @@ def build_parser():
     return p
 
 
+def _sim(args, _arg):
+    sc = scripts.load(args.script) if args.script else scripts.default_script()
+    nz = Nuisances.off() if args.no_nuisances else Nuisances()
+    return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
+
+
+def _lsl(args, arg):
+    from .sources.lsl import LslSource  # pylsl loads liblsl: only when asked for
+
+    return LslSource(arg, args.imu_source, args.resolve_timeout)
+
+
+def _brainflow(args, arg):
+    from .sources.brainflow import BrainFlowSource
+
+    return BrainFlowSource(arg)
+
+
+# kind -> (needs an argument, factory)
+SOURCES = {
+    "sim": (False, _sim),
+    "dataset": (True, lambda args, arg: SessionSource(open_dataset(arg), args.block_ms, loop=not args.once)),
+    "mcap": (True, lambda args, arg: McapSource(arg, None, loop=not args.once)),
+    "lsl": (True, _lsl),
+    "brainflow": (True, _brainflow),
+}
+
+
 def pitch_edges(text: str) -> tuple[float, ...]:
     try:
         return parse_edges(text)
@@ -70,20 +119,27 @@ def pitch_edges(text: str) -> tuple[float, ...]:
 
 def make_source(args) -> Source:
     kind, _, arg = args.source.partition(":")
-    if kind == "sim":
-        sc = scripts.load(args.script) if args.script else scripts.default_script()
-        nz = Nuisances.off() if args.no_nuisances else Nuisances()
-        return SimSource(sc, args.fs, args.channels, args.block_ms, nz, args.seed)
-    if kind == "dataset" and arg:
-        return SessionSource(open_dataset(arg), args.block_ms, loop=not args.once)
-    if kind == "mcap" and arg:
-        return McapSource(arg, None, loop=not args.once)
-    raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH or mcap:PATH")
+    if kind not in SOURCES or (SOURCES[kind][0] and not arg):
+        raise ValueError(f"--source {args.source!r}: expected sim, dataset:PATH, mcap:PATH, lsl:PROP=VALUE "
+                         "or brainflow:BOARD")
+    if args.imu_source and kind != "lsl":
+        raise ValueError("--imu-source: only with an lsl: source")
+    return SOURCES[kind][1](args, arg)
 
 
 def compatible(model, source) -> bool:
     return (model.settings in (DEFAULTS, ONE_SHOT) and model.n_channels == source.n_channels
             and abs(model.fs - source.fs) < 1e-6 and model.class_names == tuple(source.class_names or model.class_names))
+
+
+def mismatch(model, source, what: str) -> str | None:
+    """Why this model cannot decide on this source's stream, or None."""
+    if model.n_channels != source.n_channels or abs(model.fs - source.fs) > 1e-6 * max(model.fs, 1.0):
+        return (f"{what}: trained for {model.n_channels} channels at {model.fs:g} Hz; the source streams "
+                f"{source.n_channels} channels at {source.fs:g} Hz")
+    if source.class_names and tuple(source.class_names) != model.class_names:
+        return f"{what}: classes {', '.join(model.class_names)}; the source's are {', '.join(source.class_names)}"
+    return None
 
 
 class SleeveShell:
@@ -103,10 +159,21 @@ class SleeveShell:
         self.recording: dict | None = None
         self.recorded: list[tuple[np.ndarray, int]] = []
         self.names = tuple(source.class_names)
+        if not self.names and getattr(source, "live", False):
+            self.names = load_vocabulary(args.vocabulary).names
         self.feedback = Counter()
         self.last_feedback = ""
         self.haptic: HapticOut | None = None  # main() opens --haptic-out
         self.warnings_seen = 0
+        self.health = StreamHealth(source.fs, source.n_channels)
+        self.rejected = Counter()
+        self.next_t_ns: int | None = None
+        self.last_announce_ns = 0
+        self.lsl_out = None
+        if args.lsl_out:
+            from .lsl_out import LslOut  # pylsl loads liblsl: only when asked for
+
+            self.lsl_out = LslOut(agent.id)
 
     # -- model -------------------------------------------------------------
     def load_or_calibrate(self) -> None:
@@ -135,13 +202,16 @@ class SleeveShell:
 
     def use(self, model, how: str) -> None:
         self.core = EdgeCore(model, self.args.pitch_bins, pitch_edges=self.args.pitch_edges)
-        self.names = self.names or model.class_names
+        self.names = model.class_names if getattr(self.source, "live", False) else (self.names or model.class_names)
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
 
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:
         self.started = time.monotonic()  # rates count from the first sample, not from calibration
+        if getattr(self.source, "live", False):
+            self.run_live()
+            return
         speed = self.args.speed
         fs = self.source.fs
         t_start = time.time_ns()
@@ -167,9 +237,49 @@ class SleeveShell:
                 # a block handed over late counts its lateness as latency instead of hiding it
                 t_first = t_start + int(k * 1e9 / fs)
             with self.agent.lock:
+                self.health.step(t_first, block.samples, now_ns())
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()
             k += n
+
+    def run_live(self) -> None:
+        """A live source sets its own pace: blocks as they arrive, an empty one when a poll found nothing."""
+        for block in self.source.blocks():
+            if self.agent.stopping:
+                return
+            now = now_ns()
+            with self.agent.lock:
+                if not len(block.samples):
+                    self.health.tick(now)
+                    if self.health.lost:
+                        self._announce_lost(now)
+                    continue
+                # stamps never run backwards: a block stamped (by jitter) before the last one's end follows it
+                t_first = block.t_ns if self.next_t_ns is None else max(block.t_ns, self.next_t_ns)
+                self.next_t_ns = t_first + int(round(len(block.samples) * 1e9 / self.source.fs))
+                if self.health.step(t_first, block.samples, now) and self.core:
+                    # back after a loss: the filter and the window start afresh on the new samples
+                    self.core = EdgeCore(self.core.model, self.args.pitch_bins)
+                self._guard(self.on_block, block, t_first)
+                self._note_source_warnings()
+
+    def _announce_lost(self, now: int) -> None:
+        if now - self.last_announce_ns < ANNOUNCE_S * 1e9:
+            return
+        self.last_announce_ns = now
+        m = self.core.model if self.core else None
+        rest = m.class_names[self.core.rest_index] if m else ("rest" if "rest" in self.names else self.names[0])
+        d = GestureDecision(t_ns=now, class_name=rest, class_index=self.names.index(rest) if rest in self.names else 0,
+                            confidence=0.0, rejected=True, reason="stream_lost",
+                            window_ms=m.settings.window_ms if m else DEFAULTS.window_ms,
+                            model_id=m.model_id if m else "")
+        self.rejected["stream_lost"] += 1
+        self.publish(d)
+
+    def publish(self, d: GestureDecision) -> None:
+        self.pub_gesture.put(d)
+        if self.lsl_out:
+            self.lsl_out.decision(d)
 
     def _note_source_warnings(self) -> None:
         ws = self.source.warnings
@@ -183,6 +293,8 @@ class SleeveShell:
         """Cues from the interpreter: counted, and vibrations out to the motor driver (--haptic-out)."""
         self.feedback[msg.cue] += 1
         self.last_feedback = msg.text
+        if self.lsl_out:
+            self.lsl_out.feedback(msg, now_ns())
         if self.haptic is not None:
             self.haptic.send(msg)
 
@@ -211,7 +323,11 @@ class SleeveShell:
         # the control path first: the decisions leave before the block's telemetry (protocol/qos.py)
         if self.core:
             for d in self.core.step(emg):
-                self.pub_gesture.put(d)
+                reasons = self.health.reasons(d.t_ns)
+                if reasons:  # a dead electrode, a gap, a drifting clock: never a command
+                    d.rejected, d.reason = True, reasons[0]
+                    self.rejected[reasons[0].split(":")[0]] += 1
+                self.publish(d)
         every = self.args.emg_every
         if every > 0 and self.blocks % every == 0:
             self.pub_emg.put(emg)
@@ -275,7 +391,16 @@ class SleeveShell:
             if len({label for _, label in self.recorded}) < 2:
                 raise ValueError("record at least two gestures before training")
             s = defaults_for(bool(req.get("one_shot"))).with_(classifier=req.get("classifier"))
-            model = calibrate(self.recorded, self.source.fs, self.names, s, model_store.new_model_id(self.agent.id))
+            history = self.model_path.with_name(self.model_path.name + ".sessions")
+            model_id = model_store.new_model_id(self.agent.id)
+            if req.get("adapt"):  # a returning user: the earlier calibrations and these few recordings
+                earlier = load_recordings(history, self.source.fs, self.source.n_channels, self.names)
+                if not earlier:
+                    raise ValueError(f"no earlier calibration of this sleeve in {history} to adapt from")
+                model = calibrate_adapted(self.recorded, earlier, self.source.fs, self.names, s, model_id)
+            else:
+                model = calibrate(self.recorded, self.source.fs, self.names, s, model_id)
+            save_recordings(history, model_id, self.recorded, self.source.fs, self.names)
             model_store.save(model, self.model_path)
             self.use(model, "operator")
             return {"ok": True, "model_id": model.model_id, "report": model.report, "path": str(self.model_path)}
@@ -295,6 +420,10 @@ class SleeveShell:
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
             "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
+            "health": self.health.status(), "rejected": dict(self.rejected),
+            "waiting_for_calibration": self.core is None,
+            "source_info": self.source.describe() if hasattr(self.source, "describe") else {},
+            "lsl_out": self.lsl_out.sent if self.lsl_out else None,
             "haptic": self.haptic.status() if self.haptic else None,
         }
 
@@ -302,8 +431,14 @@ class SleeveShell:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        load_vocabulary(args.vocabulary)  # a bad --vocabulary is one line before anything opens
+        model = model_store.load(args.model) if args.model else None
         source = make_source(args)
-    except (ValueError, LoadError, scripts.ScriptError) as e:
+        why = model and mismatch(model, source, str(args.model.with_suffix(".json")))
+        if why:
+            getattr(source, "close", lambda: None)()  # a board opened for nothing is released
+            raise model_store.ModelError(why)
+    except (ValueError, LoadError, scripts.ScriptError) as e:  # ModelError is a ValueError
         print(f"sleevelink sleeve: {e}", file=sys.stderr)
         return 2
     try:
@@ -315,7 +450,10 @@ def main(argv: list[str] | None = None) -> int:
     shell = SleeveShell(agent, source, args)
     shell.haptic = haptic
     agent.status_extra = shell.status
-    shell.load_or_calibrate()
+    if model is not None:
+        shell.use(model, f"from {args.model}")
+    else:
+        shell.load_or_calibrate()
     agent.queryable(agent.keys.sleeve_calibration(agent.id), shell.on_calibration)
     agent.subscribe(agent.keys.sleeve_feedback(agent.id), Feedback, shell.on_feedback)
     threading.Thread(target=shell.run, name="sleeve-source", daemon=True).start()

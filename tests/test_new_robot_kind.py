@@ -201,8 +201,8 @@ def _wait(pred, timeout: float, what: str):
 
 @pytest.mark.slow
 def test_a_drone_defined_here_is_driven_end_to_end_over_zenoh(procs, tmp_path):
-    from tests.conftest import endpoint, free_port
     from runtime.session import ZenohSettings
+    from tests.conftest import endpoint, free_port
 
     ns = f"drone{os.getpid()}"
     keys = Keys(ns)

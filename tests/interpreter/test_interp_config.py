@@ -96,7 +96,8 @@ def test_cli_check_prints_the_sets():
 
 def test_the_shipped_robot_kinds_file_is_what_the_robots_declare():
     """The interpreter's table of the known kinds is `sleevelink robot --capabilities`, unedited."""
-    from interpreter.robot_kinds import SHIPPED as KINDS_FILE, load_file
+    from interpreter.robot_kinds import SHIPPED as KINDS_FILE
+    from interpreter.robot_kinds import load_file
     from robot_agents.cli import capability_tables
     from robot_agents.registry import BUILT_IN, capabilities
 
@@ -143,5 +144,5 @@ def test_a_command_set_brings_an_unknown_kind_with_its_table(tmp_path):
         load_config(sets)
     (tmp_path / "crane.yaml").write_text(KIND_TABLE.replace("type: number", "type: numbr"))
     sets.write_text(base + "      - {gesture: fist, type: HOIST, command: lift, args: {height: 1.5}}\n")
-    with pytest.raises(ConfigError, match=rf"crane.yaml:3: commands\[0\]: type 'numbr' is not one of number"):
+    with pytest.raises(ConfigError, match=r"crane.yaml:3: commands\[0\]: type 'numbr' is not one of number"):
         load_config(sets)

@@ -8,8 +8,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from protocol.messages import (
-    MESSAGE_TYPES, EmgBlock, Estop, Feedback, GestureDecision, ImuSample,
-    InterpreterState, Perception, RobotCommand, RobotEvent, RobotState, decode, encode,
+    MESSAGE_TYPES,
+    EmgBlock,
+    Estop,
+    Feedback,
+    GestureDecision,
+    ImuSample,
+    InterpreterState,
+    Perception,
+    RobotCommand,
+    RobotEvent,
+    RobotState,
+    decode,
+    encode,
 )
 from protocol.schema import ProtocolError
 
