@@ -72,7 +72,8 @@ def ListOf(item: Any, max_len: int = 1024, min_len: int = 0) -> Any:
     return Annotated[list[item], Meta(min_length=min_len, max_length=max_len)]
 
 
-_SCALAR = Union[None, bool, int, Float(), Str(4096), list[Str(4096) | Float()]]
+# lists hold numbers, strings or lists of numbers (points: a trajectory's waypoints)
+_SCALAR = Union[None, bool, int, Float(), Str(4096), list[Str(4096) | Float() | ListOf(Float(), 64)]]
 # A str-keyed map of scalars, lists of numbers or strings, and one level of nested maps.
 Map = Annotated[dict[str, _SCALAR | Annotated[dict[str, _SCALAR], Meta(max_length=64)]], Meta(max_length=64)]
 

@@ -34,11 +34,13 @@ from runtime.children import stop
 from runtime.session import ZenohSettings, free_port, loopback
 from runtime.stats import cpu_seconds
 
-from .registry import KINDS, core_class
-from .shell import build_parser
+from .registry import core_class
+from .registry import kinds as known_kinds
+from .shell import build_core, build_parser
 from .world import World
 
 T0 = 1_000_000_000_000_000_000
+CONNECT_TIMEOUT_S = 120.0  # an agent starts slowly on a busy host
 
 
 def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
@@ -50,7 +52,7 @@ def _commands(kind_cls, t_ns: int) -> list[RobotCommand]:
 def _built(kind: str, rid: str):
     args = build_parser(kind).parse_args(["--id", rid])
     world = World.load(args.world)
-    core = core_class(kind).from_args(world, rid, args)
+    core = build_core(kind, args, world)
     core.now_ns = T0
     for cmd in _commands(type(core), T0):
         core.handle(cmd, T0)
@@ -115,7 +117,7 @@ def paced(kind: str, rid: str, seconds: float, warmup: float) -> dict:
 
 def _connect(port: int, proc: subprocess.Popen, rid: str):
     settings = ZenohSettings(mode="peer", connect=[loopback(port)])
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             raise RuntimeError(f"the agent exited: {proc.stderr.read().decode()[-500:]}")
@@ -128,7 +130,7 @@ def _connect(port: int, proc: subprocess.Popen, rid: str):
             return s
         s.close()
         time.sleep(0.2)
-    raise RuntimeError(f"the agent on port {port} did not come up in 30 s")
+    raise RuntimeError(f"the agent on port {port} did not come up in {CONNECT_TIMEOUT_S:.0f} s")
 
 
 def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:
@@ -143,15 +145,16 @@ def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench robots", description=__doc__.splitlines()[0])
     p.add_argument("--json", metavar="OUT", help="write the results here")
-    p.add_argument("--kinds", default=",".join(KINDS), help=f"comma-separated (default {','.join(KINDS)})")
+    p.add_argument("--kinds", default=",".join(known_kinds()),
+                   help=f"comma-separated (default {','.join(known_kinds())})")
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds flat out (default 20)")
     p.add_argument("--paced-seconds", type=float, default=5.0, help="wall seconds measured at real time")
     p.add_argument("--warmup", type=float, default=2.0, help="wall seconds before measuring at real time")
     args = p.parse_args(argv)
     kinds = [k for k in args.kinds.split(",") if k]
-    unknown = [k for k in kinds if k not in KINDS]
+    unknown = [k for k in kinds if k not in known_kinds()]
     if unknown:
-        p.error(f"--kinds: unknown {unknown}; known: {', '.join(KINDS)}")
+        p.error(f"--kinds: unknown {unknown}; known: {', '.join(known_kinds())}")
     rows = []
     for kind in tqdm(kinds, desc="robots", file=sys.stderr):
         rid = f"bench-{kind}"

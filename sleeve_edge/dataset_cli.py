@@ -19,7 +19,9 @@ from typing import Any
 
 from tqdm import tqdm
 
-from .evaluation import PROTOCOLS, compute_ms_per_window, evaluate_split, score, splits, training_folds
+from . import model_store
+from .adaptation import METHODS as ADAPT_METHODS
+from .evaluation import PROTOCOLS, adapt_splits, compute_ms_per_window, evaluate_adapted, evaluate_split, score, splits, training_folds
 from .settings import DEFAULTS, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders
@@ -49,6 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the split; `sleevelink dataset eval PATH --protocol stream` (with the interpreter) "
                         "has its own options: see its --help")
     e.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
+    e.add_argument("--adapt-reps", type=int, metavar="K",
+                   help="cross-session: also train on the new session's first K repetitions (a returning user)")
+    e.add_argument("--adapt", choices=ADAPT_METHODS, default="aligned",
+                   help="with --adapt-reps: feature-space alignment per session (default) or plain pooling")
     e.add_argument("--window-ms", type=float)
     e.add_argument("--step-ms", type=float)
     e.add_argument("--features", help="a feature set name or comma-separated feature names")
@@ -57,6 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--reject-threshold", type=float)
     e.add_argument("--peers", action="store_true", help="also evaluate seed 000's and LibEMG's pipelines")
     e.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
+    t = sub.add_parser("train", help="train the live defaults on a session's training part (or all of PATH) "
+                                     "and write a model file the sleeve agent uses (`sleeve --model`)")
+    t.add_argument("path", type=Path, help="dataset folder or one session's folder")
+    t.add_argument("--format", choices=FORMATS, default="myo-readings")
+    t.add_argument("--session", help="train on this session's training part (its id, e.g. 12345-1); "
+                                     "default: every part of every session in PATH")
+    t.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
+    t.add_argument("--out", type=Path, required=True, help="MODEL.json (a MODEL.npz is written beside it)")
     c = sub.add_parser("cv", help="choose settings by cross-validation inside the training split only")
     c.add_argument("path", type=Path)
     c.add_argument("--format", choices=FORMATS, default="myo-readings")
@@ -97,12 +111,17 @@ def load_sessions(path: Path, fmt: str, warnings: list[str]) -> list[Session]:
 
 
 def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_reps: tuple[int, ...],
-        name: str, warnings: list[str]) -> dict[str, Any]:
+        name: str, warnings: list[str], adapt: tuple[int, str] | None = None) -> dict[str, Any]:
     rows, model = [], None
-    todo = list(splits(sessions, protocol, s, fmt, train_reps))
-    for sess, tr, te in tqdm(todo, desc=name, unit="session", file=sys.stderr):
+    if adapt:
+        todo = [(sess, (lambda a=(sess, old, new, te): evaluate_adapted(*a, s, adapt[1])))
+                for sess, old, new, te in adapt_splits(sessions, s, fmt, adapt[0], train_reps)]
+    else:
+        todo = [(sess, (lambda a=(sess, tr, te): evaluate_split(*a, s)))
+                for sess, tr, te in splits(sessions, protocol, s, fmt, train_reps)]
+    for sess, evaluate in tqdm(todo, desc=name, unit="session", file=sys.stderr):
         try:
-            res, m = evaluate_split(sess, tr, te, s)
+            res, m = evaluate()
         except ValueError as e:
             warnings.append(f"session {sess.id} not evaluated ({name}): {e}")
             continue
@@ -111,7 +130,8 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
             continue
         model = model or (m, sess)
         rows.append({"id": res.id, "accuracy": res.accuracy, "n_test_windows": res.n_test_windows,
-                     "n_train_windows": res.n_train_windows})
+                     "n_train_windows": res.n_train_windows,
+                     **{k: v for k, v in res.metrics.items() if k not in ("accuracy", "n_decisions")}})
     if not rows:
         raise LoadError(f"no session could be evaluated ({'; '.join(warnings[-3:])})")
     accs = [r["accuracy"] for r in rows]
@@ -119,11 +139,16 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
     compute = compute_ms_per_window(m, next(iter(sess.signals.values())))
     return {
         "name": name, "protocol": protocol, "sessions": rows,
+        "adapt_reps": adapt[0] if adapt else None, "adapt": adapt[1] if adapt else None,
         "mean_accuracy": statistics.fmean(accs), "median_accuracy": statistics.median(accs),
         "min_accuracy": min(accs), "window_ms": s.window_ms, "step_ms": s.step_ms, "vote": s.vote,
         "features": list(s.features), "classifier": s.classifier, "reject_threshold": s.reject_threshold,
         "onset_detect": s.onset_detect,
         "compute_ms_per_window": compute, "controller_delay_ms": s.delay_ms(compute),
+        # the field's metrics (metrics.py), each the mean over the sessions
+        **{k: statistics.fmean(r[k] for r in rows) for k in ("active_error_rate", "instability", "rejection_rate")},
+        "f1_per_class": {c: statistics.fmean(r["f1_per_class"][c] for r in rows if c in r["f1_per_class"])
+                         for c in dict.fromkeys(c for r in rows for c in r["f1_per_class"])},
     }
 
 
@@ -198,20 +223,66 @@ def sim_main(args: argparse.Namespace) -> int:
     return 0
 
 
+def train_main(args: argparse.Namespace) -> int:
+    """The model of `dataset eval`'s split, written in the agent's safe format (model_store)."""
+    try:
+        train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
+        warnings: list[str] = []
+        sessions = load_sessions(args.path, args.format, warnings)
+        if args.session and args.session not in {x.id for x in sessions}:
+            raise LoadError(f"{args.path}: no session {args.session!r} (found {', '.join(x.id for x in sessions)})")
+        chosen = [x for x in sessions if x.id == args.session] if args.session else sessions
+        fmt = "reps" if args.format == "reps" else "myo"
+        parts, test, ids = [], [], []
+        for sess, tr, te in splits(chosen, "within-session", DEFAULTS, fmt, train_reps):
+            parts.extend(tr)
+            test.extend(te)
+            ids.append(sess.id)
+        if not args.session:  # a model for use: all of the data
+            parts, test = parts + test, []
+        first = chosen[0]
+        names = first.class_names
+        if any(x.class_names != names or x.fs != first.fs or x.n_channels != first.n_channels for x in chosen):
+            raise LoadError(f"{args.path}: sessions differ in classes, rate or channels; choose one with --session")
+        model = train(parts, first.fs, first.n_channels, names, DEFAULTS, f"{'+'.join(ids)[:100]}-train")
+    except (ValueError, LoadError) as e:
+        print(f"sleevelink dataset train: {e}", file=sys.stderr)
+        return 2
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    report = {"sessions": ids, "part": "training part" if args.session else "all", "dataset": str(args.path)}
+    if test:
+        correct, total = score(model, test)
+        report.update(test_accuracy=correct / total if total else None, n_test_windows=total)
+    model.report.update(report)
+    out = args.out.with_suffix("")
+    model_store.save(model, out)
+    acc = report.get("test_accuracy")
+    print(f"model {model.model_id}: {model.report['n_train_windows']} training windows of {', '.join(ids)} "
+          f"({report['part']}), {first.n_channels} channels at {first.fs:g} Hz"
+          + (f"; test part accuracy {acc * 100:.2f} %" if acc is not None else ""))
+    print(f"written {out}.json and {out}.npz")
+    return 0
+
+
+ACTIONS = {"cv": cv_main, "sim": sim_main, "train": train_main}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.action == "cv":
-        return cv_main(args)
-    if args.action == "sim":
-        return sim_main(args)
+    if args.action in ACTIONS:
+        return ACTIONS[args.action](args)
     try:
         s = defaults_for(args.protocol == "one-shot").with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
                            vote=args.vote, reject_threshold=args.reject_threshold,
                            features=args.features)
         train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
+        if args.adapt_reps is not None and args.protocol != "cross-session":
+            raise ValueError("--adapt-reps: only with --protocol cross-session")
     except ValueError as e:
         print(f"sleevelink dataset eval: {e}", file=sys.stderr)
         return 2
+    adapt = (args.adapt_reps, args.adapt) if args.adapt_reps is not None else None
     warnings: list[str] = []
     try:
         sessions = load_sessions(args.path, args.format, warnings)
@@ -221,11 +292,11 @@ def main(argv: list[str] | None = None) -> int:
     fmt = "reps" if args.format == "reps" else "myo"
     try:
         results = [run(sessions, args.protocol, s, fmt, train_reps,
-                       "default" if argv_has_no_settings(args) else "chosen", warnings)]
+                       "default" if argv_has_no_settings(args) else "chosen", warnings, adapt)]
         if args.peers:
             for name, kw in PEERS.items():
-                results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name, warnings))
-    except LoadError as e:
+                results.append(run(sessions, args.protocol, s.with_(**kw), fmt, train_reps, name, warnings, adapt))
+    except (LoadError, ValueError) as e:
         print(f"sleevelink dataset eval: {e}", file=sys.stderr)
         return 2
     for w in warnings:

@@ -5,7 +5,11 @@ on test; the rest file 0.txt: first two thirds train, last third test. The
 rest runs between repetitions in files 1..7 are not used. One-shot:
 repetition 1 of each gesture and the first 2 s of 0.txt train; same test part.
 Cross-session: each session is tested (same test part) by a model trained on
-the training parts of the participant's other sessions.
+the training parts of the participant's other sessions; with K adaptation
+repetitions (a returning user, adaptation.py) the model also sees the new
+session's first K repetitions of each gesture and the first K/4 of its rest
+file's training part (the same share of rest as the four training
+repetitions have), and is tested on the same test part.
 
 reps (LibEMG): repetitions in --train-reps train, the others test; one-shot
 trains on the first 2 s of the first training repetition of each class.
@@ -21,8 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .adaptation import adapt
 from .features import extract
 from .filters import StreamingFilter, filter_offline
+from .metrics import offline_metrics
 from .model_store import EdgeModel
 from .postprocess import vote_sequence
 from .settings import Settings
@@ -44,11 +50,13 @@ def _is_rest_file(source: str) -> bool:
 
 
 def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
-              rest_between_ms: float | None = None) -> tuple[list[Part], list[Part]]:
+              rest_between_ms: float | None = None, reps: int = 4) -> tuple[list[Part], list[Part]]:
     """SOURCE.md's split. ``rest_between_ms`` (the stream calibration): also train rest on the
     rests between the training repetitions of files 1..7, each without its first and last
     ``rest_between_ms`` (the operator still releasing the last gesture, or already starting
-    the next one: people lag and lead the prompts)."""
+    the next one: people lag and lead the prompts). ``reps`` < 4 (a returning user's few
+    repetitions): train on gesture repetitions 1..reps and that share of the rest file's
+    training part."""
     train_parts, test_parts = [], []
     for seg in session.segments:
         x = sig[seg.source][seg.start:seg.stop]
@@ -59,11 +67,11 @@ def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
             continue
         if _is_rest_file(seg.source):
             cut = int(round(len(x) * 2 / 3))
-            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:cut]
+            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:int(round(cut * min(reps, 4) / 4))]
             train_parts.append((head, seg.label))
             test_parts.append((x[cut:], seg.label))
         elif seg.label != 0:
-            if seg.rep <= (1 if one_shot else 4):
+            if seg.rep <= (1 if one_shot else min(reps, 4)):
                 train_parts.append((x, seg.label))
             elif seg.rep >= 5:  # one-shot leaves repetitions 2-4 unused: the test part is the same
                 test_parts.append((x, seg.label))
@@ -92,18 +100,25 @@ class SessionResult:
     accuracy: float
     n_test_windows: int
     n_train_windows: int
+    metrics: dict | None = None  # metrics.offline_metrics of the test part
 
 
-def score_predictions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
-    """(truth, decided) label arrays of every test part's windows, after rejection and vote."""
+def decisions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
+    """(truth, decided, rejected) arrays of every test part's windows, after rejection and vote."""
     s = model.settings
     for x, label in test_parts:
         f = window_features(x, model.fs, s)
         if not len(f):
             continue
         pred, conf = model.classifier.predict(f)
-        pred = np.where(conf < s.reject_threshold, rest, pred)
-        yield np.full(len(f), label), vote_sequence(pred, s.vote)
+        rejected = conf < s.reject_threshold
+        yield np.full(len(f), label), vote_sequence(np.where(rejected, rest, pred), s.vote), rejected
+
+
+def score_predictions(model: EdgeModel, test_parts: list[Part], rest: int = 0):
+    """(truth, decided) label arrays of every test part's windows, after rejection and vote."""
+    for truth, pred, _rejected in decisions(model, test_parts, rest):
+        yield truth, pred
 
 
 def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int, int]:
@@ -118,9 +133,35 @@ def score(model: EdgeModel, test_parts: list[Part], rest: int = 0) -> tuple[int,
 def evaluate_split(session: Session, train_parts: list[Part], test_parts: list[Part],
                    s: Settings) -> tuple[SessionResult, EdgeModel]:
     model = train(train_parts, session.fs, session.n_channels, session.class_names, s)
-    correct, total = score(model, test_parts)
-    acc = correct / total if total else float("nan")
-    return SessionResult(session.id, acc, total, model.report["n_train_windows"]), model
+    scored = list(decisions(model, test_parts))
+    m = offline_metrics(scored, session.class_names) if scored else None
+    total = m["n_decisions"] if m else 0
+    acc = m["accuracy"] if m else float("nan")
+    return SessionResult(session.id, acc, total, model.report["n_train_windows"], m), model
+
+
+def evaluate_adapted(session: Session, earlier: list[list[Part]], new: list[Part], test_parts: list[Part],
+                     s: Settings, method: str) -> tuple[SessionResult, EdgeModel]:
+    model = adapt(earlier, new, session.fs, session.n_channels, session.class_names, s, method)
+    scored = list(decisions(model, test_parts))
+    m = offline_metrics(scored, session.class_names) if scored else None
+    return SessionResult(session.id, m["accuracy"] if m else float("nan"), m["n_decisions"] if m else 0,
+                         model.report["n_train_windows"], m), model
+
+
+def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, train_reps: tuple[int, ...] = ()):
+    """(session, earlier sessions' training parts, the new session's first k repetitions, its test part)."""
+    if fmt == "reps":
+        raise ValueError("--adapt-reps: the myo-readings format only (its repetitions are numbered per file)")
+    if not 1 <= k <= 4:
+        raise ValueError(f"--adapt-reps {k}: 1 to 4 (the training repetitions of the reference split)")
+    sig = {sess.id: filtered(sess, s) for sess in sessions}
+    for sess in sessions:
+        others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]
+        if not others:
+            continue
+        new, _ = myo_split(sess, sig[sess.id], False, reps=k)
+        yield sess, [myo_split(o, sig[o.id], False)[0] for o in others], new, myo_split(sess, sig[sess.id], False)[1]
 
 
 def participant(session_id: str) -> str:

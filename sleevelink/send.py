@@ -6,11 +6,13 @@ The shell's `ros2 topic pub` for sleevelink robots, for debugging and scripts:
     sleevelink send arm1 SP home
     sleevelink send rover1 PG goal --position 6,-1.5,0
 
-Arguments are checked before anything is sent: the command must be one the
-protocol knows (``protocol.messages.COMMAND_ARGS`` and ``PROCEDURES``), every
-argument it requires must be given, and no other; values are read as YAML
-scalars (``0.5``, ``true``, ``cube``) or comma-separated numbers (``6,-1.5,0``)
-and checked by the argument's own spec. Each command carries its own ``seq``
+Arguments are checked before anything is sent, against capability tables
+(protocol/capabilities.py): first offline, against the known robot kinds (a
+kind that takes the command must take these arguments), then against the
+table the robot itself advertises in its status. Every argument it requires
+must be given, and no other; values are read as YAML scalars (``0.5``,
+``true``, ``cube``) or comma-separated numbers (``6,-1.5,0``) and checked by
+the argument's own spec. Each command carries its own ``seq``
 (1, 2, ... per run, source ``send:<host>:<pid>``), ``t_ns`` and ``ttl_ms``, so
 a robot's gate treats it like any interpreter's. With ``--repeat-hz`` the
 command is sent at that rate for ``--for`` seconds and then simply stops: a
@@ -29,9 +31,11 @@ from typing import Any
 
 import yaml
 
+from protocol.capabilities import Capabilities, check_ctype, from_json
 from protocol.keys import Keys, check_id
-from protocol.messages import COMMAND_ARGS, COMMAND_TYPES, PROCEDURES, RobotCommand, encode
-from protocol.schema import ProtocolError, check
+from protocol.messages import RobotCommand, encode
+from protocol.schema import ProtocolError
+from robot_agents.registry import capabilities, kinds
 from runtime.discovery import query_status
 from runtime.session import ZenohSettings, add_zenoh_args
 
@@ -47,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 epilog="Command arguments follow NAME as --ARG VALUE pairs.",
                                 allow_abbrev=False)
     p.add_argument("robot", help="robot id, e.g. rover1")
-    p.add_argument("ctype", choices=COMMAND_TYPES, help="command type (autonomy level)")
+    p.add_argument("ctype", help="command type (autonomy level), e.g. VJ, SP, PG")
     p.add_argument("name", help="command name, e.g. drive, stop, home, goal")
     p.add_argument("--repeat-hz", type=float, default=0.0, metavar="H",
                    help="send again at H Hz (default: once)")
@@ -61,17 +65,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def arg_specs(ctype: str, name: str) -> dict[str, Any]:
-    """The arguments a command takes, name -> spec (what the robot is told it must accept)."""
-    specs = COMMAND_ARGS.get((ctype, name))
-    if specs is not None:
-        return specs
-    if ctype == "SP" and name in PROCEDURES:
-        return {}
-    known = sorted(n for c, n in COMMAND_ARGS if c == ctype)
-    if ctype == "SP":
-        known = list(PROCEDURES)
-    raise SendError(f"{ctype} {name}: not a {ctype} command (known: {', '.join(known) or 'none'})")
+def known_table(ctype: str, name: str) -> Capabilities:
+    """The first known robot kind's table that takes (ctype, name) (the offline check)."""
+    for kind in kinds():
+        caps = capabilities(kind)
+        if (ctype, name) in caps:
+            return caps
+    raise SendError(f"{ctype} {name}: no known robot kind takes it ({', '.join(kinds())})")
+
+
+def check_against(table: Capabilities, ctype: str, name: str, given: dict[str, Any]) -> dict[str, Any]:
+    """The args checked by ``table``'s spec; errors name the flag (``--linear: ...``)."""
+    try:
+        checked = table.check(ctype, name, given, "args")
+    except ProtocolError as e:
+        raise SendError(str(e).replace("args.", "--", 1)) from None
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in checked.items()}
 
 
 def parse_value(text: str) -> Any:
@@ -84,9 +93,11 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def parse_command_args(ctype: str, name: str, tokens: list[str]) -> dict[str, Any]:
-    """``--ARG VALUE`` pairs checked against the command's argument specs."""
-    specs = arg_specs(ctype, name)
+def parse_command_args(ctype: str, name: str, tokens: list[str],
+                       table: Capabilities | None = None) -> dict[str, Any]:
+    """``--ARG VALUE`` pairs checked against the command's argument specs in ``table``
+    (default: the first known kind that takes the command)."""
+    table = table or known_table(ctype, name)
     given: dict[str, Any] = {}
     i = 0
     while i < len(tokens):
@@ -101,17 +112,8 @@ def parse_command_args(ctype: str, name: str, tokens: list[str]) -> dict[str, An
             val = tokens[i + 1]
             i += 1
         i += 1
-        if key not in specs:
-            takes = ", ".join(specs) or "no arguments"
-            raise SendError(f"--{key}: {ctype} {name} takes {takes}")
-        try:
-            given[key] = check(f"--{key}", parse_value(val), specs[key])
-        except ProtocolError as e:
-            raise SendError(str(e)) from None
-    missing = [k for k in specs if k not in given]
-    if missing:
-        raise SendError(f"{ctype} {name}: missing {', '.join('--' + m for m in missing)}")
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in given.items()}
+        given[key] = parse_value(val)
+    return check_against(table, ctype, name, given)
 
 
 class Sender:
@@ -143,6 +145,12 @@ def run(args, cmd_args: dict) -> int:
                 print(f"sleevelink send: robot {args.robot!r} does not answer on "
                       f"{keys.status('robot', args.robot)} (is it running? --no-check sends anyway)",
                       file=sys.stderr)
+                return 2
+            try:  # the robot's own word on what it takes
+                table = from_json(st.get("capabilities"), f"robot {args.robot}: capabilities")
+                sender.args = check_against(table, args.ctype, args.name, sender.args)
+            except (SendError, ValueError) as e:
+                print(f"sleevelink send: robot {args.robot}: {e}", file=sys.stderr)
                 return 2
         pub = session.declare_publisher(keys.robot_cmd(args.robot), express=True)
         period = 1.0 / args.repeat_hz if args.repeat_hz > 0 else 0.0
@@ -198,6 +206,7 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(own)
     try:
         check_id(args.robot, "robot")
+        check_ctype(args.ctype)
         if args.repeat_hz < 0 or args.repeat_hz > 1000:
             raise SendError(f"--repeat-hz {args.repeat_hz}: must be in [0, 1000]")
         if args.repeat_hz and args.duration <= 0:

@@ -16,6 +16,10 @@ from runtime.session import loopback as endpoint  # noqa: F401
 
 ROOT = Path(__file__).resolve().parents[1]
 SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
+# LSL discovery stays on this machine in every test and every process a test starts (they
+# inherit the environment): liblsl reads this file when it first loads, before any outlet.
+LSL_CONFIG = ROOT / "tests" / "data" / "lsl_api.cfg"
+os.environ["LSLAPICFG"] = str(LSL_CONFIG)
 
 
 class Procs:
@@ -73,7 +77,7 @@ def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: flo
     raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
 
 
-def open_client(port: int, timeout: float = 15.0):
+def open_client(port: int, timeout: float = 60.0):  # a hang guard: agents start slowly on a busy host
     """A Zenoh client session to a local agent, retried while the agent starts up."""
     from runtime.session import SessionError, ZenohSettings
 
