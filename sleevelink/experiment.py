@@ -26,7 +26,7 @@ from interpreter.core import Interpreter
 from protocol.messages import EmgBlock, GestureDecision, Perception
 from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
-from robot_agents.rover import RoverCore
+from robot_agents.rover import RoverCore, RoverParams
 from robot_agents.world import World
 from sim_operator.core import Operator, Scheme, Task
 from sim_operator.population import draw
@@ -281,7 +281,7 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
     params = draw(rng)
     cfg = load_config(MYO8)
     interp = Interpreter(cfg)
-    rover = RoverCore(World.load("field.yaml"), "rover1", start=((*PATH[0], 0.0), 0.0))
+    rover = RoverCore("rover1", World.load("field.yaml"), RoverParams(start=((*course[0], 0.0), 0.0)))
     sleeve = make_emg(PATH_METHODS.get(method) or emg, seed)
     try:
         scheme = Scheme(ROVER_SCHEME, tuple(cfg.robots["rover1"].shoulder), FIELD_CAMERA)
