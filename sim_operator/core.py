@@ -282,8 +282,12 @@ def carry_and_place(op: Operator) -> Generator[Intent, None, bool]:
     yield from op.servo("move", over, obj)
     low = lambda: np.array([*t.spot, t.table_top + half() + 0.006])  # noqa: E731
     yield from op.servo("move", low, obj)
-    yield from op.press("open")
-    yield from op.rest(0.6)
+    for _ in range(MAX_ATTEMPTS):            # a misread gesture leaves it closed: open it again
+        yield from op.press("open")
+        yield from op.rest(0.6)
+        if op.state_seen().get("gripper_closure", 0.0) < 0.5:
+            break
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper did not open; open again")
     seen = op.look(obj)
     return seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
 
