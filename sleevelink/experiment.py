@@ -548,7 +548,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sleevelink experiment", description=__doc__.split("\n\n")[0])
     p.add_argument("name", choices=sorted(EXPERIMENTS))
     p.add_argument("--trials", type=int, default=5)
-    p.add_argument("--emg", default="sim", help="sim or dataset:PATH (myo-readings)")
+    p.add_argument("--emg", default="sim", help="sim, dataset:PATH (myo-readings) or perfect (every intended "
+                   "gesture decided exactly: the keyboard-like baseline)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
     p.add_argument("--json", type=Path)
