@@ -483,7 +483,7 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     methods = sorted({t["method"] for t in trials})
-    metric = next(m for m in SECOND_METRIC if m in trials[0])
+    metric = next(m for m in SECOND_METRIC if all(m in t for t in trials))
     fig, (a, b, c) = plt.subplots(1, 3, figsize=(16, 4.8))
     a.boxplot([[t["time_s"] for t in trials if t["method"] == m] for m in methods], tick_labels=methods)
     a.set_ylabel("time to complete (s)")
