@@ -260,6 +260,7 @@ PATH = ((1.0, -1.5), (2.0, -0.45), (5.4, -0.45), (6.0, -1.5))   # around both co
 ROVER_SCHEME = {"forward": "fist", "left": "wrist_flexion", "right": "wrist_extension", "goal": "radial_deviation"}
 FIELD_CAMERA = (0.0, -1.5, 2.5)   # the operator's view from behind the start, above
 PATH_TIMEOUT_S = 120.0
+GOAL_WITHIN_M = 0.6            # a rover trial succeeds when it stops this close to the end of the path
 PATH_METHODS = {"gestures": None, "keyboard": "perfect"}   # method -> EMG it forces (None: --emg)
 
 
@@ -314,7 +315,8 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
         end = np.asarray(track.xy[-1])
         goal_err = float(np.linalg.norm(end - np.asarray(course[-1])))
         return {"method": method, "task": task, "seed": seed, "operator_level": params.level,
-                "success": bool(op.log.done), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
+                "success": bool(op.log.done and goal_err < GOAL_WITHIN_M), "time_s": round(op.elapsed_s, 3),
+                "attempts": op.log.attempts,
                 **({"path_error_m": round(path_error(xy, course), 4)} if plan == "VJ" else {}), "goal_error_m": round(goal_err, 4),
                 "translational_path_m": round(track.trans_m, 4), "rotational_path_rad": round(track.rot_rad, 4),
                 "collisions": int(collisions), "guard_trips": int(guard_trips),
