@@ -37,8 +37,8 @@ import msgspec
 import numpy as np
 from tqdm import tqdm
 
-from interpreter.config import DEFAULT_FILE, CommandSet, ConfigError, InterpreterConfig, load_config
-from interpreter.core import VJ_SIGNS, Interpreter
+from interpreter.config import DEFAULT_FILE, VJ_DIRECTIONS, CommandSet, ConfigError, InterpreterConfig, load_config
+from interpreter.core import Interpreter
 from interpreter.intent import IntentConfig
 from protocol.messages import EmgBlock, GestureDecision, ImuSample
 from sleeve_edge.core import EdgeCore
@@ -100,7 +100,7 @@ def command_identity(ctype: str, name: str, args: dict) -> tuple | None:
     if ctype == "VJ":
         which = "linear" if abs(args.get("linear", 0.0)) >= abs(args.get("angular", 0.0)) else "angular"
         sign = 1.0 if args.get(which, 0.0) >= 0 else -1.0
-        return ("VJ", next(k for k, v in VJ_SIGNS.items() if v == (which, sign)))
+        return ("VJ", next(k for k, v in VJ_DIRECTIONS.items() if v == (which, sign)))
     if ctype == "MM" and "closure" in args:
         c = args["closure"]
         return ("MM", name, tuple(c) if isinstance(c, (list, tuple)) else (c,))
