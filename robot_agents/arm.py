@@ -39,6 +39,7 @@ from scipy.spatial.transform import Rotation
 from protocol.messages import Perception, RobotCommand, RobotEvent
 from protocol.schema import ProtocolError, Vec, check
 
+from .arm_control import CONTROLLERS
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
@@ -63,12 +64,12 @@ class ArmCore(RobotCore):
     bench_commands = (("PG", "pick", {"object_id": "can"}),)  # look, pick, hold: the arm at work
 
     def __init__(self, rid: str, world: World | str | Path | None = None,
-                 deadman_ms: float = 300, max_joint_speed: float = 1.5):
+                 deadman_ms: float = 300, max_joint_speed: float = 1.5, control: str = "position"):
         super().__init__(rid, deadman_ms)
         if not isinstance(world, World):
             world = World.load(world or self.default_world)
         self.world: ArmWorld = arm_world(world)
-        self.sim = ArmSim(self.world, max_joint_speed)
+        self.sim = ArmSim(self.world, max_joint_speed, control)
         self.camera = TableCamera(self.sim.client, self.world)
         self.classes = {o.id: o.cls for o in self.world.objects}
         self.perceived: dict[str, dict] = {}
@@ -374,6 +375,7 @@ class ArmCore(RobotCore):
                 "gripper_closure": round(self.sim.gripper_closure(), 4),
                 "end_effector": "dexterous_hand" if self.sim.hand else "gripper",
                 "grasp_type": self.grasp_type,
+            "arm_control": self.sim.drive.control,
                 "grasp_force_n": round(self.grasp_force(), 3),
                 "held": self.held.object_id if self.held else "",
                 "procedure": self.procedure_name if self.procedure is not None else "",
@@ -387,6 +389,7 @@ class ArmCore(RobotCore):
     def status_fields(self) -> dict[str, Any]:
         return {
             "grasp_type": self.grasp_type,
+            "arm_control": self.sim.drive.control,
             "held": self.held.object_id if self.held else "",
             "procedure": self.procedure_name if self.procedure is not None else "",
             "perceived": sorted(self.perceived),
@@ -398,11 +401,15 @@ class ArmCore(RobotCore):
     def add_arguments(cls, parser) -> None:
         parser.add_argument("--max-joint-speed", type=float, default=1.5, metavar="RAD_S",
                             help="arm joint speed limit (default 1.5 rad/s)")
+        parser.add_argument("--arm-control", choices=sorted(CONTROLLERS), default="position",
+                            help="joint controller: PyBullet position motors, or sliding-mode control "
+                                 "in torque mode (seed 001 eq. 16); default position")
 
     @classmethod
     def from_args(cls, world, rid: str, args) -> ArmCore:
         return cls(rid, world, deadman_ms=getattr(args, "deadman_ms", 300),
-                   max_joint_speed=getattr(args, "max_joint_speed", 1.5))
+                   max_joint_speed=getattr(args, "max_joint_speed", 1.5),
+                   control=getattr(args, "arm_control", "position"))
 
     def close(self) -> None:
         self.sim.close()

@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pybullet as p
 
+from .arm_control import JointDrive
 from .arm_hand_urdf import HAND_PREFIX, TOOL_LINK, hand_on_arm
 from .arm_world import DEXTEROUS_HAND, ArmWorld
 
@@ -42,7 +43,7 @@ def down_orientation(yaw: float) -> tuple[float, ...]:
 
 
 class ArmSim:
-    def __init__(self, world: ArmWorld, max_joint_speed: float = 1.5):
+    def __init__(self, world: ArmWorld, max_joint_speed: float = 1.5, control: str = "position"):
         self.world = world
         self.max_joint_speed = max_joint_speed
         self.client = world.world.p._client
@@ -81,6 +82,8 @@ class ArmSim:
         self.q_goal = home.copy()
         self.q_cmd = home.copy()
         self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
+        self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
+        self.drive = JointDrive(self.robot, self.client, ARM_JOINTS, ARM_FORCES, control)
         self.set_gripper(0.0)
         for f, q in zip(self.finger_joints, self.finger_goal):
             p.resetJointState(self.robot, f, q, physicsClientId=self.client)
@@ -156,6 +159,7 @@ class ArmSim:
         motors keep holding that command, not the measured, gravity-loaded joints)."""
         self.q_goal = self.q_cmd.copy()
         self.qd_cmd = np.zeros(7)
+        self.qdd_cmd = np.zeros(7)
 
     def step(self) -> None:
         # Per-joint trapezoid: the speed that can still stop at the goal, capped at the limit,
@@ -163,17 +167,16 @@ class ArmSim:
         err = self.q_goal - self.q_cmd
         v_stop = np.sqrt(2 * MAX_JOINT_ACC * np.abs(err))
         v_want = np.sign(err) * np.minimum(self.max_joint_speed, np.minimum(v_stop, np.abs(err) / DT))
-        self.qd_cmd = self.qd_cmd + np.clip(v_want - self.qd_cmd, -MAX_JOINT_ACC * DT, MAX_JOINT_ACC * DT)
+        dv = np.clip(v_want - self.qd_cmd, -MAX_JOINT_ACC * DT, MAX_JOINT_ACC * DT)
+        self.qdd_cmd = dv / DT
+        self.qd_cmd = self.qd_cmd + dv
         self.q_cmd = self.q_cmd + self.qd_cmd * DT
         self._apply_motors()
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
 
     def _apply_motors(self) -> None:
-        p.setJointMotorControlArray(self.robot, ARM_JOINTS, p.POSITION_CONTROL,
-                                    targetPositions=list(self.q_cmd), targetVelocities=list(self.qd_cmd),
-                                    forces=ARM_FORCES,
-                                    physicsClientId=self.client)
+        self.drive.apply(self.q_cmd, self.qd_cmd, self.qdd_cmd)
         force = HAND_FINGER_FORCE if self.hand else FINGER_FORCE
         p.setJointMotorControlArray(self.robot, self.finger_joints, p.POSITION_CONTROL,
                                     targetPositions=self.finger_goal,

@@ -10,6 +10,8 @@ BENCHES = {
     "robots": ("robot_agents.bench", "main", "real-time factor and CPU share of each robot world"),
     "recorder": ("fleet.bench", "main_recorder", "recorder throughput against the bare MCAP writer"),
     "fleet": ("sleevelink.bench_fleet", "main", "8 sleeves and 12 robots: latency, loss, memory"),
+    "arm-control": ("robot_agents.arm_control_bench", "main",
+                    "position against sliding-mode arm control: tracking error and chattering"),
     "codec": ("sleevelink.bench_codec", "main", "encode / decode time per message type beside plain msgpack"),
 }
 
