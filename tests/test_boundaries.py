@@ -25,7 +25,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTRACT, RUNTIME, COMPOSITION, DEPLOY = "protocol", "runtime", "sleevelink", "deploy"
-SERVICES = ("sleeve_edge", "interpreter", "robot_agents", "fleet", "hand_tracking")
+SERVICES = ("sleeve_edge", "interpreter", "robot_agents", "fleet", "hand_tracking", "skeleton_tracking")
 OURS = (CONTRACT, RUNTIME, COMPOSITION, DEPLOY, *SERVICES)
 ALLOWED = {
     CONTRACT: {CONTRACT},
