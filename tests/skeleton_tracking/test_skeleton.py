@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from skeleton_tracking.angles import JointMimic, arm_angles, arm_joint_targets
-from skeleton_tracking.sources import (COLUMNS, SimArm, SkeletonError, read_skeleton, result_joints,
-                                       write_skeleton)
+from skeleton_tracking.sources import COLUMNS, SimArm, SkeletonError, read_skeleton, result_joints, write_skeleton
 
 
 def test_horizontal_upper_arm_forearm_up():
