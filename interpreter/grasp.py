@@ -86,6 +86,36 @@ def fuzzy_position(flexor: float, extensor: float, last: float) -> float:
     return float(np.clip((agg * UNIVERSE).sum() / area, 0.0, 1.0))  # eq. 25, centre of area
 
 
+def window_mav2(x: np.ndarray, n_window: int) -> np.ndarray:
+    """(n_windows, channels) MAV2 of consecutive, offset-removed windows of x (samples, channels)."""
+    n = len(x) // n_window
+    if n < 1:
+        raise ValueError(f"grasp calibration: {len(x)} samples, fewer than one {n_window}-sample window")
+    w = x[: n * n_window].reshape(n, n_window, -1)
+    w = w - w.mean(axis=1, keepdims=True)
+    return np.array([[mav2(win[:, c]) for c in range(w.shape[2])] for win in w])
+
+
+def calibrate_grasp(rest: np.ndarray, flex: np.ndarray, extend: np.ndarray, fs: float,
+                    window_ms: float = 200.0) -> dict:
+    """The user's flexor and extensor channels and their Ymin / Ymax (seed 001 eq. 24).
+
+    From filtered EMG (samples, channels) of a rest, a held flexion (a fist) and a held
+    extension: the flexor channel is the one whose MAV2 rises most in the fist over the
+    extension, the extensor the reverse, so the channel picked is the one that tells the
+    two apart, not one that sees both through crosstalk. Ymin is the channel's median MAV2
+    at rest, Ymax its median in its own contraction. Returns the grasp section's
+    ``flexor`` and ``extensor`` fields."""
+    n = max(2, int(round(window_ms * fs / 1000.0)))
+    m_rest, m_flex, m_ext = (np.median(window_mav2(np.asarray(x, float), n), axis=0) for x in (rest, flex, extend))
+    flexor = int(np.argmax(m_flex - m_ext))
+    extensor = int(np.argmax(m_ext - m_flex))
+    if m_flex[flexor] <= m_rest[flexor] or m_ext[extensor] <= m_rest[extensor]:
+        raise ValueError("grasp calibration: no channel rises above rest in the flexion or the extension")
+    return {"flexor": {"channel": flexor, "min": float(m_rest[flexor]), "max": float(m_flex[flexor])},
+            "extensor": {"channel": extensor, "min": float(m_rest[extensor]), "max": float(m_ext[extensor])}}
+
+
 class GraspController:
     """Windows the two EMG channels and runs onset, fuzzy grasp and release."""
 

@@ -7,6 +7,11 @@ own noise source, seen by the ring of electrodes around the forearm through a
 Gaussian footprint of width ``spread`` channels (volume conduction, so
 neighbouring channels are correlated). Neighbouring gestures overlap, so
 they are not trivially separable.
+With ``anatomy=True`` the muscles sit where a forearm has them instead of at a seeded
+rotation: the finger flexors (fist's primary muscle, seed 001's FDS) under electrode
+``FLEXOR_ELECTRODE`` on the volar side and the wrist extensors (wrist_extension's, EDC)
+under ``EXTENSOR_ELECTRODE`` on the dorsal side, half the ring away; the Gaussian
+footprint is their crosstalk onto the neighbouring electrodes.
 Nuisances (each switchable): sensor noise, mains hum, motion artefacts, slow
 fatigue, electrode shift, slow amplitude wander and IMU yaw drift.
 
@@ -22,6 +27,11 @@ import numpy as np
 from scipy import signal
 
 from .script import ScriptSegment
+
+FLEXOR_ELECTRODE = 3.0  # fist (gesture 1) primary, with anatomy
+# gestures are spaced n_channels / (n_gestures - 1) apart: wrist_extension (gesture 9) lands
+# 8 spacings on, 8.53 channels away on a 16-electrode ring: the dorsal side
+EXTENSOR_GESTURE = 9
 
 
 @dataclass(frozen=True)
@@ -44,7 +54,8 @@ class Nuisances:
 
 class SimSleeve:
     def __init__(self, n_gestures: int = 16, fs: float = 1000.0, n_channels: int = 16, imu_hz: float = 100.0,
-                 nuisances: Nuisances = Nuisances(), seed: int = 0, spread: float = 2.0):
+                 nuisances: Nuisances = Nuisances(), seed: int = 0, spread: float = 2.0,
+                 anatomy: bool = False):
         self.n_gestures, self.fs, self.n_channels, self.imu_hz = n_gestures, fs, n_channels, imu_hz
         self.nz, self.spread = nuisances, spread
         self.rng = np.random.default_rng(seed)
@@ -52,9 +63,16 @@ class SimSleeve:
         self.timeline: list[ScriptSegment] = []
         self.seg_ends = np.zeros(0)
         rot = self.rng.uniform(0, n_channels)
+        if anatomy:
+            rot = FLEXOR_ELECTRODE  # fist (g = 1) sits at it
         self.primary = np.array([(rot + (g - 1) * n_channels / max(n_gestures - 1, 1)) % n_channels
                                  for g in range(n_gestures)])
+        self.flexor_electrode = int(round(self.primary[1])) % n_channels
+        self.extensor_electrode = int(round(self.primary[EXTENSOR_GESTURE % n_gestures])) % n_channels
         self.secondary = (self.primary + 5 + 3 * (np.arange(n_gestures) % 3)) % n_channels
+        if anatomy:  # a fist and a wrist extension recruit within their own group, not across the arm
+            for g in (1, EXTENSOR_GESTURE % n_gestures):
+                self.secondary[g] = (self.primary[g] + 1.5) % n_channels
         self.sec_weight = 0.35 + 0.3 * self.rng.random(n_gestures)
         hi = min(300.0, 0.45 * fs)
         self.sos = signal.butter(4, [min(30.0, hi / 2), hi], btype="bandpass", fs=fs, output="sos")

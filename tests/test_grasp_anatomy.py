@@ -1,0 +1,49 @@
+"""Seed 001's grasp on the simulated sleeve with forearm anatomy: calibration finds the
+flexor and extensor channels and the user's Ymin / Ymax from filtered EMG, a fist starts
+the grasp, it holds while the hand relaxes, and a wrist extension releases it."""
+
+import numpy as np
+import pytest
+
+from interpreter.config import Channel, GraspConfig
+from interpreter.grasp import GraspController, calibrate_grasp
+from sleeve_edge.filters import filter_offline
+from sleeve_edge.sources.script import ScriptSegment
+from sleeve_edge.sources.sim import EXTENSOR_GESTURE, SimSleeve
+
+FS = 1000.0
+FIST, REST = 1, 0
+
+
+def seg(gesture, seconds, force=0.7):
+    return ScriptSegment(gesture, seconds, (force, force), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+def record(sim, segments):
+    sim.play(segments)
+    emg, _, _ = sim.read(int(round(sum(s.duration_s for s in segments) * FS)))
+    return emg
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_fist_grasps_and_extension_releases(seed):
+    sim = SimSleeve(16, FS, seed=seed, anatomy=True)
+    calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
+                                        seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
+    k = int(FS)  # skip each phase's first second: the onset and the filter's settling
+    cal = calibrate_grasp(calib[k:3 * k], calib[4 * k:6 * k], calib[9 * k:11 * k], FS)
+    assert abs(cal["flexor"]["channel"] - sim.flexor_electrode) <= 1
+    assert abs(cal["extensor"]["channel"] - sim.extensor_electrode) <= 1
+    assert cal["flexor"]["max"] > 3 * cal["flexor"]["min"]
+
+    grasp = GraspController(GraspConfig(target="gripper", flexor=Channel(**cal["flexor"]),
+                                        extensor=Channel(**cal["extensor"])))
+    trial = [seg(REST, 1.0), seg(FIST, 1.5), seg(REST, 2.0), seg(EXTENSOR_GESTURE, 1.0), seg(REST, 1.0)]
+    emg = filter_offline(record(sim, trial), FS)
+    out = grasp.feed(emg, FS, 0)
+    t = np.array([t_ns for t_ns, _ in out]) / 1e9
+    pos = np.array([p for _, p in out])
+    assert pos[t < 1.0].max() == 0.0  # rest: open
+    assert pos[(t > 1.8) & (t < 2.5)].min() > 0.5  # the fist closes the gripper
+    assert pos[(t > 3.0) & (t < 4.5)].min() > 0.5  # and it holds while the hand relaxes
+    assert pos[t > 5.5].max() == 0.0  # the wrist extension released it
