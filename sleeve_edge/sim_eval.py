@@ -23,8 +23,9 @@ Z = (0.0, 0.0, 0.0)
 
 
 def held_out_accuracy(gestures: tuple[int, ...], s: Settings, seconds: float = 6.0, seed: int = 0,
-                      nuisances: Nuisances = Nuisances(), fs: float = 1000.0, n_channels: int = 16) -> float:
-    sim = SimSleeve(16, fs, n_channels, nuisances=nuisances, seed=seed)
+                      nuisances: Nuisances = Nuisances(), fs: float = 1000.0, n_channels: int = 16,
+                      anatomy: bool = False) -> float:
+    sim = SimSleeve(16, fs, n_channels, nuisances=nuisances, seed=seed, anatomy=anatomy)
     rng = np.random.default_rng(seed + 1)
     cal = [ScriptSegment(g, seconds, (0.3, 1.0), Z, Z) for g in gestures]
     test = [ScriptSegment(int(g), seconds, tuple(rng.uniform(0.3, 1.0, 2)), Z, Z) for g in rng.permutation(gestures)]

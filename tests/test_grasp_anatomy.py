@@ -47,3 +47,40 @@ def test_fist_grasps_and_extension_releases(seed):
     assert pos[(t > 1.8) & (t < 2.5)].min() > 0.5  # the fist closes the gripper
     assert pos[(t > 3.0) & (t < 4.5)].min() > 0.5  # and it holds while the hand relaxes
     assert pos[t > 5.5].max() == 0.0  # the wrist extension released it
+
+
+def test_arm_follows_while_emg_grasps():
+    """Seed 001's two loops at once: the IMU arm drives MM ee, the calibrated EMG the gripper."""
+    from interpreter.config import load_config
+    from interpreter.core import Interpreter
+    from protocol.messages import EmgBlock
+    from tests.interpreter.interp_stream import T0, commands, stream
+    from tests.interpreter.interp_stream import seg as arm_seg
+
+    sim = SimSleeve(16, FS, seed=7, anatomy=True)
+    calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
+                                        seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
+    k = int(FS)
+    cal = calibrate_grasp(calib[k:3 * k], calib[4 * k:6 * k], calib[9 * k:11 * k], FS)
+    core = Interpreter(load_config())
+    core.set_name = "arm1_grasp"
+    core._enter_set()
+    core.grasp = GraspController(GraspConfig(target="gripper", flexor=Channel(**cal["flexor"]),
+                                             extensor=Channel(**cal["extensor"])))
+    phases = [(REST, "rest", 1000, -90.0), (FIST, "fist", 1500, -60.0), (REST, "rest", 2000, -30.0),
+              (EXTENSOR_GESTURE, "wrist_extension", 1000, -30.0), (REST, "rest", 1000, -30.0)]
+    emg = filter_offline(record(sim, [seg(g, ms / 1000) for g, _n, ms, _p in phases]), FS)
+    arm = stream([arm_seg(name, ms, upper_arm=(0.0, pitch, 0.0)) for _g, name, ms, pitch in phases])
+    blocks = [EmgBlock(t_ns=T0 + i * 1_000_000, fs=FS, samples=emg[i:i + 50].astype(np.float32))
+              for i in range(0, len(emg), 50)]
+    messages = sorted(arm + blocks, key=lambda m: m.t_ns)
+    outs = []
+    for m in messages:
+        outs += core.step(m)
+    cmds = commands(outs)
+    ee = [c[3]["position"] for c in cmds if c[2] == "ee"]
+    grip = [c[3]["closure"] for c in cmds if c[2] == "gripper"]
+    assert len(ee) > 10 and np.ptp(np.array(ee)[:, 2]) > 0.05  # the arm followed the upper arm's lift
+    assert max(grip) > 0.5 and grip[-1] == 0.0  # gripped on the fist, released on the extension
+    i_max = int(np.argmax(grip))
+    assert all(g > 0.5 for g in grip[i_max:i_max + 20])  # and held while the arm kept moving
