@@ -19,20 +19,12 @@ import msgspec
 import numpy as np
 from msgspec import Meta
 
-from .schema import Float, FloatList, Int, Map, OneOf, ProtocolError, Str, Vec, check, dotted, explain
+from .capabilities import check_ctype
+from .keys import check_id
+from .schema import Float, FloatList, Int, Map, OneOf, ProtocolError, Str, Vec, dotted, explain
 
 SCHEMA_VERSION = 1
 MAX_PAYLOAD = 16 * 1024 * 1024
-ROBOT_KINDS = ("rover", "arm", "hand")
-# CTL: control of the command stream itself, never motion: the lease (acquire, renew, release,
-# take_over) and confirmation before autonomy (confirm, cancel).
-COMMAND_TYPES = ("MM", "VJ", "SP", "PG", "CS", "FSM", "STOP", "CTL")
-CONTROL_COMMANDS = ("acquire", "renew", "release", "take_over", "confirm", "cancel")
-# Stored procedures every robot understands the name of (each robot runs its own subset).
-PROCEDURES = (
-    "u_turn", "turn_left_90", "turn_right_90", "straight", "dance", "stop",
-    "scan", "put_down", "home", "grasp_a", "grasp_b", "open", "close",
-)
 EVENTS = (
     "guard_tripped", "guard_cleared", "deadman", "estop", "estop_cleared",
     "procedure_started", "procedure_done", "procedure_failed",
@@ -109,6 +101,8 @@ class GestureDecision(Message, tag="gesture", kw_only=True):
     window_ms: Float(1.0, 10_000.0) = 200.0
     model_id: Str(128) = ""
     label: Int(-1, 1000) = -1  # ground truth, when the source knows it
+    # why a rejected decision was rejected: "" (unsure), "stream_lost", "gap", "flat_channel:3", ...
+    reason: Str(128) = ""
 
 
 class Feedback(Message, tag="feedback", kw_only=True):
@@ -131,13 +125,17 @@ class InterpreterState(Message, tag="interpreter_state", kw_only=True):
 class RobotCommand(Message, tag="robot_cmd", kw_only=True):
     """A typed command for one robot.
 
-    ``ctype`` is the autonomy level (MM, VJ, SP, PG, FSM, STOP), ``name`` says
-    which command of that type, ``args`` its arguments (see COMMAND_ARGS).
-    ``ttl_ms`` bounds its life; ``decision_t_ns`` is the window end of the
+    ``ctype`` is the command type (the autonomy level: MM, VJ, SP, PG, FSM,
+    STOP, or one a robot kind brings), ``name`` says which command of that type
+    and ``args`` its arguments. Which (ctype, name) a robot accepts and the
+    shape of their args is the robot kind's capability table
+    (protocol/capabilities.py), checked by the robot and by the interpreter;
+    the codec checks the generic shape only, so a new command needs no change
+    here. ``ttl_ms`` bounds its life; ``decision_t_ns`` is the window end of the
     gesture that caused it, so a robot can report decision-to-actuation latency.
     """
 
-    ctype: OneOf(COMMAND_TYPES) = "STOP"
+    ctype: Str(16) = "STOP"
     name: Str(64) = "stop"
     args: Map = msgspec.field(default_factory=dict)
     ttl_ms: Int(1, 600_000) = 500
@@ -145,38 +143,17 @@ class RobotCommand(Message, tag="robot_cmd", kw_only=True):
     decision_t_ns: Int(0) = 0
 
     def validate(self) -> None:
-        required = _ARGS_STRUCTS.get((self.ctype, self.name))
-        if required is None:
-            if self.ctype == "SP" and self.name in PROCEDURES:
-                return
-            raise ProtocolError(f"robot_cmd.name: {self.name!r} is not a {self.ctype} command")
-        self.args.update(msgspec.structs.asdict(check("robot_cmd.args", self.args, required)))
-
-
-# (ctype, name) -> required args and their types. Units: m, m/s, rad, rad/s, closure 0..1.
-COMMAND_ARGS: dict[tuple[str, str], dict[str, Any]] = {
-    ("VJ", "drive"): {"linear": Float(-5.0, 5.0), "angular": Float(-10.0, 10.0)},
-    ("VJ", "stop"): {},
-    ("MM", "ee"): {"position": Vec(3, -10.0, 10.0)},
-    ("MM", "fingers"): {"closure": Vec(4, 0.0, 1.0)},  # fingers 1, 2, 3, 4-5 grouped
-    ("MM", "gripper"): {"closure": Float(0.0, 1.0)},
-    ("MM", "joints"): {"servo_deg": Vec(6, 0.0, 180.0)},  # seed 004: servos 0-4 of the arm + the gripper
-    ("PG", "goal"): {"position": Vec(3, -1000.0, 1000.0)},
-    ("PG", "pick"): {"object_id": Str(64)},
-    ("FSM", "delta"): {"dp": Vec(3, -1.0, 1.0), "drot": Vec(3, -3.2, 3.2)},
-    ("FSM", "gripper"): {"closure": Float(0.0, 1.0)},
-    ("STOP", "stop"): {},
-    **{("CTL", name): {} for name in CONTROL_COMMANDS},
-}
-# The same table as one Struct per command: msgspec checks all of a command's args in one call.
-_ARGS_STRUCTS = {key: msgspec.defstruct(f"{key[0]}_{key[1]}_args", list(args.items()))
-                 for key, args in COMMAND_ARGS.items()}
+        for what, ok, v in (("ctype", check_ctype, self.ctype), ("name", check_id, self.name)):
+            try:
+                ok(v)
+            except ValueError as e:
+                raise ProtocolError(f"robot_cmd.{what}: {e}") from None
 
 
 class RobotState(Message, tag="robot_state", kw_only=True):
     """Pose is (x, y, z, roll, pitch, yaw) in m and rad in the robot's world frame."""
 
-    kind: OneOf(ROBOT_KINDS) = "rover"
+    kind: Str(64) = "rover"  # an id (keys.check_id): robot kinds are an open set
     mode: Str(64) = "idle"
     pose: Vec(6, -1e4, 1e4) = (0.0,) * 6
     joints: FloatList(64) = ()
@@ -187,6 +164,12 @@ class RobotState(Message, tag="robot_state", kw_only=True):
     applied_decision_t_ns: Int(0) = 0
     applied_t_ns: Int(0) = 0
     extra: Map = msgspec.field(default_factory=dict)
+
+    def validate(self) -> None:
+        try:
+            check_id(self.kind, "kind")
+        except ValueError as e:
+            raise ProtocolError(f"robot_state.kind: {e}") from None
 
 
 class RobotEvent(Message, tag="robot_event", kw_only=True):

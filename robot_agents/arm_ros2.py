@@ -24,9 +24,11 @@ from typing import Any
 
 import numpy as np
 
+from protocol.capabilities import vector
 from protocol.messages import RobotCommand, RobotEvent
 
-from .base import DEFAULT_DEADMAN_MS, Rejected, RobotCore
+from .base import DEFAULT_DEADMAN_MS, Rejected, RobotCore, command
+from .params import RobotParams
 
 CONTROL_HZ = 50.0
 GRIPPER_DOWN = (1.0, 0.0, 0.0, 0.0)   # x, y, z, w: tool z pointing down
@@ -53,7 +55,7 @@ class Ros2ArmCore(RobotCore):
     def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS,
                  workspace: tuple = (0.2, -0.5, 0.02, 0.8, 0.5, 0.8), home: tuple = PANDA_HOME,
                  home_s: float = 3.0):
-        super().__init__(rid, deadman_ms)
+        super().__init__(rid, RobotParams(deadman_ms=deadman_ms))
         self.lo, self.hi = np.array(workspace[:3]), np.array(workspace[3:])
         if not (self.lo < self.hi).all():
             raise ValueError(f"--workspace {list(workspace)}: each minimum must be below its maximum")
@@ -89,27 +91,31 @@ class Ros2ArmCore(RobotCore):
         self.joint_msgs += 1
 
     # -- RobotCore hooks -----------------------------------------------------
-    def apply(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
-        if cmd.ctype == "MM" and cmd.name == "ee":
-            target = np.asarray(cmd.args["position"], float)
-            if (target < self.lo).any() or (target > self.hi).any():
-                raise Rejected(f"workspace: target {np.round(target, 3).tolist()} is outside the box "
-                               f"{self.lo.tolist()} .. {self.hi.tolist()}")
-            self.target, self.mode, self.holding = tuple(target.tolist()), "mm", False
-            self._out.append(("pose", self.target))
-        elif cmd.ctype == "SP" and cmd.name == "home":
-            if len(self.home) != len(self.names):
-                raise Rejected(f"home: {len(self.home)} joint positions for {len(self.names)} joints in "
-                               "joint_states (none yet?)" if self.names else "home: no joint_states yet")
-            self.target, self.mode, self.holding = None, "sp:home", False
-            self._out.append(("trajectory", (self.names, self.home, self.home_s)))
-            self._events.append(self.event("procedure_started", "home", procedure="home"))
-        elif cmd.ctype == "SP" and cmd.name == "stop":
-            self.halt("stop")
-            self._events.append(self.event("procedure_done", "stop", procedure="stop"))
-        else:
-            raise Rejected(f"an arm over ROS 2 takes MM ee, SP home / stop and STOP, not {cmd.ctype} {cmd.name} "
-                           "(no gripper, camera or pick interface on this backend)")
+    # no gripper, camera or pick interface on this backend: its capabilities say so
+    @command("MM", "ee", continuous=True, args={"position": vector(3, -10.0, 10.0, doc="m, base frame")})
+    def _mm_ee(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        target = np.asarray(cmd.args["position"], float)
+        if (target < self.lo).any() or (target > self.hi).any():
+            raise Rejected(f"workspace: target {np.round(target, 3).tolist()} is outside the box "
+                           f"{self.lo.tolist()} .. {self.hi.tolist()}")
+        self.target, self.mode, self.holding = tuple(target.tolist()), "mm", False
+        self._out.append(("pose", self.target))
+        return self._flush()
+
+    @command("SP", "home")
+    def _sp_home(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        if len(self.home) != len(self.names):
+            raise Rejected(f"home: {len(self.home)} joint positions for {len(self.names)} joints in "
+                           "joint_states (none yet?)" if self.names else "home: no joint_states yet")
+        self.target, self.mode, self.holding = None, "sp:home", False
+        self._out.append(("trajectory", (self.names, self.home, self.home_s)))
+        self._events.append(self.event("procedure_started", "home", procedure="home"))
+        return self._flush()
+
+    @command("SP", "stop")
+    def _sp_stop(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        self.halt("stop")
+        self._events.append(self.event("procedure_done", "stop", procedure="stop"))
         return self._flush()
 
     def halt(self, reason: str) -> None:

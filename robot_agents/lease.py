@@ -28,6 +28,8 @@ from typing import Any
 REFUSAL_REPEAT_NS = 1_000_000_000
 DEFAULT_LEASE_MS = 3000.0
 CONTROL = "CTL"
+# the CTL commands every robot takes: the lease's own, and confirmation before autonomy (pending.py)
+CONTROL_COMMANDS = ("acquire", "renew", "release", "take_over", "confirm", "cancel")
 
 
 @dataclass

@@ -33,7 +33,7 @@ from runtime.service import open_agent, service_parser
 
 from .arm_ros2 import GRIPPER_DOWN
 from .base import DEFAULT_DEADMAN_MS
-from .registry import KINDS
+from .registry import kinds
 from .ros2 import DEFAULT_DISTRO, DISTROS, RosError, RosNode, stamp_ns, yaw_of
 from .shell import RobotShell
 
@@ -189,7 +189,7 @@ SHELLS = {"rover": Ros2RoverShell, "arm": Ros2ArmShell}
 def run(kind: str, argv: list[str]) -> int:
     if kind not in ROS2_KINDS:
         print(f"sleevelink robot {kind}: no ROS 2 backend for {kind} yet "
-              f"(ROS 2 kinds: {', '.join(ROS2_KINDS)}; PyBullet kinds: {', '.join(KINDS)})", file=sys.stderr)
+              f"(ROS 2 kinds: {', '.join(ROS2_KINDS)}; PyBullet kinds: {', '.join(kinds())})", file=sys.stderr)
         return 2
     args = build_parser(kind).parse_args(argv)
     if not 1.0 <= args.control_hz <= 1000.0:

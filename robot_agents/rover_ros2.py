@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from .base import DEFAULT_DEADMAN_MS, RobotCore
+from .params import RobotParams
 from .rover import RoverCore, stop_distance
 from .rover_map import OccupancyGrid
 from .rover_odometry import wrap
@@ -94,7 +95,7 @@ class Ros2RoverCore(RoverCore):
     def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 0.5,
                  max_angular: float = 1.5, stop_zone: float = 0.35, half_width: float = DECK_HALF_WIDTH,
                  scan_timeout_ms: float = 500.0, odom_timeout_ms: float = 500.0):
-        RobotCore.__init__(self, rid, deadman_ms)
+        RobotCore.__init__(self, rid, RobotParams(deadman_ms=deadman_ms))
         self.max_linear, self.max_angular = max_linear, max_angular
         self.stop_zone, self.half_width = stop_zone, half_width
         self.scan_timeout_ns = int(scan_timeout_ms * 1e6)

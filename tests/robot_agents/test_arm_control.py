@@ -5,7 +5,7 @@ Errors are in simulated time on a fixed 240 Hz step: deterministic, so ratios ar
 import numpy as np
 import pytest
 
-from robot_agents.arm import ArmCore
+from robot_agents.arm import ArmCore, ArmParams
 from robot_agents.arm_control import SlidingModeControl, SlidingModeGains
 from robot_agents.arm_control_bench import run
 
@@ -43,7 +43,7 @@ def test_boundary_layer_keeps_chattering_down():
 
 
 def test_arm_selects_sliding_mode_and_holds_home():
-    core = ArmCore("arm1", control="sliding-mode")
+    core = ArmCore("arm1", params=ArmParams(arm_control="sliding-mode"))
     try:
         home = core.sim.joints().copy()
         for _ in range(240):
