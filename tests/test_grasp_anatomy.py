@@ -9,10 +9,11 @@ from interpreter.config import Channel, GraspConfig
 from interpreter.grasp import GraspController, calibrate_grasp
 from sleeve_edge.filters import filter_offline
 from sleeve_edge.sources.script import ScriptSegment
-from sleeve_edge.sources.sim import EXTENSOR_GESTURE, SimSleeve
+from sleeve_edge.sources.sim import EXTENSOR_GESTURE, Nuisances, SimSleeve
 
 FS = 1000.0
 FIST, REST = 1, 0
+NUISANCES = Nuisances.like_real()  # as hard as the real recordings (see the last test)
 
 
 def seg(gesture, seconds, force=0.7):
@@ -27,7 +28,7 @@ def record(sim, segments):
 
 @pytest.mark.parametrize("seed", range(5))
 def test_fist_grasps_and_extension_releases(seed):
-    sim = SimSleeve(16, FS, seed=seed, anatomy=True)
+    sim = SimSleeve(16, FS, seed=seed, anatomy=True, nuisances=NUISANCES)
     calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
                                         seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
     k = int(FS)  # skip each phase's first second: the onset and the filter's settling
@@ -57,7 +58,7 @@ def test_arm_follows_while_emg_grasps():
     from tests.interpreter.interp_stream import T0, commands, stream
     from tests.interpreter.interp_stream import seg as arm_seg
 
-    sim = SimSleeve(16, FS, seed=7, anatomy=True)
+    sim = SimSleeve(16, FS, seed=7, anatomy=True, nuisances=NUISANCES)
     calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
                                         seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
     k = int(FS)
@@ -84,3 +85,16 @@ def test_arm_follows_while_emg_grasps():
     assert max(grip) > 0.5 and grip[-1] == 0.0  # gripped on the fist, released on the extension
     i_max = int(np.argmax(grip))
     assert all(g > 0.5 for g in grip[i_max:i_max + 20])  # and held while the arm kept moving
+
+
+@pytest.mark.slow
+def test_like_real_nuisances_score_about_the_real_recordings():
+    """The default pipeline gets 96 % held out on the real myo-readings; the sleeve with
+    Nuisances.like_real() must land within 2 points of it (seeded, so deterministic)."""
+    from sleeve_edge.settings import Settings
+    from sleeve_edge.sim_eval import held_out_accuracy
+
+
+    accs = [held_out_accuracy(tuple(range(16)), Settings(), seed=s, nuisances=Nuisances.like_real(), anatomy=True)
+            for s in range(3)]
+    assert abs(100 * np.mean(accs) - 96.0) <= 2.0

@@ -48,6 +48,13 @@ class Nuisances:
     yaw_drift_deg_s: float = 0.05
 
     @classmethod
+    def like_real(cls) -> Nuisances:
+        """Amplitude wander, force tremor and electrode slip 1.5 times the defaults: the default
+        pipeline's held-out accuracy on 16 gestures (with anatomy, seeds 0-2) is then 96.9 %,
+        against its 96 % on the real myo-readings (docs/sleeve_edge.md)."""
+        return cls(wander=0.27, force_jitter=0.18, electrode_shift=0.45)
+
+    @classmethod
     def off(cls) -> Nuisances:
         return cls(0.0, 0.0, 50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
