@@ -40,6 +40,7 @@ from scipy.spatial.transform import Rotation
 from protocol.capabilities import number, string, vector
 from protocol.messages import Perception, RobotCommand, RobotEvent
 
+from .arm_control import CONTROLLERS
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
@@ -64,6 +65,15 @@ CLOSURE = number(0.0, 1.0, doc="0 open .. 1 closed")
 class ArmParams(RobotParams):
     max_joint_speed: float = param(1.5, "arm joint speed limit, rad/s", 0.0, 10.0, open_lo=True,
                                    metavar="RAD_S")
+    arm_control: str = param("position", "joint controller: position (PyBullet's motors) or sliding-mode "
+                                         "(torque mode, seed 001 eq. 16)", parse=lambda v: _controller(v),
+                             metavar="|".join(sorted(CONTROLLERS)))
+
+
+def _controller(name: str) -> str:
+    if name not in CONTROLLERS:
+        raise ValueError(f"arm control: {name!r} is not one of {', '.join(sorted(CONTROLLERS))}")
+    return name
 
 
 class ArmCore(RobotCore):
@@ -77,7 +87,7 @@ class ArmCore(RobotCore):
         if not isinstance(world, World):
             world = World.load(world or self.default_world)
         self.world: ArmWorld = arm_world(world)
-        self.sim = ArmSim(self.world, self.params.max_joint_speed)
+        self.sim = ArmSim(self.world, self.params.max_joint_speed, self.params.arm_control)
         self.camera = TableCamera(self.sim.client, self.world)
         self.classes = {o.id: o.cls for o in self.world.objects}
         self.perceived: dict[str, dict] = {}
@@ -421,6 +431,7 @@ class ArmCore(RobotCore):
     def status_fields(self) -> dict[str, Any]:
         return {
             "grasp_type": self.grasp_type,
+            "arm_control": self.sim.drive.control,
             "held": self.held.object_id if self.held else "",
             "procedure": self.procedure_name if self.procedure is not None else "",
             "perceived": sorted(self.perceived),
