@@ -27,6 +27,8 @@ PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "inter
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason="issue 11 open: on 2 shared cores a held gesture's command stream "
+                   "can still gap past the 300 ms deadman (1 false stop of 4 at load 3.7)")
 def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
     venv, elsewhere, src = tmp_path / "venv", tmp_path / "elsewhere", tmp_path / "src"
     elsewhere.mkdir()

@@ -19,7 +19,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .live import Block
+from .live import Block, Source
 from .orientation import accel_angles
 from .recording import LoadError
 
@@ -55,7 +55,7 @@ def board_id(name: str) -> int:
     raise ValueError(f"brainflow:{name}: not a BrainFlow board (e.g. synthetic, cyton, ganglion, mindrove_wifi)")
 
 
-class BrainFlowSource:
+class BrainFlowSource(Source):
     kind = "brainflow"
     live = True
 

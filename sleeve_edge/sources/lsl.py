@@ -25,7 +25,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .live import Block
+from .live import Block, Source
 from .orientation import accel_angles
 from .recording import LoadError
 
@@ -115,7 +115,7 @@ class ImuReader:
         return [(t, tuple(map(float, f)), tuple(map(float, u))) for t, f, u in zip(ts, fa, ua)]
 
 
-class LslSource:
+class LslSource(Source):
     kind = "lsl"
     live = True
 
