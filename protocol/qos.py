@@ -45,7 +45,7 @@ class StreamQos:
 # stream (protocol.keys.STREAM_TYPES' values, and "estop") -> its quality of service
 QOS: dict[str, StreamQos] = {
     "estop": StreamQos("real_time", "block", express=True),
-    "robot_cmd": StreamQos("interactive_high", "block", express=True),
+    "robot_cmd": StreamQos("interactive_high", "drop", express=True),
     "gesture": StreamQos("interactive_high", "block", express=True),
     "feedback": StreamQos("interactive_low", "block", express=True),
     "robot_event": StreamQos("interactive_low", "block", express=True),

@@ -59,7 +59,8 @@ def chain_manifest(workdir: Path, tls: bool = False, router_kind: str = "embedde
              "sleeve-host": "10.77.0.5", "h-rover1": "10.77.0.10"}
     agents = [
         {"service": "sleeve", "id": "s1", "host": "sleeve-host",
-         "args": ["--source", "sim", "--script", str(script), "--model-dir", str(workdir / "models")]},
+         "args": ["--source", "sim", "--script", str(script), "--model-dir", str(workdir / "models"),
+                  "--pitch-edges", "-60"]},
         {"service": "interpreter", "id": "interp-1", "host": "interp", "args": ["--sleeve", "s1"]},
         {"service": "robot", "id": "rover1", "host": "h-rover1", "args": ["rover"]},
         {"service": "record", "id": "recorder", "host": "rec",

@@ -47,11 +47,11 @@ def test_architecture_doc_shows_the_table_as_it_is():
 def test_drops_are_the_gaps_in_sequence_numbers_of_drop_streams_only():
     keys = Keys()
     d = DropCounter(keys)
-    state, cmd = keys.robot_state("r1"), keys.robot_cmd("r1")
+    state, event = keys.robot_state("r1"), keys.robot_event("r1")
     for seq in (1, 2, 5, 6, 9):   # 3, 4, 7, 8 lost
         d.note(state, seq)
     for seq in (1, 4):            # a lossless stream: not watched
-        d.note(cmd, seq)
+        d.note(event, seq)
     d.note(state, 1)              # the publisher restarted: counting starts again
     d.note(state, 3)
     assert d.by_key() == {state: 5} and d.total() == 5
