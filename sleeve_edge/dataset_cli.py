@@ -97,6 +97,11 @@ def load_sessions(path: Path, fmt: str, warnings: list[str]) -> list[Session]:
     else:
         folders = session_folders(path)
         loader = load_session
+    return load_folders(path, folders, loader, warnings)
+
+
+def load_folders(path: Path, folders: list[Path], loader, warnings: list[str]) -> list[Session]:
+    """Each folder's session; one that cannot be read is skipped with its reason in ``warnings``."""
     sessions = []
     for f in tqdm(folders, desc="loading", unit="session", file=sys.stderr, leave=False):
         try:

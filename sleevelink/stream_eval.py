@@ -42,6 +42,7 @@ from interpreter.core import Interpreter
 from interpreter.intent import IntentConfig
 from protocol.messages import EmgBlock, GestureDecision, ImuSample
 from sleeve_edge.core import EdgeCore
+from sleeve_edge.dataset_cli import load_folders
 from sleeve_edge.evaluation import filtered, myo_split, myo_stream_parts
 from sleeve_edge.settings import DEFAULTS, Settings
 from sleeve_edge.sources.myo_readings import load_session, session_folders
@@ -354,17 +355,7 @@ def load_sessions(path: Path, n: int | None, warnings: list[str]) -> list:
     folders = session_folders(path)
     if n is not None and 0 < n < len(folders):
         folders = [folders[int(round(i))] for i in np.linspace(0, len(folders) - 1, n)]
-    sessions = []
-    for f in tqdm(folders, desc="loading", unit="session", file=sys.stderr, leave=False):
-        try:
-            sessions.append(load_session(f))
-        except LoadError as e:
-            warnings.append(f"{e}; session skipped")
-    for s in sessions:
-        warnings.extend(s.warnings)
-    if not sessions:
-        raise LoadError(f"{path}: no usable session ({'; '.join(warnings[:3])})")
-    return sessions
+    return load_folders(path, folders, load_session, warnings)
 
 
 def set_for(cfg: InterpreterConfig, robot: str | None) -> str:
