@@ -15,7 +15,10 @@ recorded run replays to the same verdicts.
   declares). Timestamps, not arrival times: a stream that arrives in bursts
   from a busy host keeps its rate.
 - flat: a channel whose spread over the last ``channel_window_ms`` is below
-  ``flat_level`` (a dead or unplugged electrode, a line cut).
+  ``flat_level`` (a dead or unplugged electrode, a line cut). The channel checks
+  run once per ``check_ms`` of samples, not on every block: a verdict is at
+  most that late, and a sleeve of 5 ms blocks does not spend more on watching
+  its stream than on decoding it.
 - saturated: a channel sitting at its rail for more than
   ``saturation_fraction`` of the window: the window's extreme value, repeated,
   and that extreme at the top of the range the stream has shown so far (at
@@ -50,6 +53,7 @@ class HealthLimits:
     flat_level: float = 1e-6
     saturation_fraction: float = 0.2
     rail_fraction: float = 0.9
+    check_ms: float = 25.0
 
 
 class StreamHealth:
@@ -58,6 +62,9 @@ class StreamHealth:
         self.recent = np.zeros((0, n_channels))
         self.keep = max(2, int(round(limits.channel_window_ms * fs / 1000)))
         self.blocks: deque[tuple[int, int]] = deque()  # (t_ns of the first sample, samples)
+        self.block_samples = 0                          # samples in self.blocks, kept as they come and go
+        self.check_every = max(1, int(round(limits.check_ms * fs / 1000)))
+        self.unchecked = 0                              # samples since the channel checks last ran
         self.expected_t_ns: int | None = None
         self.last_arrival_ns: int | None = None
         self.last_t_ns: int | None = None
@@ -83,6 +90,7 @@ class StreamHealth:
             self.counts["back"] += 1
             self.recent = np.zeros((0, self.n_channels))
             self.blocks.clear()
+            self.block_samples = 0
             back = True  # no hold: the sleeve restarts its pipeline (filter settling, a full window)
         elif self.expected_t_ns is not None and t_ns - self.expected_t_ns > lim.gap_ms * 1e6:
             self.counts["gaps"] += 1
@@ -93,12 +101,16 @@ class StreamHealth:
         self.last_arrival_ns = arrived_ns
         if n:
             self.blocks.append((t_ns, n))
+            self.block_samples += n
         while self.blocks and t_ns - self.blocks[0][0] > lim.rate_window_s * 1e9:
-            self.blocks.popleft()
+            self.block_samples -= self.blocks.popleft()[1]
         self._rate()
         if n:
             self.recent = np.concatenate((self.recent, np.asarray(samples, dtype=np.float64)))[-self.keep:]
-            self._channels()
+            self.unchecked += n
+            if self.unchecked >= self.check_every:
+                self.unchecked = 0
+                self._channels()
         return back
 
     def tick(self, now_ns: int) -> bool:
@@ -118,7 +130,7 @@ class StreamHealth:
         """Samples from the oldest block's first to the newest block's first, over that time."""
         span = (self.blocks[-1][0] - self.blocks[0][0]) / 1e9 if self.blocks else 0.0
         if span >= min(1.0, self.limits.rate_window_s):
-            self.rate_hz = sum(n for _, n in list(self.blocks)[:-1]) / span
+            self.rate_hz = (self.block_samples - self.blocks[-1][1]) / span
         else:
             self.rate_hz = None
 

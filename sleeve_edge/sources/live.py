@@ -61,6 +61,9 @@ class Source(Protocol):
         return False
 
 
+CHUNK_BLOCKS = 5  # sim blocks generated per model read
+
+
 class SimSource(Source):
     kind = "sim"
 
@@ -94,13 +97,21 @@ class SimSource(Source):
         return True
 
     def blocks(self) -> Iterator[Block]:
+        """Blocks of ``block_ms``, generated CHUNK_BLOCKS at a time: the model's cost is mostly
+        per call, so one read per chunk costs about what one block did. A prompt (perform())
+        takes effect at the next chunk, at most CHUNK_BLOCKS blocks later."""
+        b = self.block
         while True:
             if self.sim.k >= self.sim.queued_samples:
                 if not self.loop and self.sim.k > 0 and self.sim.k >= self.sim.queued_samples:
                     return
                 self.sim.play(self.script.timeline or self.script.calibration_timeline())
-            x, labels, imu = self.sim.read(self.block)
-            yield Block(x, int(labels[-1]), [(i - (self.sim.k - len(x)), fa, ua) for i, fa, ua in imu])
+            left = -(-(self.sim.queued_samples - self.sim.k) // b) * b  # the timeline's rest, in whole blocks
+            start = self.sim.k
+            x, labels, imu = self.sim.read(min(CHUNK_BLOCKS * b, left))
+            for o in range(0, len(x), b):
+                yield Block(x[o:o + b], int(labels[o:o + b][-1]),
+                            [(i - start - o, fa, ua) for i, fa, ua in imu if o <= i - start < o + b])
 
 
 class SessionSource(Source):

@@ -95,3 +95,20 @@ def test_script_carries_fields_over_and_ramps():
     assert s.timeline[1].forearm == (0.0, 10.0, 0.0) and s.timeline[1].force == (0.2, 0.9)
     assert s.timeline[2].gesture == 1 and s.timeline[2].force == (0.9, 0.9)
     assert [c.gesture for c in s.calibration_timeline()] == [0, 1]
+
+
+def test_sim_source_blocks_keep_their_length_labels_and_imu_through_chunked_reads():
+    from sleeve_edge.sources.live import CHUNK_BLOCKS, SimSource
+
+    script = scripts.parse({"timeline": [{"gesture": "rest", "duration_s": 0.0123, "forearm": [0, 10, 0]},
+                                         {"gesture": "fist", "duration_s": 0.2}]})
+    src = SimSource(script, fs=1000.0, n_channels=8, block_ms=5.0, loop=False)
+    blocks = list(src.blocks())
+    # the timeline's 212.3 ms in whole 5 ms blocks, read CHUNK_BLOCKS at a time and handed out one by one
+    assert CHUNK_BLOCKS > 1 and len(blocks) == 43 and all(b.samples.shape == (5, 8) for b in blocks)
+    fist = script.vocabulary.index("fist")
+    assert [b.label for b in blocks[:2]] == [0, 0] and blocks[2].label == fist and blocks[-1].label == fist
+    offsets = [off for b in blocks for off, _fa, _ua in b.imu]
+    assert all(0 <= off < 5 for off in offsets)
+    assert len(offsets) == 22  # 100 Hz over 215 ms of samples: one IMU sample every 10 ms, none lost or doubled
+    assert [i for i, b in enumerate(blocks) if b.imu] == list(range(0, 43, 2))
