@@ -133,7 +133,7 @@ def load_manifest(path: str | Path) -> dict:
 def _agent(a) -> dict:
     """An agent of the launcher's manifest as the plain map the functions below read."""
     d = {"service": a.service, "id": a.id, "host": a.host, "args": list(a.args)}
-    d.update({k: getattr(a, k) for k in ("command", "env") if getattr(a, k)})
+    d.update({k: getattr(a, k) for k in ("command", "env", "nice") if getattr(a, k)})
     if a.restart != "never":
         d["restart"] = a.restart
     return d
@@ -256,7 +256,7 @@ def host_manifest(m: dict, host: str) -> dict:
         if a["host"] == host:
             entry = {"service": a["service"], "id": a["id"], "host": host,
                      "args": [*a["args"], "--zenoh-config", f"{cdir}/{a['id']}.json5"]}
-            for k in ("command", "restart", "env"):
+            for k in ("command", "restart", "env", "nice"):
                 if a.get(k):
                     entry[k] = a[k]
             if entry["service"] == "custom":

@@ -59,6 +59,13 @@ YARDSTICK_S = 1.0
 VIZ_TIMEOUT_S = 300.0
 
 
+# four physics worlds share this host with the sleeve and the interpreter: when the CPU is short,
+# physics gives way first (its loop drops steps, never queues them), the control path does not.
+# Not the recorder: what it promises not to lose is sent with congestion control "block", and a
+# starved recorder would hold those publishers back.
+PHYSICS_NICE = 10
+
+
 class DemoError(RuntimeError):
     """The deployment did not come up; the message says which part, agents.log says why."""
 
@@ -76,10 +83,8 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
     path = out / "manifest.yaml"
     agents = [
         {**agent("record", "rec1", "--out", str(out), "--manifest", str(path)), "listen": [hub]},
-        agent("robot", "rover1", "rover"),
-        agent("robot", "rover2", "rover"),
-        agent("robot", "arm1", "arm"),
-        agent("robot", "hand1", "hand"),
+        *({**agent("robot", rid, kind), "nice": PHYSICS_NICE}
+          for rid, kind in (("rover1", "rover"), ("rover2", "rover"), ("arm1", "arm"), ("hand1", "hand"))),
         agent("interpreter", "i1", "--sleeve", "s1"),
         agent("sleeve", "s1", "--source", "sim", "--script", str(operator),
               "--model-dir", str(out / "models")),

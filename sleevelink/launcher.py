@@ -68,10 +68,11 @@ class Launcher:
 
     def _spawn(self, c: Child) -> None:
         env = {**self.env, **c.spec.env, "PYTHONUNBUFFERED": "1"}
+        nice = c.spec.nice
         c.proc = subprocess.Popen(c.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL, env=env, start_new_session=True,
-                                  text=True, errors="replace")
-        self.say("up", f"started {c.label} pid {c.proc.pid}")
+                                  text=True, errors="replace", preexec_fn=(lambda: os.nice(nice)) if nice else None)
+        self.say("up", f"started {c.label} pid {c.proc.pid}" + (f" nice {nice}" if nice else ""))
         threading.Thread(target=self._forward, args=(c, c.proc), daemon=True).start()
 
     def _forward(self, c: Child, proc: subprocess.Popen) -> None:

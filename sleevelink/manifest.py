@@ -13,6 +13,8 @@ A manifest is YAML::
         args: [rover, --world, field.yaml]   # extra arguments (before --id)
         listen: [tcp/127.0.0.1:7447]         # this agent's own Zenoh overrides
         restart: never             # never (default) | on-failure
+        nice: 5                    # CPU priority below the control path's (0-19, default 0): on a
+                                   # shared host physics and recording give way first
         host: robot-host-1         # for multi-host deployments; ignored by `up`
       - command: [python3, my_agent.py]  # any other program speaking the protocol:
         id: extra1                       # it gets the same --id/--namespace/zenoh flags
@@ -29,7 +31,7 @@ from typing import Any, Union
 import msgspec
 
 from protocol.keys import check_id
-from protocol.schema import ListOf, Name, OneOf, Str
+from protocol.schema import Int, ListOf, Name, OneOf, Str
 from protocol.yamlfile import Where, convert, read
 from runtime.session import MODES, SessionError, check_endpoint
 
@@ -53,6 +55,7 @@ class AgentSpec(msgspec.Struct, forbid_unknown_fields=True):
     connect: Endpoints | None = None
     listen: Endpoints | None = None
     restart: OneOf(RESTART) = "never"
+    nice: Int(0, 19) = 0
     host: Name() | None = None
     env: dict[str, Scalar] = {}
     command: ListOf(Str(4096), 256, 1) | None = None

@@ -171,3 +171,22 @@ agents:
     assert len(started) == 1
     status = f"/proc/{started[0]}/status"
     assert not os.path.exists(status) or "zombie" in open(status).read().lower()  # e1 was stopped
+
+
+def test_nice_lowers_an_agents_cpu_priority_and_a_bad_value_is_named(tmp_path):
+    port = free_port()
+    says = [sys.executable, "-c", "import os; print('niceness', os.nice(0), flush=True)"]
+    path = tmp_path / "nice.yaml"
+    path.write_text(f"""
+zenoh: {{mode: peer, connect: [{endpoint(port)}]}}
+agents:
+  - {{command: {json.dumps(says)}, id: low, nice: 7}}
+  - {{command: {json.dumps(says)}, id: plain}}
+""")
+    p = subprocess.run([*SLEEVELINK, "up", str(path)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    base = os.nice(0)
+    assert f"[low] niceness {min(19, base + 7)}" in p.stdout, p.stdout
+    assert f"[plain] niceness {base}" in p.stdout, p.stdout
+    path.write_text(path.read_text().replace("nice: 7", "nice: 25"))
+    p = subprocess.run([*SLEEVELINK, "up", str(path)], cwd=ROOT, capture_output=True, text=True, timeout=20)
+    assert p.returncode == 2 and f"{path}:4: agents[0].nice: 25 out of range [0, 19]" in p.stderr, p.stderr
