@@ -273,8 +273,10 @@ class Interpreter:
         self.set_name = name
         self.counts["set_switches"] += 1
         if self.active.robot != old:
-            out.append(self._cmd(old, "STOP", "stop", {}, d.t_ns))  # stop the robot left behind
-            out.append(self._cmd(old, "CTL", "release", {}, d.t_ns))  # ... and free it for others
+            # free the robot left behind for others; a stored procedure or goal it runs carries on
+            # (seed 000 §III: autonomy "instead of demanding the user's continuous attention"), a
+            # continuous stream has had its explicit stop (_end_continuous) and the deadman besides
+            out.append(self._cmd(old, "CTL", "release", {}, d.t_ns))
             self.last_cmd_ns.pop(old, None)
             self.leases.pop(old, None)
         self._enter_set()

@@ -54,11 +54,11 @@ def test_scripted_sequence_gives_exactly_the_expected_commands(cfg):
         [("rover1", "VJ", "drive", {"linear": pytest.approx(v), "angular": 0.0}) for v in speeds]
         + [("rover1", "VJ", "stop", {}),
            ("rover1", "PG", "goal", {"position": pytest.approx((goal_x, 0.0, 0.0))}),
-           ("rover1", "STOP", "stop", {}), ("rover1", "CTL", "release", {}),  # the robot left behind is freed
+           ("rover1", "CTL", "release", {}),  # the robot left behind is freed; its goal carries on
            ("arm1", "SP", "scan", {}),
            ("arm1", "PG", "pick", {"object_id": "can"}),
            ("arm1", "SP", "put_down", {}),
-           ("arm1", "STOP", "stop", {}), ("arm1", "CTL", "release", {})]
+           ("arm1", "CTL", "release", {})]
         + [("hand1", "MM", "fingers", {"closure": (1.0, 0.0, 0.0, 0.0)})] * 4
         + [("hand1", "MM", "fingers", {"closure": (0.0, 0.0, 0.0, 0.0)})] * 4
     )
@@ -102,8 +102,7 @@ def test_eq6_selection_needs_pitch_above_60_and_the_debounce(cfg):
         core = Interpreter(cfg)
         outs = run(core, stream([seg("pinch", ms, forearm=(0, pitch, 0))]))
         return core.set_name, commands(outs)
-    assert select(61, 150) == ("rover2", [("rover1", "STOP", "stop", {}),
-                                          ("rover1", "CTL", "release", {})])  # 3 windows: switched
+    assert select(61, 150) == ("rover2", [("rover1", "CTL", "release", {})])  # 3 windows: switched
     assert select(61, 100)[0] == "rover1"                                    # 2 windows: not yet
     assert select(60, 300) == ("rover1", [])                                 # 60 is not above 60
 
@@ -223,8 +222,7 @@ def test_myo8_sets(cfg):
     outs = run(core, stream([seg("wrist_flexion", 300, forearm=(0, -70, 0), **on), seg("rest", 50),
                              seg("fist", 300, forearm=UP, **on),
                              seg("radial_deviation", 300, forearm=(0, -40, 0), **on)]))
-    assert [c[:3] for c in commands(outs)] == [("rover1", "SP", "turn_left_90"), ("rover1", "STOP", "stop"),
-                                                  ("rover1", "CTL", "release")]
+    assert [c[:3] for c in commands(outs)] == [("rover1", "SP", "turn_left_90"), ("rover1", "CTL", "release")]
     assert feedback(outs)[-1].text.startswith("no object")  # the arm perceives nothing yet
 
 

@@ -68,14 +68,14 @@ def test_interpreter_process_turns_gestures_into_robot_commands(interpreter):
         send("fist", 80.0, 4)                # forearm vertical + fist: select the arm
         send("supination", 0.0, 4)           # scan, once
         deadline = time.time() + 10
-        while len(got) < 9 and time.time() < deadline:
+        while len(got) < 8 and time.time() < deadline:
             time.sleep(0.05)
         time.sleep(0.3)
         with lock:
             cmds = [(r, c.ctype, c.name, dict(c.args)) for r, c in got]
         assert cmds == ([("rover1", "VJ", "drive", {"linear": pytest.approx(0.55), "angular": 0.0})] * 5
-                        + [("rover1", "VJ", "stop", {}), ("rover1", "STOP", "stop", {}),
-                           ("rover1", "CTL", "release", {}), ("arm1", "SP", "scan", {})])
+                        + [("rover1", "VJ", "stop", {}), ("rover1", "CTL", "release", {}),
+                           ("arm1", "SP", "scan", {})])
         assert all(c.source == "i1" and c.ttl_ms == 500 for _r, c in got)
 
         replies = list(session.get(keys.status("interpreter", "i1"), timeout=5.0))
