@@ -34,6 +34,7 @@ from runtime.service import open_agent, service_parser
 from . import model_store
 from .calibration import calibrate, calibrate_adapted, load_recordings, save_recordings
 from .core import EdgeCore
+from .emg_batch import EMG_EVERY, EmgBatch
 from .haptics import HapticOut
 from .health import StreamHealth
 from .pitch import parse_edges
@@ -63,7 +64,9 @@ def build_parser():
     p.add_argument("--model-dir", type=Path, default=None, help=f"default {model_store.default_dir()}")
     p.add_argument("--recalibrate", action="store_true",
                    help="calibrate from the script (sim) or training split (dataset) even if a model is stored")
-    p.add_argument("--emg-every", type=int, default=1, help="publish every Nth emg block; 0 switches emg off")
+    p.add_argument("--emg-every", type=int, default=EMG_EVERY, metavar="N",
+                   help=f"publish EMG once per N blocks, their samples joined (none dropped; a gap ends a "
+                        f"batch early); 0 switches EMG off (default {EMG_EVERY})")
     p.add_argument("--speed", type=float, default=1.0, help="1 = real time; N = N times faster; 0 = as fast as possible")
     p.add_argument("--fs", type=float, default=1000.0, help="sim sample rate, Hz")
     p.add_argument("--channels", type=int, default=16, help="sim EMG channels")
@@ -149,6 +152,7 @@ class SleeveShell:
         self.pub_emg = agent.publisher(k.sleeve_emg(agent.id))
         self.pub_imu = agent.publisher(k.sleeve_imu(agent.id))
         self.pub_gesture = agent.publisher(k.sleeve_gesture(agent.id))
+        self.emg_batch = EmgBatch(args.emg_every)
         self.model_path = (args.model_dir or model_store.default_dir()) / agent.id
         self.core: EdgeCore | None = None
         self.calibration = "none"
@@ -328,9 +332,8 @@ class SleeveShell:
                     d.rejected, d.reason = True, reasons[0]
                     self.rejected[reasons[0].split(":")[0]] += 1
                 self.publish(d)
-        every = self.args.emg_every
-        if every > 0 and self.blocks % every == 0:
-            self.pub_emg.put(emg)
+        for batch in self.emg_batch.add(emg):
+            self.pub_emg.put(batch)
         for imu in imus:
             self.pub_imu.put(imu)
         if self.recording is not None:
@@ -432,6 +435,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         load_vocabulary(args.vocabulary)  # a bad --vocabulary is one line before anything opens
+        EmgBatch(args.emg_every)          # ... and so is a bad --emg-every
         model = model_store.load(args.model) if args.model else None
         source = make_source(args)
         why = model and mismatch(model, source, str(args.model.with_suffix(".json")))

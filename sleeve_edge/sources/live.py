@@ -197,7 +197,8 @@ class McapSource(Source):
             self.warnings.append(f"{self.path}: stopped reading ({type(e).__name__}: {e})")
 
     def blocks(self) -> Iterator[Block]:
-        """EMG blocks with the IMU samples logged before each; a loop shifts times past the last block."""
+        """EMG blocks with the IMU samples logged before each (a sleeve sends a block's IMU after
+        its EMG, and joins EMG blocks: emg_batch.py); a loop shifts times past the last block."""
         offset = 0
         while True:
             pending_imu: list[ImuSample] = []
@@ -211,7 +212,10 @@ class McapSource(Source):
                                              f"channels at {m.fs} Hz, the recording starts with "
                                              f"{self.n_channels} at {self.fs} Hz; block skipped")
                         continue
-                    imu = [(0, s.forearm, s.upper_arm) for s in pending_imu]
+                    # each IMU sample at its own time inside the block (one logged before it: at its start)
+                    last = len(m.samples) - 1
+                    imu = [(min(last, max(0, round((s.t_ns - m.t_ns) * m.fs / 1e9))), s.forearm, s.upper_arm)
+                           for s in pending_imu]
                     pending_imu = []
                     first = m.t_ns if first is None else first
                     end = m.t_ns + int(len(m.samples) * 1e9 / m.fs)

@@ -59,7 +59,7 @@ def sim_agent(procs, tmp_path):
     session.close()
 
 
-def test_publishes_decisions_imu_and_decimated_emg(sim_agent):
+def test_publishes_decisions_imu_and_batched_emg(sim_agent):
     p, session, tmp_path = sim_agent
     got = collect_n(session, K.sleeve_gesture("s1"), 60)
     decisions = [decode(b, GestureDecision) for b in got]
@@ -74,8 +74,8 @@ def test_publishes_decisions_imu_and_decimated_emg(sim_agent):
     imu = [decode(b, ImuSample) for b in collect_n(session, K.sleeve_imu("s1"), 30)]
     assert np.median(np.diff([m.t_ns for m in imu])) == pytest.approx(10e6, rel=0.05)  # 100 Hz
     emg = [decode(b, EmgBlock) for b in collect_n(session, K.sleeve_emg("s1"), 10)]
-    assert emg[0].samples.shape == (5, 16)  # 5 ms blocks, every 5th published
-    assert np.median(np.diff([m.t_ns for m in emg])) == pytest.approx(25e6, rel=0.05)
+    assert emg[0].samples.shape == (25, 16)  # five 5 ms blocks per message, none dropped
+    assert all(np.diff([m.t_ns for m in emg]) == 25_000_000)  # back to back on the sample clock
     st = status(session, "sleeve", "s1")
     assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
     assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()
