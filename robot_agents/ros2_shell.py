@@ -70,6 +70,7 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
     p = service_parser(f"sleevelink robot {kind} --backend ros2",
                        f"run a {kind} robot agent for a real robot over ROS 2 (rmw_zenoh)")
     p.add_argument("--backend", choices=("ros2",), default="ros2")
+    p.set_defaults(physics_nice=0)  # no physics here: the loop talks to the real robot, at full priority
     p.add_argument("--ros-namespace", required=True, metavar="/NS", help="the robot's ROS 2 namespace")
     p.add_argument("--ros-domain", type=int, default=_env_domain(),
                    help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 0)")

@@ -7,7 +7,9 @@
   (robot_agents/registry.py);
 - steps the core's control loop at 240 Hz paced to real time, or F times
   faster (``--realtime-factor 0``: flat out), catching up after a stall with
-  bounded sub-steps and never a backlog (PhysicsLoop);
+  bounded sub-steps and never a backlog (PhysicsLoop), on a thread
+  ``--physics-nice`` levels (default 10) below the command callbacks: on a busy
+  host physics and telemetry give way, commands and e-stops do not;
 - subscribes to ``robot/<id>/cmd`` and APPLIES each command inside the
   subscriber callback under the agent lock (interfaces.md, LATENCY), ahead of
   the physics loop's next step, stamping applied_t_ns with the wall clock once
@@ -31,6 +33,7 @@ import threading
 import time
 
 from protocol.messages import Estop, RobotCommand, RobotState
+from runtime.agent import lower_thread_priority
 from runtime.service import open_agent, service_parser
 
 from .base import RobotCore
@@ -44,6 +47,7 @@ LOGGED_EVENTS = {"lease_taken_over": logging.WARNING, "lease_granted": logging.I
 PEER_TIMEOUT_S = 2.0          # a peer silent this long is no longer mirrored
 SWITCH_INTERVAL_S = 0.0005    # hand the GIL to a command callback quickly (LATENCY)
 MAX_CATCHUP_STEPS = 4         # steps run back to back after a stall; an older backlog is dropped
+PHYSICS_NICE = 10             # on a busy host physics and telemetry give way to commands and e-stops
 
 
 def build_parser(kind: str) -> argparse.ArgumentParser:
@@ -54,6 +58,9 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
     p.add_argument("--realtime-factor", type=float, default=1.0, metavar="F",
                    help="simulated seconds per wall second (default 1; 0 = as fast as possible)")
     p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
+    p.add_argument("--physics-nice", type=int, default=PHYSICS_NICE, choices=range(0, 20), metavar="N",
+                   help=f"the physics loop's and telemetry timers' threads run N nice levels below the "
+                        f"command callbacks (default {PHYSICS_NICE}; 0-19)")
     p.add_argument("--lease-ms", type=float, default=DEFAULT_LEASE_MS, metavar="N",
                    help=f"one operator at a time: a lease expires after N ms without a command from its "
                         f"holder (default {DEFAULT_LEASE_MS:g}; 0 = no leases)")
@@ -86,9 +93,9 @@ class PhysicsLoop(threading.Thread):
     then runs slower than real time for a moment instead of ever queueing steps.
     """
 
-    def __init__(self, agent, core: RobotCore, factor: float, publish_events):
+    def __init__(self, agent, core: RobotCore, factor: float, publish_events, nice: int = PHYSICS_NICE):
         super().__init__(name=f"{core.id}-physics", daemon=True)
-        self.agent, self.core, self.factor = agent, core, factor
+        self.agent, self.core, self.factor, self.nice = agent, core, factor, nice
         self.publish_events = publish_events
         self.wall_start = 0.0
         self.sim_steps = 0
@@ -107,6 +114,7 @@ class PhysicsLoop(threading.Thread):
         self.publish_events(self.core.control_step(time.time_ns()))
 
     def run(self) -> None:
+        lower_thread_priority(self.nice)
         period = self.core.dt / self.factor if self.factor > 0 else 0.0
         self.wall_start = nxt = time.perf_counter()
         while not self.agent.stopping:
@@ -129,7 +137,7 @@ class RobotShell:
         self.pub_state = agent.publisher(k.robot_state(core.id))
         self.pub_event = agent.publisher(k.robot_event(core.id))
         self.pub_perception = agent.publisher(k.robot_perception(core.id))
-        self.loop = PhysicsLoop(agent, core, args.realtime_factor, self.publish_events)
+        self.loop = PhysicsLoop(agent, core, args.realtime_factor, self.publish_events, args.physics_nice)
         self.peer_seen: dict[str, float] = {}
 
     def publish_events(self, events) -> None:
@@ -178,8 +186,9 @@ class RobotShell:
         if self.core.mirrors_peers:  # every robot's state at 30 Hz: only for a core that uses it
             a.subscribe(k.all_robot_states(), RobotState, self.on_peer_state)
         a.status_extra = self.status
-        a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state")
-        a.every(0.5, self.publish_perception, name="perception")
+        nice = self.args.physics_nice
+        a.every(1.0 / max(20.0, self.args.state_hz), self.publish_state, name="state", nice=nice)
+        a.every(0.5, self.publish_perception, name="perception", nice=nice)
         self.loop.start()
         a.state = "running"
 

@@ -27,6 +27,7 @@ import logging
 import os
 import signal
 import socket
+import sys
 import threading
 import time
 import traceback
@@ -71,6 +72,16 @@ def zenoh_encoding(type_name: str | None) -> zenoh.Encoding:
     if enc is None:
         enc = _ENCODINGS[key] = zenoh.Encoding(encoding_for(type_name) if type_name else MEDIA_TYPE)
     return enc
+
+
+def lower_thread_priority(n: int) -> None:
+    """Lower the calling thread's CPU priority by n nice levels (Linux: nice is per thread), so
+    that background work in an agent (physics, telemetry) gives way to its callbacks on a busy
+    host. Lowering needs no privilege; elsewhere, or for n <= 0, nothing changes."""
+    if n <= 0 or not sys.platform.startswith("linux"):
+        return
+    tid = threading.get_native_id()
+    os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + n))
 
 
 class Publisher:
@@ -252,10 +263,12 @@ class Agent:
             self.guarded(handler, q)
         self._decls.append(self.session.declare_queryable(key, on_query))
 
-    def every(self, period_s: float, fn: Callable[[], None], name: str = "timer") -> None:
-        """Call fn every period_s (drift-free) on its own thread, under the agent lock."""
+    def every(self, period_s: float, fn: Callable[[], None], name: str = "timer", nice: int = 0) -> None:
+        """Call fn every period_s (drift-free) on its own thread, under the agent lock; ``nice``
+        lowers that thread's CPU priority (lower_thread_priority): telemetry gives way."""
 
         def loop() -> None:
+            lower_thread_priority(nice)
             nxt = time.monotonic()
             while not self._stop.is_set():
                 nxt += period_s

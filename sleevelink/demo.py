@@ -35,7 +35,7 @@ import zenoh
 
 import deploy
 from protocol.keys import Keys, parse_key
-from protocol.messages import EmgBlock, GestureDecision, RobotCommand, RobotEvent, RobotState, decode
+from protocol.messages import EmgBlock, GestureDecision, Message, RobotCommand, RobotEvent, RobotState, decode
 from protocol.qos import QOS
 from protocol.schema import ProtocolError
 from runtime.agent import zenoh_qos
@@ -59,11 +59,15 @@ YARDSTICK_S = 1.0
 VIZ_TIMEOUT_S = 300.0
 
 
-# four physics worlds share this host with the sleeve and the interpreter: when the CPU is short,
-# physics gives way first (its loop drops steps, never queues them), the control path does not.
-# Not the recorder: what it promises not to lose is sent with congestion control "block", and a
-# starved recorder would hold those publishers back.
-PHYSICS_NICE = 10
+# Four physics worlds share this host with the sleeve and the interpreter: when the CPU is short,
+# physics gives way first (each robot runs its physics and telemetry threads below its command
+# callbacks: --physics-nice) and the control path goes first, above anything else on the host (a
+# CPU hog beside the demo) when the launcher may raise priorities (CAP_SYS_NICE; without it the
+# agents say so and run at 0). The bare three-hop relays run at the control path's priority, so
+# that latency_ratio_p99 compares like with like. The recorder stays at 0: what it promises not to
+# lose is sent with congestion control "block", and a starved recorder would hold those back.
+CONTROL_NICE = -5
+SLEEVE_ID = "s1"
 
 
 class DemoError(RuntimeError):
@@ -83,15 +87,17 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
     path = out / "manifest.yaml"
     agents = [
         {**agent("record", "rec1", "--out", str(out), "--manifest", str(path)), "listen": [hub]},
-        *({**agent("robot", rid, kind), "nice": PHYSICS_NICE}
-          for rid, kind in (("rover1", "rover"), ("rover2", "rover"), ("arm1", "arm"), ("hand1", "hand"))),
-        agent("interpreter", "i1", "--sleeve", "s1"),
-        agent("sleeve", "s1", "--source", "sim", "--script", str(operator),
-              "--model-dir", str(out / "models")),
+        agent("robot", "rover1", "rover"),
+        agent("robot", "rover2", "rover"),
+        agent("robot", "arm1", "arm"),
+        agent("robot", "hand1", "hand"),
+        {**agent("interpreter", "i1", "--sleeve", SLEEVE_ID), "nice": CONTROL_NICE},
+        {**agent("sleeve", SLEEVE_ID, "--source", "sim", "--script", str(operator),
+                 "--model-dir", str(out / "models")), "nice": CONTROL_NICE},
     ]
     relay = [sys.executable, "-m", "sleevelink.relay"]
     for i in (1, 2):  # the bare three-hop path: demo -> relay1 -> relay2 -> demo
-        agents.append({"command": relay, "id": f"relay{i}",
+        agents.append({"command": relay, "id": f"relay{i}", "nice": CONTROL_NICE,
                        "args": ["--from-key", keys.bench(f"hop{i - 1}"), "--to-key", keys.bench(f"hop{i}")]})
     doc = {"name": f"demo-{scenario.name}", "namespace": namespace,
            "zenoh": {"mode": "peer", "connect": [hub]}, "agents": agents}
@@ -100,36 +106,51 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
 
 
 class Observer:
-    """Everything the fleet publishes, decoded, with its receive time."""
+    """What the checks read, decoded, with its receive time: the robots' and the interpreter's
+    streams, the sleeve's decisions and cues, e-stops. Not the sleeve's EMG and IMU (hundreds of
+    samples a second the checks never read): the observer shares the host with the control path,
+    and of EMG it needs only the first block's time (``wait_first_emg`` then drops the subscriber)."""
 
-    def __init__(self, session: zenoh.Session, keys: Keys):
+    def __init__(self, session: zenoh.Session, keys: Keys, sleeve: str):
         self.keys = keys
         self.records: list[Record] = []
         self.first_emg_t_ns: int | None = None
         self.bad = Counter()
         self.hop_ms: list[float] = []
         self._lock = threading.Lock()
-        self._subs = [session.declare_subscriber(keys.all(), self._on_sample),
+        watched = (keys.all_of("robot"), keys.all_of("interpreter"), keys.sleeve_gesture(sleeve),
+                   keys.sleeve_feedback(sleeve), keys.estop())
+        self._subs = [*(session.declare_subscriber(k, self._on_sample) for k in watched),
                       session.declare_subscriber(keys.bench("hop2"), self._on_hop)]
+        self._emg = session.declare_subscriber(keys.sleeve_emg(sleeve), self._on_emg)
+
+    def _decoded(self, sample: zenoh.Sample, key: str) -> Message | None:
+        try:
+            return decode(sample.payload.to_bytes())
+        except ProtocolError:
+            self.bad[key] += 1
+            return None
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
-        if "/bench/" in key or key.endswith("/status"):
+        if key.endswith("/status"):
             return
         recv = time.time_ns()
-        if self.first_emg_t_ns is not None and key.endswith("/emg"):
-            return  # only the first block's time is needed; the rest stay undecoded
-        try:
-            msg = decode(sample.payload.to_bytes())
-        except ProtocolError:
-            self.bad[key] += 1
-            return
-        with self._lock:
+        msg = self._decoded(sample, key)
+        if msg is not None:
+            with self._lock:
+                self.records.append(Record(recv, key, msg))
+
+    def _on_emg(self, sample: zenoh.Sample) -> None:
+        if self.first_emg_t_ns is None:
+            msg = self._decoded(sample, str(sample.key_expr))
             if isinstance(msg, EmgBlock):
-                if self.first_emg_t_ns is None:
-                    self.first_emg_t_ns = msg.t_ns
-                return
-            self.records.append(Record(recv, key, msg))
+                self.first_emg_t_ns = msg.t_ns
+
+    def stop_emg(self) -> None:
+        if self._emg is not None:
+            self._emg.undeclare()
+            self._emg = None
 
     def _on_hop(self, sample: zenoh.Sample) -> None:
         (sent,) = struct.unpack("<q", sample.payload.to_bytes()[:8])
@@ -255,9 +276,9 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
         settings = ZenohSettings(mode="peer", connect=[loopback(port)])
         session = _open_retrying(settings)
         with session:
-            observer = Observer(session, keys)
+            observer = Observer(session, keys, SLEEVE_ID)
             expected = {("robot", a.id) for a in manifest.agents if a.service == "robot"}
-            expected |= {("sleeve", "s1"), ("interpreter", "i1"), ("recorder", "rec1")}
+            expected |= {("sleeve", SLEEVE_ID), ("interpreter", "i1"), ("recorder", "rec1")}
             _say(log, f"waiting for {len(expected)} agents")
             require_alive(session, keys, expected, STARTUP_TIMEOUT_S)
             threading.Thread(target=ping_loop, args=(session, keys, stop), daemon=True).start()
@@ -328,6 +349,7 @@ def _wait_timeline_start(observer: Observer, launcher: Launcher, timeout: float 
         if time.monotonic() > deadline:
             raise DemoError("the sleeve published no EMG: calibration did not finish")
         time.sleep(0.05)
+    observer.stop_emg()
     return observer.first_emg_t_ns
 
 

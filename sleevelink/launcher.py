@@ -71,7 +71,7 @@ class Launcher:
         nice = c.spec.nice
         c.proc = subprocess.Popen(c.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL, env=env, start_new_session=True,
-                                  text=True, errors="replace", preexec_fn=(lambda: os.nice(nice)) if nice else None)
+                                  text=True, errors="replace", preexec_fn=(lambda: _renice(nice)) if nice else None)
         self.say("up", f"started {c.label} pid {c.proc.pid}" + (f" nice {nice}" if nice else ""))
         threading.Thread(target=self._forward, args=(c, c.proc), daemon=True).start()
 
@@ -140,6 +140,15 @@ class Launcher:
         self.say("up", "all agents stopped")
         crashed = [c for c in self.children if any(code not in (0, -15) for code in c.exit_codes)]
         return 0 if stopped_by_signal or not crashed else 1
+
+
+def _renice(n: int) -> None:
+    """In the child before exec: a higher priority (n < 0) needs CAP_SYS_NICE; without it the
+    agent says so (its first line of output) and runs at its parent's priority."""
+    try:
+        os.nice(n)
+    except PermissionError:
+        os.write(2, f"nice {n} not permitted (it needs CAP_SYS_NICE): running at nice {os.nice(0)}\n".encode())
 
 
 def _signal_group(proc: subprocess.Popen, sig: int) -> None:

@@ -13,8 +13,9 @@ A manifest is YAML::
         args: [rover, --world, field.yaml]   # extra arguments (before --id)
         listen: [tcp/127.0.0.1:7447]         # this agent's own Zenoh overrides
         restart: never             # never (default) | on-failure
-        nice: 5                    # CPU priority below the control path's (0-19, default 0): on a
-                                   # shared host physics and recording give way first
+        nice: 5                    # CPU priority (-20..19, default 0): on a shared host physics gives
+                                   # way first (> 0), the control path goes first (< 0: needs
+                                   # CAP_SYS_NICE, else the agent says so and runs at 0)
         host: robot-host-1         # for multi-host deployments; ignored by `up`
       - command: [python3, my_agent.py]  # any other program speaking the protocol:
         id: extra1                       # it gets the same --id/--namespace/zenoh flags
@@ -55,7 +56,7 @@ class AgentSpec(msgspec.Struct, forbid_unknown_fields=True):
     connect: Endpoints | None = None
     listen: Endpoints | None = None
     restart: OneOf(RESTART) = "never"
-    nice: Int(0, 19) = 0
+    nice: Int(-20, 19) = 0
     host: Name() | None = None
     env: dict[str, Scalar] = {}
     command: ListOf(Str(4096), 256, 1) | None = None

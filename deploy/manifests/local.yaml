@@ -1,7 +1,6 @@
 # One host, every agent its own process: `sleevelink up deploy/manifests/local.yaml`.
 # Peers on loopback with multicast scouting off; the recorder listens on 7447 and the
 # others join it (gossip connects them to each other). `sleevelink status` reads it all.
-# The robots run at nice 5: on one host, physics gives way to the sleeve and interpreter.
 name: local
 namespace: sleevelink
 zenoh:
@@ -9,9 +8,9 @@ zenoh:
   connect: [tcp/127.0.0.1:7447]
 agents:
   - {service: record, id: rec1, args: [--out, out/recordings], listen: [tcp/127.0.0.1:7447]}
-  - {service: robot, id: rover1, args: [rover, --world, field_day.yaml], nice: 5}
-  - {service: robot, id: rover2, args: [rover, --world, field_day.yaml], nice: 5}
-  - {service: robot, id: arm1, args: [arm], nice: 5}
-  - {service: robot, id: hand1, args: [hand], nice: 5}
+  - {service: robot, id: rover1, args: [rover, --world, field_day.yaml]}
+  - {service: robot, id: rover2, args: [rover, --world, field_day.yaml]}
+  - {service: robot, id: arm1, args: [arm]}
+  - {service: robot, id: hand1, args: [hand]}
   - {service: interpreter, id: i1, args: [--sleeve, s1]}
   - {service: sleeve, id: s1, args: [--source, sim, --pitch-edges, "-60"]}  # the bins biosleeve16 names

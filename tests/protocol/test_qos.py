@@ -4,7 +4,9 @@ docs/ARCHITECTURE.md shows it as it is, and drops are counted by sequence gaps."
 from __future__ import annotations
 
 import re
+import sys
 
+import pytest
 import zenoh
 
 from protocol.keys import STREAM_TYPES, Keys
@@ -55,3 +57,27 @@ def test_drops_are_the_gaps_in_sequence_numbers_of_drop_streams_only():
     d.note(state, 1)              # the publisher restarted: counting starts again
     d.note(state, 3)
     assert d.by_key() == {state: 5} and d.total() == 5
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="nice is per thread on Linux only")
+def test_background_work_lowers_only_its_own_threads_priority():
+    """Physics and telemetry threads give way; the callbacks' threads (here: this one) keep theirs."""
+    import os
+    import threading
+
+    from runtime.agent import lower_thread_priority
+
+    mine = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+    seen = {}
+
+    def background():
+        lower_thread_priority(3)
+        seen["bg"] = os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
+
+    t = threading.Thread(target=background)
+    t.start()
+    t.join()
+    assert seen["bg"] == min(19, mine + 3)
+    assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == mine
+    lower_thread_priority(0)  # nothing to lower
+    assert os.getpriority(os.PRIO_PROCESS, threading.get_native_id()) == mine

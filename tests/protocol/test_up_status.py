@@ -189,4 +189,10 @@ agents:
     assert f"[plain] niceness {base}" in p.stdout, p.stdout
     path.write_text(path.read_text().replace("nice: 7", "nice: 25"))
     p = subprocess.run([*SLEEVELINK, "up", str(path)], cwd=ROOT, capture_output=True, text=True, timeout=20)
-    assert p.returncode == 2 and f"{path}:4: agents[0].nice: 25 out of range [0, 19]" in p.stderr, p.stderr
+    assert p.returncode == 2 and f"{path}:4: agents[0].nice: 25 out of range [-20, 19]" in p.stderr, p.stderr
+    # a higher priority than the launcher's: granted with CAP_SYS_NICE, else said and run at the base
+    path.write_text(path.read_text().replace("nice: 25", "nice: -3"))
+    p = subprocess.run([*SLEEVELINK, "up", str(path)], cwd=ROOT, capture_output=True, text=True, timeout=30)
+    granted = f"[low] niceness {max(-20, base - 3)}" in p.stdout
+    refused = "[low] nice -3 not permitted (it needs CAP_SYS_NICE): running at nice" in p.stdout
+    assert granted != refused, p.stdout
