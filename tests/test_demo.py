@@ -31,9 +31,6 @@ def test_every_step_is_judged_and_no_agent_crashes(short_run):
     assert not report["crashed_agents"], f"{report['crashed_agents']}\n{log[-3000:]}"
 
 
-@pytest.mark.xfail(strict=False, reason="issue 11 open: on a slow 2-core machine (yardstick ~3.3k PyBullet "
-                   "steps/s, a quarter of the quiet figure) robots run at 0.8x real time and a late command "
-                   "can cost a step; the report's figures say which")
 def test_every_step_passes(short_run):
     done, report, out = short_run
     log = (out / "agents.log").read_text()
@@ -51,8 +48,6 @@ def test_report_has_classification_and_latency(short_run):
         assert 0 < report[k]["p50"] <= report[k]["p95"] <= report[k]["p99"]
 
 
-@pytest.mark.xfail(strict=False, reason="issue 11 open: on 2 shared cores a held gesture's command stream "
-                   "can still gap past the 300 ms deadman (1 false stop of 4 at load 3.7)")
 def test_report_carries_the_deadman_and_the_machine(short_run):
     """The figures that say whether the run held on this machine, at the report's top level."""
     done, report, _ = short_run

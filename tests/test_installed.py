@@ -19,16 +19,17 @@ import sysconfig
 
 import pytest
 
+from sleevelink.demo_checks import CHECKS
+from sleevelink.scenario import load_scenario
 from tests.conftest import ROOT
 
 # what a fresh clone does not have: a build from a copy without them cannot pick up stale files
 NOT_SOURCE = (".git", ".venv", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis")
-PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "interpreter", "robot_agents", "fleet")
+PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "interpreter", "robot_agents", "fleet",
+            "hand_tracking", "skeleton_tracking", "sim_operator")
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 11 open: on 2 shared cores a held gesture's command stream "
-                   "can still gap past the 300 ms deadman (1 false stop of 4 at load 3.7)")
 def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
     venv, elsewhere, src = tmp_path / "venv", tmp_path / "elsewhere", tmp_path / "src"
     elsewhere.mkdir()
@@ -53,7 +54,9 @@ def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
     log = (out / "agents.log").read_text() if (out / "agents.log").exists() else ""
     assert done.returncode == 0, f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}\n{log[-3000:]}"
     report = json.loads((out / "report.json").read_text())
-    assert report["ok"] and len(report["steps"]) == 12 and all(s["ok"] for s in report["steps"]), report["steps"]
+    steps = load_scenario(ROOT / "deploy" / "scenarios" / "field-day-short.yaml", set(CHECKS)).steps
+    assert report["ok"] and len(report["steps"]) == len(steps) and all(s["ok"] for s in report["steps"]), \
+        report["steps"]
     assert report["mcap"] and all(p.startswith(str(out)) for p in report["mcap"])
 
 
