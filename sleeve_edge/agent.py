@@ -258,6 +258,8 @@ class SleeveShell:
                     if self.health.lost:
                         self._announce_lost(now)
                     continue
+                if self.health.late(block.t_ns, len(block.samples)):
+                    continue  # taken before the loss was declared: stale, and not a return
                 # stamps never run backwards: a block stamped (by jitter) before the last one's end follows it
                 t_first = block.t_ns if self.next_t_ns is None else max(block.t_ns, self.next_t_ns)
                 self.next_t_ns = t_first + int(round(len(block.samples) * 1e9 / self.source.fs))

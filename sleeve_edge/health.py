@@ -27,7 +27,11 @@ recorded run replays to the same verdicts.
   repeats the rail.
 - lost: nothing arrived for ``lost_after_ms`` of arrival time; ``back`` when
   samples arrive again (each counted). A loss is not a gap: the sleeve starts
-  its pipeline afresh on the samples that come back.
+  its pipeline afresh on the samples that come back. Samples taken before the
+  loss was declared that arrive after it (held in a stalled inlet or link) are
+  not a return: ``late(t_ns, n)`` says so, the sleeve drops them, and they are
+  counted (``late_samples``); deciding on them would send stale commands, and
+  the real return would then look like a gap.
 
 ``reasons()`` is empty when the stream is healthy; the sleeve rejects every
 decision while it is not, with the first reason.
@@ -72,7 +76,7 @@ class StreamHealth:
         self.lost = False
         self.lost_at_ns: int | None = None
         self.back_at_ns: int | None = None
-        self.counts = {"gaps": 0, "missing_samples": 0, "lost": 0, "back": 0}
+        self.counts = {"gaps": 0, "missing_samples": 0, "lost": 0, "back": 0, "late_samples": 0}
         self.flat: list[int] = []
         self.saturated: list[int] = []
         self.rate_hz: float | None = None
@@ -112,6 +116,13 @@ class StreamHealth:
                 self.unchecked = 0
                 self._channels()
         return back
+
+    def late(self, t_ns: int, n: int) -> bool:
+        """While lost: a block whose last sample was taken before the loss was declared (counted)."""
+        if not self.lost or self.lost_at_ns is None or t_ns + (n - 1) * 1e9 / self.fs >= self.lost_at_ns:
+            return False
+        self.counts["late_samples"] += n
+        return True
 
     def tick(self, now_ns: int) -> bool:
         """Time passes with nothing new; returns True when this declares the stream lost."""

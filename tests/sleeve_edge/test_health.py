@@ -74,3 +74,15 @@ def test_lost_when_nothing_arrives_and_back_when_it_does():
     assert h.step(t + 2000 * MS, noise(10), t + 2000 * MS)  # back
     st = h.status()
     assert st["lost"] == 1 and st["back"] == 1 and st["state"] != "lost" and st["gaps"] == 0
+
+
+def test_samples_taken_before_the_loss_are_late_not_a_return():
+    h = StreamHealth(FS, 4)
+    t = feed(h, noise(400))
+    lost_at = h.last_arrival_ns + 260 * MS
+    assert h.tick(lost_at)
+    # held in a stalled inlet: the block that follows the last one, arriving after the loss
+    assert h.late(t, 10) and h.lost and h.status()["late_samples"] == 10
+    assert not h.late(lost_at + 50 * MS, 10)  # taken after the loss was declared: a return
+    assert h.step(lost_at + 50 * MS, noise(10), lost_at + 60 * MS) and not h.lost
+    assert not h.late(t, 10)  # not lost: nothing is late

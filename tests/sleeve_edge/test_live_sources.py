@@ -64,8 +64,6 @@ def scored_accuracy(decisions, starts, labels, scored, fs, window_ms):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 13 open: samples still buffered in the inlet when the stream is "
-                   "declared lost can come out afterwards as one decision rejected for 'gap'")
 def test_lsl_real_session_matches_offline_and_reports_loss(procs, tmp_path):
     model = tmp_path / "m.json"
     out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "train", str(SESSION),
