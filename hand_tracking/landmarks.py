@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from runtime.mediapipe_video import MediaPipeVideo
+
 from .servo import N_LANDMARKS
 
 Frame = tuple[float, "np.ndarray | None"]
@@ -243,31 +245,11 @@ class MediaPipeHands:
     (``hand_landmarker.task``) is the user's: this machine downloads no models."""
 
     def __init__(self, model_path: str, camera: int | str = 0):
-        if not Path(model_path).is_file():
-            raise LandmarkError(f"mediapipe:{model_path}: no such model file (download hand_landmarker.task "
-                                "from MediaPipe's model page and pass its path)")
-        try:
-            import cv2
-            from mediapipe.tasks.python import BaseOptions, vision
-        except ImportError as e:
-            raise LandmarkError(f"mediapipe: {e.name} is not installed (pip install 'sleevelink[hands]')") from None
-        options = vision.HandLandmarkerOptions(
-            base_options=BaseOptions(model_asset_path=model_path), running_mode=vision.RunningMode.VIDEO,
-            num_hands=1, min_hand_detection_confidence=0.5, min_tracking_confidence=0.3)
-        self.landmarker = vision.HandLandmarker.create_from_options(options)
-        self.capture = cv2.VideoCapture(camera)
-        self._cv2 = cv2
+        def make(vision, base):
+            return vision.HandLandmarker.create_from_options(vision.HandLandmarkerOptions(
+                base_options=base, running_mode=vision.RunningMode.VIDEO, num_hands=1,
+                min_hand_detection_confidence=0.5, min_tracking_confidence=0.3))
+        self.video = MediaPipeVideo(model_path, camera, make, LandmarkError, "hand_landmarker.task")
 
     def frames(self) -> Iterator[Frame]:
-        import mediapipe as mp
-
-        t0 = None
-        while True:
-            ok, bgr = self.capture.read()
-            if not ok:
-                return
-            t_ms = int(self.capture.get(self._cv2.CAP_PROP_POS_MSEC)) or None
-            image = mp.Image(image_format=mp.ImageFormat.SRGB, data=self._cv2.cvtColor(bgr, self._cv2.COLOR_BGR2RGB))
-            t_ms = t_ms if t_ms is not None else int(self._cv2.getTickCount() / self._cv2.getTickFrequency() * 1000)
-            t0 = t_ms if t0 is None else t0
-            yield (t_ms - t0) / 1000.0, result_landmarks(self.landmarker.detect_for_video(image, t_ms))
+        return self.video.frames(result_landmarks)

@@ -119,3 +119,14 @@ def test_sim_arm_drives_the_panda():
         assert np.ptp(seen[:, 1]) > 0.2 and np.ptp(seen[:, 0]) > 0.2
     finally:
         core.close()
+
+
+def test_a_missing_model_file_is_one_line_for_both_trackers():
+    """The camera loop is one piece (runtime/mediapipe_video.py); each tracker raises its own error."""
+    from hand_tracking.landmarks import LandmarkError, MediaPipeHands
+    from skeleton_tracking.sources import MediaPipePose, SkeletonError
+
+    with pytest.raises(SkeletonError, match=r"^mediapipe:/none/pose.task: no such model file \(download a pose"):
+        MediaPipePose("/none/pose.task")
+    with pytest.raises(LandmarkError, match=r"^mediapipe:/none/hand.task: no such model file \(download hand_"):
+        MediaPipeHands("/none/hand.task")
