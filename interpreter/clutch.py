@@ -37,21 +37,23 @@ class _Doc(msgspec.Struct, frozen=True, forbid_unknown_fields=True, kw_only=True
     pass
 
 
+def pitch_within(pitch: float | None, above: float | None, at_or_below: float | None) -> bool:
+    """A pose's or a rule's pitch condition: above < pitch <= at_or_below, either bound optional;
+    no bound matches any pitch (or none), a bound needs a pitch."""
+    if above is None and at_or_below is None:
+        return True
+    if pitch is None:
+        return False
+    return (above is None or pitch > above) and (at_or_below is None or pitch <= at_or_below)
+
+
 class Pose(_Doc):
     gesture: Name(64)
     pitch_above: Pitch | None = None
     pitch_at_or_below: Pitch | None = None
 
     def matches(self, gesture: str, pitch: float | None) -> bool:
-        if gesture != self.gesture:
-            return False
-        if self.pitch_above is None and self.pitch_at_or_below is None:
-            return True
-        if pitch is None:
-            return False
-        if self.pitch_above is not None and not pitch > self.pitch_above:
-            return False
-        return self.pitch_at_or_below is None or pitch <= self.pitch_at_or_below
+        return gesture == self.gesture and pitch_within(pitch, self.pitch_above, self.pitch_at_or_below)
 
     def describe(self) -> str:
         cond = [f"pitch > {self.pitch_above:g}" if self.pitch_above is not None else "",

@@ -26,7 +26,7 @@ from protocol.schema import Float, Int, ListOf, Map, Name, OneOf, ProtocolError,
 from protocol.vocabulary import Vocabulary, load_vocabulary
 from protocol.yamlfile import Where, convert, read
 
-from .clutch import ClutchDoc, ConfirmDoc, Controls, LeaseDoc, controls
+from .clutch import ClutchDoc, ConfirmDoc, Controls, LeaseDoc, controls, pitch_within
 from .intent import IntentConfig, check_intent
 from .robot_kinds import ConfigError, KnownKinds, load_robot_kinds
 
@@ -131,17 +131,8 @@ class Rule(_RuleCondition, frozen=True, kw_only=True):
     line: int = 0
 
     def matches(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> bool:
-        if gesture != self.gesture:
-            return False
-        if self.pitch_bin is not None and pitch_bin != self.pitch_bin:
-            return False
-        if self.pitch_above is None and self.pitch_at_or_below is None:
-            return True
-        if pitch is None:
-            return False
-        if self.pitch_above is not None and not pitch > self.pitch_above:
-            return False
-        return self.pitch_at_or_below is None or pitch <= self.pitch_at_or_below
+        return (gesture == self.gesture and (self.pitch_bin is None or pitch_bin == self.pitch_bin)
+                and pitch_within(pitch, self.pitch_above, self.pitch_at_or_below))
 
 
 class FsmSettings(_Section):
