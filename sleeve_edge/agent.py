@@ -172,6 +172,7 @@ class SleeveShell:
         self.health = StreamHealth(source.fs, source.n_channels)
         self.rejected = Counter()
         self.next_t_ns: int | None = None
+        self.behind_ms = self.behind_max_ms = 0.0  # a paced source behind its sample clock (status)
         self.last_announce_ns = 0
         self.lsl_out = None
         if args.lsl_out:
@@ -234,6 +235,8 @@ class SleeveShell:
                 t_first = None
             if speed > 0:
                 wait = t_start / 1e9 + due / speed - time.time()
+                self.behind_ms = max(0.0, -wait * 1e3)  # how late this block is handed over
+                self.behind_max_ms = max(self.behind_max_ms, self.behind_ms)
                 if wait > 0 and self.agent.wait(wait):
                     return
             if t_first is None:
@@ -424,6 +427,7 @@ class SleeveShell:
             "settings": m.settings.to_dict() if m else DEFAULTS.to_dict(),
             "decisions_per_class": dict(self.core.per_class) if self.core else {},
             "drops": dict(self.drops), "emg_every": self.args.emg_every,
+            "behind_sample_clock_ms": {"now": round(self.behind_ms, 1), "max": round(self.behind_max_ms, 1)},
             "feedback": dict(self.feedback), "last_feedback": self.last_feedback,
             "health": self.health.status(), "rejected": dict(self.rejected),
             "waiting_for_calibration": self.core is None,

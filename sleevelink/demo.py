@@ -287,7 +287,7 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
             _say(log, f"timeline started ({scenario.duration_s:.0f} s of operator script)")
             _follow(scenario, t0_ns, log)
             stop.set()
-            report["robots"] = _robot_figures(session, keys)
+            report["robots"], report["sleeve_behind_sample_clock_ms"] = _agent_figures(session, keys)
             records = observer.snapshot()
             vocab = _vocab_names(scenario)
             report["steps"] = judge(scenario, records, keys, t0_ns)
@@ -320,14 +320,17 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     return report
 
 
-def _robot_figures(session: zenoh.Session, keys: Keys) -> dict[str, Any]:
-    """How each robot fared as the timeline ends: how far its physics gave way, what it dropped."""
-    out = {}
+def _agent_figures(session: zenoh.Session, keys: Keys) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """How the agents fared as the timeline ends: each robot, how far its physics gave way and what
+    it dropped; the sleeve, how far it fell behind its sample clock (the head of the control path)."""
+    robots, sleeve = {}, None
     for (kind, aid), st in all_statuses(session, keys, 3.0).items():
         if kind == "robot":
-            out[aid] = {k: st.get(k) for k in ("realtime_factor_achieved", "physics_steps_dropped",
-                                               "dropped", "latency")}
-    return out
+            robots[aid] = {k: st.get(k) for k in ("realtime_factor_achieved", "physics_steps_dropped",
+                                                  "dropped", "latency")}
+        elif kind == "sleeve" and aid == SLEEVE_ID:
+            sleeve = st.get("behind_sample_clock_ms")
+    return robots, sleeve
 
 
 def _open_retrying(settings: ZenohSettings, timeout: float = 20.0) -> zenoh.Session:
@@ -411,6 +414,8 @@ def print_report(report: dict[str, Any], out=sys.stdout) -> None:
           f"(n={lat.get('n')})", file=out)
     print(f"bare zenoh 3-hop ms:              p50 {hop.get('p50')} p95 {hop.get('p95')} p99 {hop.get('p99')} "
           f"(n={hop.get('n')}); ratio p99 {report.get('latency_ratio_p99')}", file=out)
+    behind = report.get("sleeve_behind_sample_clock_ms") or {}
+    print(f"  sleeve: behind its sample clock at most {behind.get('max')} ms", file=out)
     for rid, f in (report.get("robots") or {}).items():
         print(f"  {rid}: physics at {f.get('realtime_factor_achieved')}x real time,"
               f" {f.get('physics_steps_dropped')} steps dropped", file=out)

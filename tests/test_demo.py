@@ -59,6 +59,8 @@ def test_report_carries_the_deadman_and_the_machine(short_run):
     assert report["latency_ratio_p99"] == round(lat["p99"] / hop["p99"], 2)
     assert len(report["load_average"]) == 3 and all(x >= 0 for x in report["load_average"])
     assert len(report["yardstick_pybullet_steps_per_s"]) == 2 and min(report["yardstick_pybullet_steps_per_s"]) > 0
+    behind = report["sleeve_behind_sample_clock_ms"]  # the head of the control path, from its own status
+    assert 0 <= behind["now"] <= behind["max"]
 
 
 def test_a_deadman_stop_is_false_only_inside_held_gestures():
