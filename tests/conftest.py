@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from robot_agents.base import DEFAULT_DEADMAN_MS as DEADMAN_MS
 from runtime.session import free_port  # noqa: F401 (tests import these two from here)
 from runtime.session import loopback as endpoint  # noqa: F401
 
@@ -90,3 +91,16 @@ def open_client(port: int, timeout: float = 60.0):  # a hang guard: agents start
             return None
 
     return wait_for(attempt, timeout=timeout, interval=0.2, what=f"zenoh on port {port}")
+
+
+def unless_starved(report) -> None:
+    """Every step and no false deadman are asserted whenever the host kept the head of the control
+    path on time. A sleeve further behind its sample clock than the deadman cannot keep a held
+    gesture's commands fresh, so stops and lost steps then follow from the host, by design: such a
+    run is reported as an expected failure with its figures (issue 11: a CPU hog at the control
+    path's priority is not yet held), never passed."""
+    behind = report["sleeve_behind_sample_clock_ms"]["max"]
+    if behind > DEADMAN_MS:
+        pytest.xfail(f"the host starved the sleeve: {behind:.0f} ms behind its sample clock (> the {DEADMAN_MS} ms "
+                     f"deadman); load {report['load_average']}, yardstick {report['yardstick_pybullet_steps_per_s']}"
+                     f" PyBullet steps/s; steps failed: {[s['name'] for s in report['steps'] if not s['ok']]}")

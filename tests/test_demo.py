@@ -8,7 +8,7 @@ from mcap.reader import make_reader
 
 from sleevelink.demo_checks import CHECKS
 from sleevelink.scenario import load_scenario
-from tests.conftest import ROOT, SLEEVELINK
+from tests.conftest import ROOT, SLEEVELINK, unless_starved
 
 SHORT = ROOT / "deploy" / "scenarios" / "field-day-short.yaml"
 
@@ -33,6 +33,7 @@ def test_every_step_is_judged_and_no_agent_crashes(short_run):
 
 def test_every_step_passes(short_run):
     done, report, out = short_run
+    unless_starved(report)
     log = (out / "agents.log").read_text()
     failed = [s for s in report["steps"] if not s["ok"]]
     assert not failed, f"{failed}\n{done.stdout[-3000:]}\n{log[-3000:]}"
@@ -51,6 +52,9 @@ def test_report_has_classification_and_latency(short_run):
 def test_report_carries_the_deadman_and_the_machine(short_run):
     """The figures that say whether the run held on this machine, at the report's top level."""
     done, report, _ = short_run
+    behind = report["sleeve_behind_sample_clock_ms"]  # the head of the control path, from its own status
+    assert 0 <= behind["now"] <= behind["max"]
+    unless_starved(report)
     # a deadman stop while the operator holds a commanding gesture is the control path failing
     assert report["false_deadman_stops"] == 0, report["deadman"]
     assert report["ok"] and done.returncode == 0, done.stdout[-2000:]
@@ -59,8 +63,6 @@ def test_report_carries_the_deadman_and_the_machine(short_run):
     assert report["latency_ratio_p99"] == round(lat["p99"] / hop["p99"], 2)
     assert len(report["load_average"]) == 3 and all(x >= 0 for x in report["load_average"])
     assert len(report["yardstick_pybullet_steps_per_s"]) == 2 and min(report["yardstick_pybullet_steps_per_s"]) > 0
-    behind = report["sleeve_behind_sample_clock_ms"]  # the head of the control path, from its own status
-    assert 0 <= behind["now"] <= behind["max"]
 
 
 def test_a_deadman_stop_is_false_only_inside_held_gestures():

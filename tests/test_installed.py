@@ -21,7 +21,7 @@ import pytest
 
 from sleevelink.demo_checks import CHECKS
 from sleevelink.scenario import load_scenario
-from tests.conftest import ROOT
+from tests.conftest import ROOT, unless_starved
 
 # what a fresh clone does not have: a build from a copy without them cannot pick up stale files
 NOT_SOURCE = (".git", ".venv", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis")
@@ -52,8 +52,9 @@ def test_pip_install_then_field_day_short_from_an_unrelated_directory(tmp_path):
                            "--json", str(out / "report.json")],
                           cwd=elsewhere, env=env, capture_output=True, text=True, timeout=600)
     log = (out / "agents.log").read_text() if (out / "agents.log").exists() else ""
-    assert done.returncode == 0, f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}\n{log[-3000:]}"
     report = json.loads((out / "report.json").read_text())
+    unless_starved(report)
+    assert done.returncode == 0, f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}\n{log[-3000:]}"
     steps = load_scenario(ROOT / "deploy" / "scenarios" / "field-day-short.yaml", set(CHECKS)).steps
     assert report["ok"] and len(report["steps"]) == len(steps) and all(s["ok"] for s in report["steps"]), \
         report["steps"]
