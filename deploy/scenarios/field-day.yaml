@@ -45,7 +45,10 @@ operator:
     # seed 002 FSM (Hybrid_All, gripper): fine translation is Idle's default; fist = G5
     # (+z_C = forward, +x_B), thumb_flex = G9 back to Idle, middle_flex = G10 rotation,
     # pronation = G7 (roll about z_C = +x_B)
-    - {step: move and turn the gripper by the FSM, gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
+    # the FSM's target pose is reached from home: SP home first (wrist extension, arm1's set)
+    - {step: move and turn the gripper by the FSM, gesture: wrist_extension, duration_s: 1.0, forearm: [0, 0, 0]}
+    - {gesture: rest, duration_s: 3.0}
+    - {gesture: rest, duration_s: 0.5, forearm: [0, 75, 0]}
     - {gesture: tripod, duration_s: 1.2}
     - {gesture: rest, duration_s: 0.6, forearm: [0, 0, 0]}
     - {gesture: fist, duration_s: 2.5}
