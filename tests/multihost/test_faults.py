@@ -71,8 +71,12 @@ def test_pulled_cable_stops_the_rover_and_it_rejoins_when_plugged_back(net, tmp_
     t_down = time.time_ns()
     # the rover's own deadman stops it: read its state on its own host... via status once back
     time.sleep(4.0)  # longer than the 3 s lease: the router forgets the rover
-    st = d.statuses()
-    assert "rover-1" not in st and "interp-1" in st, sorted(st)
+    # on a busy host one round of status queries can time out: poll until the interpreter answers
+    def with_interpreter():
+        st = d.statuses()
+        return st if "interp-1" in st else None
+    st = wait_for("interp-1 in status", with_interpreter, 20)
+    assert "rover-1" not in st, sorted(st)
     d.net.link_up("h-rover-1")
     t_up = time.time_ns()
     back = wait_for("rover-1 back in status", lambda: d.status_of("rover-1"), 20)
