@@ -220,13 +220,9 @@ def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = N
             intent, imu = op.act(t)
             if released is None and intent.gesture == ARM_SCHEME["open"]:
                 released = t
-            interp.step(imu)
-            for d in sleeve.step(intent.gesture, t, imu):
-                for (kind, target), out in interp.step(d):
-                    if kind == "cmd" and target == "arm1":
-                        for e in arm.handle(out, arm.now_ns):
-                            op.step(e, "arm1")
-                            events.append(e)
+            for e in _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu):
+                op.step(e, "arm1")
+                events.append(e)
         arm.run(1.0)
         rest = arm.sim.object_position(PICK_TARGET)
         err = float(np.linalg.norm(np.asarray(rest[:2]) - np.asarray(PICK_SPOT)))
@@ -244,6 +240,18 @@ def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = N
                 "trajectory_xy": track.xy[::4], "object_xy": [float(rest[0]), float(rest[1])]}
     finally:
         arm.close()
+
+
+def _operate(sleeve, interp, robot, rid: str, gesture: str, t: float, imu) -> list:
+    """One operator turn through the real chain: the arm angles to the interpreter, the sleeve's
+    decisions through it, the commands for ``rid`` applied by its robot; the robot's events back."""
+    interp.step(imu)
+    events = []
+    for d in sleeve.step(gesture, t, imu):
+        for (kind, target), out in interp.step(d):
+            if kind == "cmd" and target == rid:
+                events += robot.handle(out, robot.now_ns)
+    return events
 
 
 def _push(arm: ArmCore, oid: str, dxy) -> None:
@@ -306,11 +314,7 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
                 op.step(e, "rover1")
                 guard_trips += e.event == "guard_tripped"       # the guard stopped it first
             intent, imu = op.act(t)
-            interp.step(imu)
-            for d in sleeve.step(intent.gesture, t, imu):
-                for (kind, target), out in interp.step(d):
-                    if kind == "cmd" and target == "rover1":
-                        rover.handle(out, rover.now_ns)
+            _operate(sleeve, interp, rover, "rover1", intent.gesture, t, imu)
         xy = np.array(track.xy)
         end = np.asarray(track.xy[-1])
         goal_err = float(np.linalg.norm(end - np.asarray(course[-1])))
@@ -410,11 +414,7 @@ def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, A
                 op.step(e, "arm1")
                 collisions += e.event == "guard_tripped"
             intent, imu = op.act(t)
-            interp.step(imu)
-            for d in sleeve.step(intent.gesture, t, imu):
-                for (kind, target), out in interp.step(d):
-                    if kind == "cmd" and target == "arm1":
-                        arm.handle(out, arm.now_ns)
+            _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu)
         arm.run(0.5)
         st = arm.state()
         pos_err = float(np.linalg.norm(np.array(st.pose[:3]) - goal[:3]))
