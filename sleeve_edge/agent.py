@@ -214,9 +214,13 @@ class SleeveShell:
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:
         self.started = time.monotonic()  # rates count from the first sample, not from calibration
-        if getattr(self.source, "live", False):
-            self.run_live()
-            return
+        try:
+            (self.run_live if getattr(self.source, "live", False) else self.run_paced)()
+        finally:  # a batch still filling when the stream ends or the agent stops goes out too
+            for batch in self.emg_batch.flush():
+                self.agent.guarded(self.pub_emg.put, batch, what="emg flush", lock=False)
+
+    def run_paced(self) -> None:
         speed = self.args.speed
         fs = self.source.fs
         t_start = time.time_ns()

@@ -7,8 +7,8 @@ every receiver more than the samples do. ``add`` returns the blocks to send:
 none while a batch fills, one joined block when it is full, and the batch so
 far first when the new block does not follow it on the sample clock (a gap,
 a stream back after a loss, another rate): joined samples are always
-contiguous. The joined block carries the first block's time and the last
-block's label. ``every`` 1 sends each block as it is, 0 sends nothing.
+contiguous; ``flush`` sends what is pending when the stream ends. The joined
+block carries the first block's time and the last block's label. ``every`` 1 sends each block as it is, 0 sends nothing.
 """
 
 from __future__ import annotations
@@ -40,6 +40,10 @@ class EmgBatch:
         if len(self.pending) >= self.every:
             out.append(self._joined())
         return out
+
+    def flush(self) -> list[EmgBlock]:
+        """What is still pending, joined (the stream ended or the agent stops)."""
+        return [self._joined()] if self.pending else []
 
     def _joined(self) -> EmgBlock:
         blocks, self.pending = self.pending, []

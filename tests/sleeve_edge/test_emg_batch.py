@@ -31,6 +31,14 @@ def test_a_gap_sends_the_batch_so_far_first():
     assert b.pending[0].t_ns == 40 * MS
 
 
+def test_flush_sends_what_is_pending_once():
+    b = EmgBatch(5)
+    b.add(block(0))
+    b.add(block(5))
+    out = b.flush()
+    assert len(out) == 1 and out[0].samples.shape == (10, 2) and b.flush() == []
+
+
 def test_one_sends_each_block_and_zero_sends_nothing():
     one, off = EmgBatch(1), EmgBatch(0)
     blk = block(0)
