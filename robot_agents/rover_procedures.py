@@ -14,6 +14,10 @@ import math
 from .rover_odometry import wrap
 
 TURN_TOL = math.radians(0.25)   # settled within a quarter degree (the test bars are 3 and 5)
+# Once within TURN_TOL a turn counts as arrived until the heading leaves twice that band:
+# it stops at the band's edge, where IMU jitter alone would otherwise reset the settle timer
+# on every other step and the turn would never report done.
+TURN_RELEASE = 2 * TURN_TOL
 TURN_SETTLE_S = 0.15
 TURN_GAIN, TURN_MAX, TURN_MIN = 3.0, 1.5, 0.12
 HEADING_GAIN, CROSS_GAIN = 3.0, 2.0
@@ -26,10 +30,12 @@ class Turn:
         self.name = name
         self.target = wrap(yaw0 + delta)
         self.settled = 0.0
+        self.arrived = False
 
     def step(self, core):
         err = wrap(self.target - core.odom.yaw)
-        if abs(err) < TURN_TOL:
+        self.arrived = abs(err) < (TURN_RELEASE if self.arrived else TURN_TOL)
+        if self.arrived:
             self.settled += core.dt if abs(core.odom.w) < 0.05 else 0.0
             if self.settled >= TURN_SETTLE_S:
                 return 0.0, 0.0, "done"

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import pytest
+
+from robot_agents.rover_procedures import TURN_SETTLE_S, TURN_TOL, Turn
 
 from tests.robot_agents.rover_helpers import contacts, hold_vj, rover, run_until, send
 
@@ -28,6 +31,25 @@ def test_turns_are_closed_loop_on_heading(name, expected, tol):
     err = min(abs(turned - expected), abs(turned + expected)) if expected == 180 else abs(turned - expected)
     assert err <= tol, f"{name}: turned {turned:.2f} deg"
     assert math.hypot(core.true_pos[0] - 1.0, core.true_pos[1] + 1.5) < 0.05  # in place
+
+
+def test_a_turn_stopped_at_its_tolerance_edge_settles_despite_heading_jitter():
+    """The field day's U-turn stopped 0.24 deg short, inside the 0.25 deg band, and the IMU's
+    +-0.005 deg jitter carried it out of the band every few steps: it never reported done."""
+    turn = Turn("u_turn", 0.0, math.pi / 2)
+    odom = SimpleNamespace(yaw=0.0, w=0.0)
+    core = SimpleNamespace(odom=odom, dt=1 / 240)
+    edge = turn.target - TURN_TOL
+    statuses = []
+    for k in range(int(2 * TURN_SETTLE_S * 240)):
+        odom.yaw = edge + (1 if k % 3 == 0 else -1) * math.radians(0.005)
+        v, w, status = turn.step(core)
+        statuses.append(status)
+        if status == "done":
+            break
+    assert statuses[-1] == "done", "the jitter kept resetting the settle timer"
+    assert len(statuses) <= TURN_SETTLE_S * 240 + 2     # settled in the settle time, not later
+    assert all(s is None for s in statuses[:-1])
 
 
 def test_u_turn_right_goes_the_other_way():
