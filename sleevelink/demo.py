@@ -92,7 +92,10 @@ def build_manifest(scenario: Scenario, out: Path, port: int, namespace: str) -> 
         agent("robot", "arm1", "arm"),
         agent("robot", "hand1", "hand"),
         {**agent("interpreter", "i1", "--sleeve", SLEEVE_ID), "nice": CONTROL_NICE},
-        {**agent("sleeve", SLEEVE_ID, "--source", "sim", "--script", str(operator),
+        # --recalibrate: a second run into the same --out performs the same operator script
+        # (calibration, then timeline) instead of reusing the stored model, so the sleeve's
+        # sample clock, and what drifts with it (IMU yaw, fatigue), matches the scenario's steps
+        {**agent("sleeve", SLEEVE_ID, "--source", "sim", "--script", str(operator), "--recalibrate",
                  "--model-dir", str(out / "models")), "nice": CONTROL_NICE},
     ]
     relay = [sys.executable, "-m", "sleevelink.relay"]

@@ -6,7 +6,9 @@ import subprocess
 import pytest
 from mcap.reader import make_reader
 
+from sleevelink.demo import build_manifest
 from sleevelink.demo_checks import CHECKS
+from sleevelink.manifest import load_manifest
 from sleevelink.scenario import load_scenario
 from tests.conftest import ROOT, SLEEVELINK, unless_starved
 
@@ -84,6 +86,16 @@ def test_recording_holds_the_run(short_run):
         assert key in topics
     assert all(c.message_encoding == "msgpack" for c in summary.channels.values())
     assert report["rrd"] and report["rrd"].endswith(".rrd")
+
+
+def test_every_run_calibrates_afresh(tmp_path):
+    """A second run into the same --out found the first run's model, skipped calibration and
+    so started the timeline 78 s earlier on the sleeve's sample clock: the IMU yaw drift the
+    heading re-zero step expects was not there, and the step failed."""
+    scenario = load_scenario(ROOT / "deploy" / "scenarios" / "field-day.yaml", set(CHECKS))
+    manifest = load_manifest(build_manifest(scenario, tmp_path, 7447, "t"))
+    sleeve = next(a for a in manifest.agents if a.service == "sleeve")
+    assert "--recalibrate" in sleeve.args and "--model-dir" in sleeve.args
 
 
 def test_bad_scenario_is_named(tmp_path):

@@ -8,7 +8,6 @@ from types import SimpleNamespace
 import pytest
 
 from robot_agents.rover_procedures import TURN_SETTLE_S, TURN_TOL, Turn
-
 from tests.robot_agents.rover_helpers import contacts, hold_vj, rover, run_until, send
 
 OBSTACLES = ("course_obstacle_1", "course_obstacle_2")
