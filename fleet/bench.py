@@ -24,6 +24,7 @@ import time
 import msgpack
 
 from protocol.keys import Keys
+from runtime.json_file import write_json
 from runtime.session import free_port, loopback
 from runtime.stats import cpu_seconds
 
@@ -159,9 +160,7 @@ def main_recorder(argv: list[str]) -> int:
     }
     print(json.dumps(res, indent=2))
     if args.json:
-        os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-        with open(args.json, "w") as f:
-            json.dump(res, f, indent=2)
+        write_json(args.json, res)
     return 0
 
 

@@ -10,7 +10,6 @@ the chattering measure, the mean |Δτ| between physics steps (N m).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Callable
@@ -18,6 +17,8 @@ from collections.abc import Callable
 import numpy as np
 import pybullet as p
 import pybullet_data
+
+from runtime.json_file import write_json
 
 from .arm_control import CONTROLLERS, DynamicModel, JointDrive, SlidingModeGains
 from .arm_sim import ARM_FORCES, ARM_JOINTS, DT
@@ -145,8 +146,7 @@ def main(argv: list[str]) -> int:
                   f"{r['peak_error_rad']:9.5f} {r['chattering_nm']:14.4f}")
         print(f"{'':24} SMC / position RMS: {row['rms_ratio_smc_to_position']:.3f}")
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"dt_s": DT, "duration_s": DURATION_S, "rows": rows}, f, indent=2)
+        write_json(args.json, {"dt_s": DT, "duration_s": DURATION_S, "rows": rows})
     return 0
 
 

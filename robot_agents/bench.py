@@ -24,13 +24,13 @@ import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 from tqdm import tqdm
 
 from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
 from runtime.children import stop
+from runtime.json_file import write_json
 from runtime.session import ZenohSettings, free_port, loopback
 from runtime.stats import cpu_seconds
 
@@ -175,5 +175,5 @@ def main(argv: list[str] | None = None) -> int:
            "paced_wall_s": args.paced_seconds, "cpu_count": os.cpu_count(),
            "load_average": [round(x, 2) for x in os.getloadavg()]}
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2))
+        write_json(args.json, out)
     return 0

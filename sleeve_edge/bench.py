@@ -19,7 +19,6 @@ machine does not change what it says.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -34,6 +33,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from protocol.messages import EmgBlock
+from runtime.json_file import write_json
 
 from .calibration import calibrate
 from .core import EdgeCore
@@ -173,5 +173,5 @@ def main(argv: list[str] | None = None) -> int:
     print(f"host: load average {out['load_average_1min']:.2f} on {out['cpu_count']} cores; one numpy sum of a "
           f"240x16 array took {out['reference_numpy_sum_us']:.2f} us")
     if args.json:
-        args.json.write_text(json.dumps(out, indent=2))
+        write_json(args.json, out)
     return 0

@@ -18,6 +18,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from protocol.keys import Keys
+from runtime.json_file import write_json
 from runtime.logs import setup_logging
 from runtime.session import ZenohSettings, add_zenoh_args
 
@@ -101,5 +102,5 @@ def main(argv: list[str] | None = None) -> int:
     confusion_figure(args.png, report["confusion"], report["classes"], report.get("cv_accuracy"))
     print(f"confusion matrix saved to {args.png}")
     if args.json:
-        args.json.write_text(json.dumps(done, indent=2))
+        write_json(args.json, done)
     return 0

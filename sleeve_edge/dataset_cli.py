@@ -11,13 +11,14 @@ one-shot L1 template on MAV.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
+
+from runtime.json_file import write_json
 
 from . import model_store
 from .adaptation import METHODS as ADAPT_METHODS
@@ -208,7 +209,7 @@ def cv_main(args: argparse.Namespace) -> int:
                      "step_ms": s.step_ms, "cv_mean_accuracy": statistics.fmean(accs)})
         print(f"{name:<40} cv mean {rows[-1]['cv_mean_accuracy'] * 100:6.2f}%", flush=True)
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2))
+        write_json(args.json, rows)
     return 0
 
 
@@ -224,7 +225,7 @@ def sim_main(args: argparse.Namespace) -> int:
             print(f"{name:<26} {subset:>2} gestures  held-out {rows[-1]['accuracy'] * 100:6.2f}%  "
                   f"(min of {args.seeds} seeds {min(accs) * 100:.2f}%)", flush=True)
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=2))
+        write_json(args.json, rows)
     return 0
 
 
@@ -312,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
         out["warnings"] = warnings
         out["peers"] = results[1:]
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2))
+        write_json(args.json, out)
     return 0
 
 

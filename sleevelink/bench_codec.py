@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import subprocess
 import sys
 import tempfile
@@ -22,6 +21,7 @@ import msgpack
 import numpy as np
 
 from protocol import messages
+from runtime.json_file import write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         print("  ".join(f"{x:>14.2f}" if isinstance(x, float) else f"{x:>14}" for x in row))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report, indent=2))
+        write_json(args.json, report)
     return 0
 
 

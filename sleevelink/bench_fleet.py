@@ -48,6 +48,7 @@ from protocol.qos import counts_drops
 from runtime.agent import now_ns
 from runtime.children import stop
 from runtime.drops import DropCounter
+from runtime.json_file import write_json
 from runtime.service import open_agent, service_parser
 from runtime.session import free_port, loopback
 from runtime.stats import percentiles
@@ -438,7 +439,7 @@ def main(argv: list[str]) -> int:
     print(report(result))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json, result)
     return 0
 
 

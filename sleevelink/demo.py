@@ -19,7 +19,6 @@ before and after the run).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import struct
 import subprocess
@@ -40,6 +39,7 @@ from protocol.qos import QOS
 from protocol.schema import ProtocolError
 from runtime.agent import zenoh_qos
 from runtime.discovery import all_statuses, wait_alive
+from runtime.json_file import write_json
 from runtime.logs import setup_logging
 from runtime.session import SessionError, ZenohSettings, free_port, loopback
 from runtime.stats import percentiles
@@ -454,5 +454,5 @@ def main(argv: list[str]) -> int:
     print_report(report)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(report, indent=2, default=str))
+        write_json(args.json, report, default=str)
     return 0 if report["ok"] else 1

@@ -12,7 +12,6 @@ exactly. Results are a *simulated operator*'s, never a human study.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import dataclass, replace
@@ -28,6 +27,7 @@ from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
 from robot_agents.rover import RoverCore, RoverParams
 from robot_agents.world import World
+from runtime.json_file import write_json
 from sim_operator.core import Operator, Scheme, Task
 from sim_operator.population import draw
 from sleeve_edge.calibration import calibrate
@@ -565,7 +565,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "
               f"time {r['time_s']:.1f} s attempts {r['attempts']}", flush=True)
         if a.json:  # a partial report survives an interrupted run
-            a.json.write_text(json.dumps(report(a.name, a.trials, a.emg, a.seed, done), indent=1))
+            write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done), indent=1)
 
     rep = run(a.name, a.trials, a.emg, a.seed, tuple(m for m in a.methods.split(",") if m), progress)
     for e in rep["methods"]:
@@ -575,7 +575,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ANOVA {x['task']} {x['metric']}: F {x['F']:.3g} p {x['p']:.3g}")
     print(f"({LABEL}; {rep['execution']})")
     if a.json:
-        a.json.write_text(json.dumps(rep, indent=1))
+        write_json(a.json, rep, indent=1)
     if a.plot:
         plot(rep["trials"], a.plot, a.name)
     return 0

@@ -26,7 +26,6 @@ is scored on the same decisions in the same run.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from dataclasses import dataclass, replace
@@ -41,6 +40,7 @@ from interpreter.config import DEFAULT_FILE, VJ_DIRECTIONS, CommandSet, ConfigEr
 from interpreter.core import Interpreter
 from interpreter.intent import IntentConfig
 from protocol.messages import EmgBlock, GestureDecision, ImuSample
+from runtime.json_file import write_json
 from sleeve_edge.core import EdgeCore
 from sleeve_edge.dataset_cli import load_folders
 from sleeve_edge.evaluation import filtered, myo_split, myo_stream_parts
@@ -402,7 +402,7 @@ def main(argv: list[str] | None = None) -> int:
                "sessions": len(sessions), "old_defaults": results[0], "new_defaults": results[1],
                "sweep": results[2:], "warnings": warnings}
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2))
+        write_json(args.json, out)
     return 0
 
 
