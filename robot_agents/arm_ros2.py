@@ -20,6 +20,7 @@ RobotCore's. Inputs are stamped by the caller, so the core reads no clock.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,8 +28,8 @@ import numpy as np
 from protocol.capabilities import vector
 from protocol.messages import RobotCommand, RobotEvent
 
-from .base import DEFAULT_DEADMAN_MS, Rejected, RobotCore, command
-from .params import RobotParams
+from .base import Rejected, RobotCore, command
+from .params import RobotParams, param
 
 CONTROL_HZ = 50.0
 GRIPPER_DOWN = (1.0, 0.0, 0.0, 0.0)   # x, y, z, w: tool z pointing down
@@ -47,19 +48,35 @@ def _floats(text: str, n: int | None, flag: str) -> tuple[float, ...]:
     return vals
 
 
+def _workspace(text: str) -> tuple[float, ...]:
+    box = _floats(text, 6, "--workspace")
+    if not all(lo < hi for lo, hi in zip(box[:3], box[3:])):
+        raise ValueError(f"--workspace {text!r}: each minimum must be below its maximum")
+    return box
+
+
+@dataclass(frozen=True)
+class Ros2ArmParams(RobotParams):
+    workspace: tuple = param((0.2, -0.5, 0.02, 0.8, 0.5, 0.8), "box (m, base frame) MM ee targets must lie in",
+                             parse=_workspace, metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX")
+    home: tuple = param(PANDA_HOME, "joint positions of SP home, in joint_states order (default: a Panda's)",
+                        parse=lambda text: _floats(text, None, "--home"), metavar="Q1,...")
+    home_s: float = param(3.0, "seconds to reach home", 0.0, 60.0, open_lo=True, metavar="S")
+
+
 class Ros2ArmCore(RobotCore):
     kind = "arm"
     default_world = ""
     dt = 1.0 / CONTROL_HZ
+    Params = Ros2ArmParams
 
-    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS,
-                 workspace: tuple = (0.2, -0.5, 0.02, 0.8, 0.5, 0.8), home: tuple = PANDA_HOME,
-                 home_s: float = 3.0):
-        super().__init__(rid, RobotParams(deadman_ms=deadman_ms))
-        self.lo, self.hi = np.array(workspace[:3]), np.array(workspace[3:])
-        if not (self.lo < self.hi).all():
-            raise ValueError(f"--workspace {list(workspace)}: each minimum must be below its maximum")
-        self.home, self.home_s = tuple(home), home_s
+    def __init__(self, rid: str, world=None, params: Ros2ArmParams | None = None):
+        if world:
+            raise ValueError("a ROS 2 arm's world is the one its topics come from: no --world")
+        super().__init__(rid, params)
+        prm = self.params
+        self.lo, self.hi = np.array(prm.workspace[:3]), np.array(prm.workspace[3:])
+        self.home, self.home_s = prm.home, prm.home_s
         self.names: tuple[str, ...] = ()
         self.positions: tuple[float, ...] = ()
         self.target: tuple[float, float, float] | None = None
@@ -68,22 +85,6 @@ class Ros2ArmCore(RobotCore):
         self._events: list[RobotEvent] = []
         self.joint_msgs = 0
         self.holding = False     # a hold was sent and nothing moved the arm since
-
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        g = parser.add_argument_group("arm (ROS 2)")
-        g.add_argument("--workspace", default="0.2,-0.5,0.02,0.8,0.5,0.8", metavar="XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX",
-                       help="box (m, base frame) MM ee targets must lie in")
-        g.add_argument("--home", default=",".join(str(v) for v in PANDA_HOME), metavar="Q1,...",
-                       help="joint positions of SP home, in joint_states order (default: a Panda's)")
-        g.add_argument("--home-s", type=float, default=3.0, help="seconds to reach home")
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> Ros2ArmCore:
-        if not 0 < args.home_s <= 60:
-            raise ValueError(f"--home-s: {args.home_s} must be in (0, 60]")
-        return cls(rid, deadman_ms=args.deadman_ms, workspace=_floats(args.workspace, 6, "--workspace"),
-                   home=_floats(args.home, None, "--home"), home_s=args.home_s)
 
     # -- inputs --------------------------------------------------------------
     def joint_state(self, names, positions, now_ns: int) -> None:

@@ -59,7 +59,8 @@ def add_params(parser: argparse.ArgumentParser, cls: type[RobotParams], title: s
         target = parser if f.name in _BASE else group
         kind = str if m.get("parse") else (float if isinstance(f.default, float) else
                                   int if isinstance(f.default, int) and not isinstance(f.default, bool) else str)
-        default = "none" if f.default is None else f.default
+        default = ("none" if f.default is None else
+                   ",".join(f"{v:g}" for v in f.default) if isinstance(f.default, tuple) else f.default)
         target.add_argument(flag(f.name), dest=f.name, type=kind, default=f.default,
                             metavar=m.get("metavar"), help=f"{m.get('help', '')} (default {default})")
 

@@ -32,7 +32,7 @@ import numpy as np
 from runtime.service import open_agent, service_parser
 
 from .arm_ros2 import GRIPPER_DOWN
-from .base import DEFAULT_DEADMAN_MS
+from .params import add_params, params_from_args
 from .registry import kinds
 from .ros2 import DEFAULT_DISTRO, DISTROS, RosError, RosNode, stamp_ns, yaw_of
 from .shell import RobotShell
@@ -82,11 +82,9 @@ def build_parser(kind: str) -> argparse.ArgumentParser:
         g.add_argument(flag, default=default)
     p.add_argument("--base-frame", default="base_link", help="frame_id of the arm's pose targets")
     p.add_argument("--control-hz", type=float, default=50.0, help="control steps per second (default 50)")
-    p.add_argument("--deadman-ms", type=float, default=DEFAULT_DEADMAN_MS, metavar="N",
-                   help="stop when no fresh continuous command came for N ms (default 300)")
     p.add_argument("--state-hz", type=float, default=30.0, metavar="H", help="state publish rate (>= 20)")
     p.set_defaults(realtime_factor=1.0, world="")
-    cls.add_arguments(p)
+    add_params(p, cls.Params, f"{kind} (ROS 2)")
     return p
 
 
@@ -198,9 +196,7 @@ def run(kind: str, argv: list[str]) -> int:
         return 2
     cls = core_class(kind)
     try:
-        if args.deadman_ms <= 0:
-            raise ValueError(f"--deadman-ms: {args.deadman_ms} must be > 0")
-        core = cls.from_args(None, args.id, args)
+        core = cls(args.id, None, params_from_args(cls.Params, args))   # ValueError names the flag
         core.dt = 1.0 / args.control_hz
         agent = open_agent("robot", args)
         try:

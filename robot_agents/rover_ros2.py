@@ -39,12 +39,13 @@ twists.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .base import DEFAULT_DEADMAN_MS, RobotCore
-from .params import RobotParams
+from .base import RobotCore
+from .params import RobotParams, param
 from .rover import RoverCore, stop_distance
 from .rover_map import OccupancyGrid
 from .rover_odometry import wrap
@@ -86,20 +87,38 @@ def scan_points(ranges, angle_min: float, angle_increment: float,
     return pts, (hit | too_close)[use]
 
 
+@dataclass(frozen=True)
+class Ros2RoverParams(RobotParams):
+    max_linear: float = param(0.5, "m/s (VJ speeds above are clamped)", 0.0, 5.0, open_lo=True)
+    max_angular: float = param(1.5, "rad/s", 0.0, 5.0, open_lo=True)
+    stop_zone: float = param(0.35, "guard distance from the laser added to the braking distance, m",
+                             0.0, 5.0, open_lo=True, metavar="M")
+    half_width: float = param(DECK_HALF_WIDTH, "half the body's width: the corridor the guard watches, m",
+                              0.0, 2.0, open_lo=True, metavar="M")
+    cliff_floor_m: float = param(0.1, "what a cliff Range sensor reads on flat floor, m", 0.0, 2.0,
+                                 open_lo=True, metavar="M")
+    scan_timeout_ms: float = param(500.0, "no LaserScan for this long: the guard is blind and blocks motion",
+                                   0.0, 600_000.0, open_lo=True, metavar="N")
+    odom_timeout_ms: float = param(500.0, "no Odometry for this long: a running procedure or goal fails",
+                                   0.0, 600_000.0, open_lo=True, metavar="N")
+
+
 class Ros2RoverCore(RoverCore):
     kind = "rover"
     default_world = ""
     dt = 1.0 / CONTROL_HZ
     mirrors_peers = False
+    Params = Ros2RoverParams
 
-    def __init__(self, rid: str, deadman_ms: float = DEFAULT_DEADMAN_MS, max_linear: float = 0.5,
-                 max_angular: float = 1.5, stop_zone: float = 0.35, half_width: float = DECK_HALF_WIDTH,
-                 scan_timeout_ms: float = 500.0, odom_timeout_ms: float = 500.0):
-        RobotCore.__init__(self, rid, RobotParams(deadman_ms=deadman_ms))
-        self.max_linear, self.max_angular = max_linear, max_angular
-        self.stop_zone, self.half_width = stop_zone, half_width
-        self.scan_timeout_ns = int(scan_timeout_ms * 1e6)
-        self.odom_timeout_ns = int(odom_timeout_ms * 1e6)
+    def __init__(self, rid: str, world=None, params: Ros2RoverParams | None = None):
+        if world:
+            raise ValueError("a ROS 2 rover's world is the one its topics come from: no --world")
+        RobotCore.__init__(self, rid, params)
+        prm = self.params
+        self.max_linear, self.max_angular = prm.max_linear, prm.max_angular
+        self.stop_zone, self.half_width = prm.stop_zone, prm.half_width
+        self.scan_timeout_ns = int(prm.scan_timeout_ms * 1e6)
+        self.odom_timeout_ns = int(prm.odom_timeout_ms * 1e6)
         self.odom = OdometryTrack()
         self.grid = OccupancyGrid((-MAP_HALF_M, -MAP_HALF_M), (MAP_HALF_M, MAP_HALF_M))
         self.peers: dict[str, int] = {}
@@ -109,44 +128,10 @@ class Ros2RoverCore(RoverCore):
         self._scan: tuple[np.ndarray, np.ndarray] | None = None
         self._scan_rx_ns: int | None = None
         self.scans = self.odoms = 0
-        self.cliff_floor_m = 0.1
+        self.cliff_floor_m = prm.cliff_floor_m
         self._cliffs: dict[str, tuple[bool, int]] = {}   # side -> (drop seen, receipt ns), sides in use
         self.true_pos, self.true_rpy = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         self.reading = self._blind()
-
-    # -- construction from the command line ---------------------------------
-    @classmethod
-    def add_arguments(cls, parser) -> None:
-        g = parser.add_argument_group("rover (ROS 2)")
-        g.add_argument("--max-linear", type=float, default=0.5, help="m/s (VJ speeds above are clamped)")
-        g.add_argument("--max-angular", type=float, default=1.5, help="rad/s")
-        g.add_argument("--stop-zone", type=float, default=0.35, metavar="M",
-                       help="guard distance from the laser added to the braking distance (default 0.35 m)")
-        g.add_argument("--half-width", type=float, default=DECK_HALF_WIDTH, metavar="M",
-                       help=f"half the body's width: the corridor the guard watches (default {DECK_HALF_WIDTH})")
-        g.add_argument("--cliff-floor-m", type=float, default=0.1, metavar="M",
-                       help="what a cliff Range sensor reads on flat floor (default 0.1)")
-        g.add_argument("--scan-timeout-ms", type=float, default=500.0,
-                       help="no LaserScan for this long: the guard is blind and blocks motion")
-        g.add_argument("--odom-timeout-ms", type=float, default=500.0,
-                       help="no Odometry for this long: a running procedure or goal fails")
-
-    @classmethod
-    def from_args(cls, world, rid: str, args) -> Ros2RoverCore:
-        for flag, v, hi in (("--max-linear", args.max_linear, 5), ("--max-angular", args.max_angular, 5),
-                            ("--stop-zone", args.stop_zone, 5), ("--half-width", args.half_width, 2)):
-            if not 0 < v <= hi:
-                raise ValueError(f"{flag}: {v} must be in (0, {hi}]")
-        for flag, v in (("--scan-timeout-ms", args.scan_timeout_ms), ("--odom-timeout-ms", args.odom_timeout_ms)):
-            if not v > 0:
-                raise ValueError(f"{flag}: {v} must be > 0")
-        if not 0 < args.cliff_floor_m <= 2:
-            raise ValueError(f"--cliff-floor-m: {args.cliff_floor_m} must be in (0, 2]")
-        core = cls(rid, deadman_ms=args.deadman_ms, max_linear=args.max_linear,
-                   max_angular=args.max_angular, stop_zone=args.stop_zone, half_width=args.half_width,
-                   scan_timeout_ms=args.scan_timeout_ms, odom_timeout_ms=args.odom_timeout_ms)
-        core.cliff_floor_m = args.cliff_floor_m
-        return core
 
     # -- inputs from the robot ----------------------------------------------
     def scan(self, ranges, angle_min: float, angle_increment: float, range_min: float,

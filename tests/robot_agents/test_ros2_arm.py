@@ -86,3 +86,27 @@ def test_core_holds_once_per_stop_and_refuses_what_does_not_map():
     events = core.handle(RobotCommand(seq=3, t_ns=320, ctype="MM", name="gripper", args={"closure": 1.0},
                                       source="t"), 320)
     assert events[0].event == "cmd_rejected" and "takes no MM gripper command" in events[0].detail
+
+
+def test_ros2_flags_are_typed_params_and_a_bad_one_is_named(capsys):
+    """Both ROS 2 cores take their flags as a typed Params dataclass, as the PyBullet cores do."""
+    from robot_agents.arm_ros2 import Ros2ArmCore
+    from robot_agents.params import params_from_args
+    from robot_agents.ros2_shell import build_parser, run
+    from robot_agents.rover_ros2 import Ros2RoverCore
+
+    base = ["--id", "r1", "--ros-namespace", "/r1"]
+    args = build_parser("rover").parse_args([*base, "--max-linear", "0.3", "--scan-timeout-ms", "200"])
+    rover = Ros2RoverCore("r1", None, params_from_args(Ros2RoverCore.Params, args))
+    assert (rover.max_linear, rover.scan_timeout_ns, rover.params.deadman_ms) == (0.3, 200_000_000, DEFAULT_DEADMAN_MS)
+    args = build_parser("arm").parse_args([*base, "--workspace", "0.1,-0.4,0,0.7,0.4,0.9", "--home-s", "2"])
+    arm = Ros2ArmCore("a", None, params_from_args(Ros2ArmCore.Params, args))
+    assert arm.lo.tolist() == [0.1, -0.4, 0.0] and arm.hi.tolist() == [0.7, 0.4, 0.9] and arm.home_s == 2.0
+    assert Ros2ArmCore("a").home == PANDA_HOME
+    for kind, flag, value, problem in (("rover", "--max-linear", "9", "--max-linear: 9 must be in (0, 5]"),
+                                       ("rover", "--deadman-ms", "0", "--deadman-ms: 0 must be in (0, 600000]"),
+                                       ("arm", "--workspace", "0.8,0,0,0.2,1,1", "each minimum must be below"),
+                                       ("arm", "--home", "0,x", "--home '0,x': expected comma-separated numbers")):
+        assert run(kind, [*base, flag, value]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and problem in err and err.startswith(f"sleevelink robot {kind}: ")
