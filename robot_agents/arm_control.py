@@ -22,6 +22,15 @@ difference, Ĉ(q, q̇)s, is a term the robust part dominates, as eq. 19's bound 
 other model errors), and sgn(s) is replaced by the saturation sat(s/φ) in a boundary layer
 of width φ, which stops the torque chattering a pure sign function causes between physics
 steps (Slotine & Li, Applied Nonlinear Control, sec. 7.3). ``boundary=0`` restores sgn(s).
+
+One addition, also standard: time-delay estimation of what the model misses (Youcef-Toumi
+& Ito 1990; Hsia & Gao 1990). The last step's torque τ⁻ should have given the acceleration
+M̂⁻¹(τ⁻ - Ĉq̇⁻ - ĝ⁻); the joints' velocity change says what it did give, q̈⁻ = (q̇ - q̇⁻)/Δt,
+and the difference δ̂ = q̈⁻ - M̂⁻¹(τ⁻ - Ĉq̇⁻ - ĝ⁻) is the payload, the inertia error and the
+friction the model lacks, in acceleration units. The law subtracts it:
+τ = M̂ (q̈_r + K s + k sat(s / φ) - δ̂) + Ĉ q̇ + ĝ. The robust term then has only the
+change of δ̂ over one step left to dominate, where without it a 1 kg payload in the hand
+is more than k sat(s/φ) can hold inside the boundary layer. ``tde=False`` is eq. 16 alone.
 """
 
 from __future__ import annotations
@@ -69,6 +78,7 @@ class SlidingModeGains:
     k_s: float = 80.0  # 1/s: the linear term on s (eq. 16's "+ s", given a gain)
     k: float = 20.0  # rad/s^2: the switching gain (eq. 16's k)
     boundary: float = 0.1  # rad/s: boundary-layer width φ; 0 is the paper's sgn(s)
+    tde: bool = True  # subtract the time-delay estimate δ̂ of the model error (above)
 
 
 class SlidingModeControl:
@@ -77,14 +87,23 @@ class SlidingModeControl:
     name = "sliding-mode"
 
     def __init__(self, model: DynamicModel, gains: SlidingModeGains | None = None,
-                 torque_limit: np.ndarray | None = None):
+                 torque_limit: np.ndarray | None = None, dt: float = 1.0 / 240.0):
         self.model = model
         self.gains = gains or SlidingModeGains()
         self.torque_limit = torque_limit
+        self.dt = dt
+        self.model_error = None  # δ̂, rad/s^2 per joint, once a step has been taken
+        self._last = None        # (q̇, M̂, Ĉq̇ + ĝ, τ) of the last step
 
     def switching(self, s: np.ndarray) -> np.ndarray:
         phi = self.gains.boundary
         return np.sign(s) if phi <= 0 else np.clip(s / phi, -1.0, 1.0)
+
+    def estimate(self, qd: np.ndarray) -> np.ndarray:
+        """δ̂: the acceleration the last step's torque gave beyond what the model predicted."""
+        qd0, m0, bias0, tau0 = self._last
+        self.model_error = (qd - qd0) / self.dt - np.linalg.solve(m0, tau0 - bias0)
+        return self.model_error
 
     def torque(self, q, qd, q_d, qd_d, qdd_d) -> np.ndarray:
         g = self.gains
@@ -92,10 +111,14 @@ class SlidingModeControl:
         e_dot = np.asarray(qd_d) - qd
         s = e_dot + g.mu * e  # eq. 15
         qdd_r = np.asarray(qdd_d) + g.mu * e_dot
-        tau = (self.model.mass_matrix(q) @ (qdd_r + g.k_s * s + g.k * self.switching(s))
-               + self.model.bias(q, qd))  # eq. 16
+        acc = qdd_r + g.k_s * s + g.k * self.switching(s)
+        if g.tde and self._last is not None:
+            acc = acc - self.estimate(qd)
+        m, bias = self.model.mass_matrix(q), self.model.bias(q, qd)
+        tau = m @ acc + bias  # eq. 16
         if self.torque_limit is not None:
             tau = np.clip(tau, -self.torque_limit, self.torque_limit)
+        self._last = (np.array(qd, float), m, bias, tau)
         return tau
 
 
@@ -103,7 +126,8 @@ class JointDrive:
     """Drives ``joints`` of a PyBullet body with one of the controllers in CONTROLLERS."""
 
     def __init__(self, body: int, client: int, joints: tuple[int, ...], forces, control: str,
-                 model: DynamicModel | None = None, gains: SlidingModeGains | None = None):
+                 model: DynamicModel | None = None, gains: SlidingModeGains | None = None,
+                 dt: float = 1.0 / 240.0):
         if control not in CONTROLLERS:
             raise ValueError(f"arm control: {control!r} is not one of {sorted(CONTROLLERS)}")
         self.body, self.client, self.joints = body, client, tuple(joints)
@@ -111,7 +135,7 @@ class JointDrive:
         self.control = control
         self.smc = None
         if control == "sliding-mode":
-            self.smc = SlidingModeControl(model or DynamicModel(body, client, self.joints), gains, self.forces)
+            self.smc = SlidingModeControl(model or DynamicModel(body, client, self.joints), gains, self.forces, dt)
             # torque mode: PyBullet's default velocity motors must let go first
             p.setJointMotorControlArray(body, self.joints, p.VELOCITY_CONTROL, forces=[0.0] * len(self.joints),
                                         physicsClientId=client)

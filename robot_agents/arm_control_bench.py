@@ -2,9 +2,10 @@
 
 Both controllers track the same reference joint trajectories on a Franka Panda in
 PyBullet (240 Hz), nominal and with the plant changed under a model that is not: a 1 kg
-payload in the hand, or every link's mass and inertia 20 % above the model's. Reported
-per run, in simulated time (deterministic): RMS and peak joint tracking error (rad) and
-the chattering measure, the mean |Δτ| between physics steps (N m).
+payload in the hand, or every link's mass and inertia 20 % above the model's. Sliding
+mode runs with its model-error estimate (the default) and without it (eq. 16 alone).
+Reported per run, in simulated time (deterministic): RMS and peak joint tracking error
+(rad) and the chattering measure, the mean |Δτ| between physics steps (N m).
 """
 
 from __future__ import annotations
@@ -32,11 +33,27 @@ DURATION_S = 4.0
 Trajectory = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
+FADE_IN_S = 1.0
+
+
+def _min_jerk(x: float) -> tuple[float, float, float]:
+    """The minimum-jerk blend 0 -> 1 over x in [0, 1]: value and its first two derivatives in x."""
+    x = min(max(x, 0.0), 1.0)
+    return (10 * x**3 - 15 * x**4 + 6 * x**5, 30 * x**2 - 60 * x**3 + 30 * x**4, 60 * x - 180 * x**2 + 120 * x**3)
+
+
 def sine_sweep(t: float):
-    """Each joint a sine about home, amplitudes 0.3-0.5 rad, periods 2-4 s."""
+    """Each joint a sine about home, amplitudes 0.4-0.5 rad, periods 2-4 s, its amplitude faded
+    in from rest over FADE_IN_S with a minimum-jerk blend: a sine at full speed from t = 0 asks
+    a resting arm for a velocity step, which no torque-limited joint can follow, and both
+    controllers' error was then that start."""
     a = np.array([0.5, 0.4, 0.4, 0.4, 0.5, 0.4, 0.5])
     w = 2 * math.pi / np.array([4.0, 3.0, 3.5, 2.5, 2.0, 3.0, 2.0])
-    return HOME + a * np.sin(w * t), a * w * np.cos(w * t), -a * w * w * np.sin(w * t)
+    f, df, ddf = _min_jerk(t / FADE_IN_S)
+    df, ddf = df / FADE_IN_S, ddf / FADE_IN_S**2
+    sin, cos = np.sin(w * t), np.cos(w * t)
+    return (HOME + a * f * sin, a * (df * sin + f * w * cos),
+            a * (ddf * sin + 2 * df * w * cos - f * w * w * sin))
 
 
 def reach(t: float):
@@ -46,9 +63,8 @@ def reach(t: float):
     u = t % (2 * period)
     sign = 1.0 if u < period else -1.0
     x = (u if u < period else u - period) / period
-    pos = 10 * x**3 - 15 * x**4 + 6 * x**5
-    vel = (30 * x**2 - 60 * x**3 + 30 * x**4) / period
-    acc = (60 * x - 180 * x**2 + 120 * x**3) / period**2
+    pos, vel, acc = _min_jerk(x)
+    vel, acc = vel / period, acc / period**2
     start = HOME if sign > 0 else HOME + d
     return start + sign * d * pos, sign * d * vel, sign * d * acc
 
@@ -99,7 +115,7 @@ def run(control: str, case: str, trajectory: str, gains: SlidingModeGains | None
         p.setJointMotorControlArray(robot, FINGERS, p.POSITION_CONTROL, targetPositions=[0.02, 0.02],
                                     physicsClientId=plant)
         model.rest[[7, 8]] = 0.02
-        drive = JointDrive(robot, plant, ARM_JOINTS, ARM_FORCES, control, model=model, gains=gains)
+        drive = JointDrive(robot, plant, ARM_JOINTS, ARM_FORCES, control, model=model, gains=gains, dt=DT)
         ref = TRAJECTORIES[trajectory]
         errors, torques = [], []
         for i in range(int(duration_s / DT)):
@@ -123,14 +139,20 @@ def run(control: str, case: str, trajectory: str, gains: SlidingModeGains | None
         p.disconnect(plant)
 
 
+EQ16_ALONE = "sliding-mode eq. 16 alone"   # the same law without the model-error estimate
+
+
 def compare() -> list[dict]:
     rows = []
     for trajectory in TRAJECTORIES:
         for case in CASES:
             runs = {c: run(c, case, trajectory) for c in CONTROLLERS}
+            runs[EQ16_ALONE] = {**run("sliding-mode", case, trajectory, SlidingModeGains(tde=False)),
+                                "control": EQ16_ALONE}
+            rms = {c: r["rms_error_rad"] for c, r in runs.items()}
             rows.append({"trajectory": trajectory, "case": case, "runs": runs,
-                         "rms_ratio_smc_to_position": runs["sliding-mode"]["rms_error_rad"]
-                         / runs["position"]["rms_error_rad"]})
+                         "rms_ratio_smc_to_position": rms["sliding-mode"] / rms["position"],
+                         "rms_ratio_eq16_alone_to_position": rms[EQ16_ALONE] / rms["position"]})
     return rows
 
 
@@ -139,12 +161,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--json", metavar="OUT", help="write the results here")
     args = ap.parse_args(argv)
     rows = compare()
-    print(f"{'trajectory':10} {'case':13} {'controller':13} {'RMS rad':>9} {'peak rad':>9} {'mean|dtau| Nm':>14}")
+    print(f"{'trajectory':10} {'case':13} {'controller':26} {'RMS rad':>9} {'peak rad':>9} {'mean|dtau| Nm':>14}")
     for row in rows:
         for c, r in row["runs"].items():
-            print(f"{row['trajectory']:10} {row['case']:13} {c:13} {r['rms_error_rad']:9.5f} "
+            print(f"{row['trajectory']:10} {row['case']:13} {c:26} {r['rms_error_rad']:9.5f} "
                   f"{r['peak_error_rad']:9.5f} {r['chattering_nm']:14.4f}")
-        print(f"{'':24} SMC / position RMS: {row['rms_ratio_smc_to_position']:.3f}")
+        print(f"{'':24} SMC / position RMS: {row['rms_ratio_smc_to_position']:.3f}"
+              f"  (eq. 16 alone: {row['rms_ratio_eq16_alone_to_position']:.3f})")
     if args.json:
         write_json(args.json, {"dt_s": DT, "duration_s": DURATION_S, "rows": rows})
     return 0

@@ -83,7 +83,7 @@ class ArmSim:
         self.q_cmd = home.copy()
         self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
         self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
-        self.drive = JointDrive(self.robot, self.client, ARM_JOINTS, ARM_FORCES, control)
+        self.drive = JointDrive(self.robot, self.client, ARM_JOINTS, ARM_FORCES, control, dt=DT)
         self.set_gripper(0.0)
         for f, q in zip(self.finger_joints, self.finger_goal):
             p.resetJointState(self.robot, f, q, physicsClientId=self.client)
