@@ -14,8 +14,12 @@ with the upper arm after the forearm), or an accelerometer (labels starting
 ``acc``) whose tilt gives roll and pitch.
 
 When nothing arrives within a poll, the source yields an empty block: time
-passes for the stream-health check even when the stream is silent. The inlet
-recovers by itself when an outlet with the same source id comes back.
+passes for the stream-health check even when the stream is silent. After
+``REOPEN_AFTER_S`` of silence the inlet is opened afresh on the same stream, and
+it recovers by itself when an outlet with the same source id comes back: the
+old inlet would recover too, but its dejitter fit carries over, and on a loaded
+machine it stamped the returning outlet's samples as if they followed the gone
+one's last, seconds early (they passed for samples taken during the loss).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from .recording import LoadError
 
 PROPS = ("type", "name", "source_id", "hostname")
 POLL_S = 0.02
+REOPEN_AFTER_S = 1.0  # silent this long: a fresh inlet (the health check has declared the loss by then)
 
 
 def parse_spec(spec: str) -> tuple[str, str]:
@@ -66,10 +71,16 @@ def resolve(spec: str, timeout: float):
     return found[0]
 
 
-def open_inlet(info):
+def new_inlet(info):
+    """An inlet on a resolved stream, with clock sync, dejitter and recovery; connects lazily."""
     pylsl = _pylsl()
     flags = pylsl.proc_clocksync | pylsl.proc_dejitter | pylsl.proc_monotonize
-    inlet = pylsl.StreamInlet(info, max_buflen=30, recover=True, processing_flags=flags)
+    return pylsl.StreamInlet(info, max_buflen=30, recover=True, processing_flags=flags)
+
+
+def open_inlet(info):
+    """An inlet and the stream's full info (its XML description: channel labels)."""
+    inlet = new_inlet(info)
     return inlet, inlet.info(timeout=5.0)
 
 
@@ -121,7 +132,10 @@ class LslSource(Source):
 
     def __init__(self, spec: str, imu_spec: str | None = None, timeout: float = 10.0):
         self.spec = spec
-        self.inlet, info = open_inlet(resolve(spec, timeout))
+        self.resolved = resolve(spec, timeout)
+        self.inlet, info = open_inlet(self.resolved)
+        self.reopened = 0
+        self.opening = False
         self.fs = float(info.nominal_srate())
         self.n_channels = int(info.channel_count())
         if self.fs <= 0:
@@ -135,15 +149,41 @@ class LslSource(Source):
 
     def describe(self) -> dict:
         return {"stream": self.stream_name, "source_id": self.source_id, "channel_labels": self.labels,
-                "clock_offset_ns": self.offset_ns}
+                "clock_offset_ns": self.offset_ns, "inlet_reopened": self.reopened}
+
+    def reopen(self) -> None:
+        """A fresh inlet on the same stream: no timestamp history from before the silence. It
+        is opened by polls (``_opened``): a pull on an inlet not yet open would wait for it."""
+        self.inlet.close_stream()
+        self.inlet = new_inlet(self.resolved)
+        self.reopened += 1
+        self.opening = True
+
+    def _opened(self) -> bool:
+        try:
+            self.inlet.open_stream(timeout=POLL_S)
+        except RuntimeError:  # pylsl's TimeoutError or LostError: not open yet
+            return False
+        self.opening = False
+        return True
 
     def blocks(self) -> Iterator[Block]:
         empty = np.zeros((0, self.n_channels), dtype=np.float32)
+        silent_since = None
         while True:
-            chunk, ts = self.inlet.pull_chunk(timeout=POLL_S, max_samples=1024)
-            if not ts:
+            if self.opening and not self._opened():
                 yield Block(empty)
                 continue
+            chunk, ts = self.inlet.pull_chunk(timeout=POLL_S, max_samples=1024)
+            if not ts:
+                now = time.monotonic()
+                silent_since = silent_since or now
+                if now - silent_since >= REOPEN_AFTER_S:
+                    self.reopen()
+                    silent_since = None
+                yield Block(empty)
+                continue
+            silent_since = None
             x = np.asarray(chunk, dtype=np.float32).reshape(len(ts), self.n_channels)
             t0 = ts[0]
             imu = []
