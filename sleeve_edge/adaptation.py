@@ -6,15 +6,24 @@ the field's answers, both measured on myo-readings (docs/sleeve_edge.md):
 
 - ``pooled``: retrain on the earlier sessions' data and the new repetitions
   together (the new ones as one more session);
-- ``aligned`` (the default): feature-space alignment before pooling. Every
-  session's feature rows are standardised by that session's own mean and
-  spread (the earlier sessions by their calibration data, the new one by its
-  K repetitions, which hold the same mix of gestures and rest), so a shift or
-  gain per channel, which the log features turn into a shift, is taken out;
-  the classifier is trained on the aligned rows of all sessions. The new
-  session's transform is folded into the classifier's own standardiser (or
-  LDA's weights), so the model file is the ordinary one and the live core
-  needs nothing new.
+- ``aligned``: feature-space alignment before pooling. Every session's feature
+  rows are standardised by that session's own mean and spread (the earlier
+  sessions by their calibration data, the new one by its K repetitions, which
+  hold the same mix of gestures and rest), so a shift or gain per channel,
+  which the log features turn into a shift, is taken out; the classifier is
+  trained on the aligned rows of all sessions.
+- ``class-aligned`` (the default): ``aligned``, then the new session's rows are
+  mapped, feature by feature, by the affine map that takes its class means
+  closest (least squares over the classes) to the earlier sessions' pooled
+  class means. The K repetitions are labelled, so the map can use what each
+  gesture looks like rather than the mix alone: a gesture performed harder or
+  an electrode that moved changes the spread between classes, which a session's
+  overall mean and spread do not see. Chosen by validation on training parts
+  only (docs/sleeve_edge.md).
+
+The new session's transform is folded into the classifier's own standardiser
+(or LDA's weights), so the model file is the ordinary one and the live core
+needs nothing new.
 """
 
 from __future__ import annotations
@@ -27,12 +36,28 @@ from .model_store import EdgeModel
 from .settings import Settings
 from .training import Part, featurise
 
-METHODS = ("aligned", "pooled")
+METHODS = ("class-aligned", "aligned", "pooled")
+SLOPE_RANGE = (0.1, 10.0)  # a class-aligned slope outside it says the classes do not line up: clipped
 
 
 def session_stats(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     sd = X.std(axis=0)
     return X.mean(axis=0), np.where(sd > 1e-12, sd, 1.0)
+
+
+def class_map(Z: np.ndarray, y: np.ndarray, Zref: np.ndarray, yref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per feature, slope a and offset b with a·(class means of Z) + b closest, in least squares
+    over the classes both have, to the class means of Zref. Fewer than two shared classes: the
+    identity."""
+    shared = np.intersect1d(np.unique(y), np.unique(yref))
+    if len(shared) < 2:
+        return np.ones(Z.shape[1]), np.zeros(Z.shape[1])
+    A = np.array([Z[y == c].mean(axis=0) for c in shared])
+    B = np.array([Zref[yref == c].mean(axis=0) for c in shared])
+    dA, dB = A - A.mean(axis=0), B - B.mean(axis=0)
+    var = (dA**2).sum(axis=0)
+    a = np.clip(np.where(var > 1e-12, (dA * dB).sum(axis=0) / np.where(var > 1e-12, var, 1.0), 1.0), *SLOPE_RANGE)
+    return a, B.mean(axis=0) - a * A.mean(axis=0)
 
 
 def fold_alignment(clf: classifiers.Classifier, mean: np.ndarray, scale: np.ndarray) -> None:
@@ -45,25 +70,30 @@ def fold_alignment(clf: classifiers.Classifier, mean: np.ndarray, scale: np.ndar
 
 
 def adapt(earlier: list[list[Part]], new: list[Part], fs: float, n_channels: int, class_names: tuple[str, ...],
-          s: Settings, method: str = "aligned", model_id: str = "") -> EdgeModel:
+          s: Settings, method: str = METHODS[0], model_id: str = "") -> EdgeModel:
     """A model for the new session from the earlier sessions' parts and the new session's few parts."""
     if method not in METHODS:
         raise ValueError(f"adaptation {method!r}: choose from {', '.join(METHODS)}")
     Xn, yn, rn = featurise(new, fs, s, with_rho=True)
+    aligned = method != "pooled"
     Xs, ys = [], []
     for parts in earlier:
         X, y = featurise(parts, fs, s)
-        if method == "aligned":
+        if aligned:
             m, sd = session_stats(X)
             X = (X - m) / sd
         Xs.append(X)
         ys.append(y)
     mn, sdn = session_stats(Xn)
-    Xs.append((Xn - mn) / sdn if method == "aligned" else Xn)
+    if method == "class-aligned":
+        # z' = a (x - mn) / sdn + b  is  (x - (mn - b sdn / a)) / (sdn / a)
+        a, b = class_map((Xn - mn) / sdn, yn, np.concatenate(Xs), np.concatenate(ys))
+        mn, sdn = mn - b * sdn / a, sdn / a
+    Xs.append((Xn - mn) / sdn if aligned else Xn)
     ys.append(yn)
     X, y = np.concatenate(Xs), np.concatenate(ys)
     clf = classifiers.make(s.classifier).fit(X, y)
-    if method == "aligned":
+    if aligned:
         fold_alignment(clf, mn, sdn)
     # force is the new session's own: its electrodes' gain is what rho is measured with
     return EdgeModel(s, fs, n_channels, tuple(class_names), clf, ForceRange.fit(rn, yn), model_id,

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .adaptation import adapt
+from .adaptation import METHODS, adapt
 from .evaluation import score_predictions
 from .filters import filter_offline, settle_samples
 from .model_store import EdgeModel
@@ -65,7 +65,7 @@ def _prepared(raw_parts: list[Part], fs: float, s: Settings) -> list[Part]:
 
 
 def calibrate_adapted(raw_new: list[Part], earlier_raw: list[list[Part]], fs: float, class_names: tuple[str, ...],
-                      s: Settings, model_id: str = "", method: str = "aligned") -> EdgeModel:
+                      s: Settings, model_id: str = "", method: str = METHODS[0]) -> EdgeModel:
     """A returning user: the earlier calibrations' recordings and the new ones (adaptation.py).
 
     With one short recording a gesture there is nothing to hold out: the confusion is that of

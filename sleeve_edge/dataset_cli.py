@@ -54,8 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--train-reps", default="1,2,3", help="reps format: training repetitions, e.g. 1,2,3")
     e.add_argument("--adapt-reps", type=int, metavar="K",
                    help="cross-session: also train on the new session's first K repetitions (a returning user)")
-    e.add_argument("--adapt", choices=ADAPT_METHODS, default="aligned",
-                   help="with --adapt-reps: feature-space alignment per session (default) or plain pooling")
+    e.add_argument("--adapt", choices=ADAPT_METHODS, default=ADAPT_METHODS[0],
+                   help="with --adapt-reps: class-conditional alignment of the new session (default), "
+                        "per-session alignment alone, or plain pooling (sleeve_edge/adaptation.py)")
     e.add_argument("--window-ms", type=float)
     e.add_argument("--step-ms", type=float)
     e.add_argument("--features", help="a feature set name or comma-separated feature names")

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from sleeve_edge import classifiers
-from sleeve_edge.adaptation import adapt, fold_alignment, session_stats
+from sleeve_edge.adaptation import adapt, class_map, fold_alignment, session_stats
+from sleeve_edge.evaluation import score
 from sleeve_edge.settings import DEFAULTS
 from tests.conftest import ROOT
 
@@ -42,7 +43,6 @@ def test_alignment_takes_out_an_electrode_shift():
     acc = {}
     for method in ("aligned", "pooled"):
         model = adapt(earlier, new, 200.0, 8, ("rest", "fist"), s, method)
-        from sleeve_edge.evaluation import score
         c, t = score(model, test)
         acc[method] = c / t
     assert acc["aligned"] > 0.95 and acc["aligned"] >= acc["pooled"]
@@ -52,3 +52,39 @@ def test_adapt_reps_needs_cross_session():
     r = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "eval", str(ROOT / "tests" / "data" /
                         "myo-sample"), "--adapt-reps", "1"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 2 and "--adapt-reps: only with --protocol cross-session" in r.stderr
+
+
+def test_class_map_recovers_a_per_feature_gain_and_shift():
+    """The new session's class means are the reference's, each feature stretched and moved:
+    class_map finds that map, and the class-aligned model folds it into the ordinary file."""
+    rng = np.random.default_rng(3)
+    means = rng.normal(0, 2, (4, 6))                              # 4 classes, 6 features
+    yref = np.repeat(np.arange(4), 50)
+    Zref = means[yref] + rng.normal(0, 0.1, (200, 6))
+    gain, shift = np.array([1.0, 2.0, 0.5, 1.5, 3.0, 0.8]), np.array([0.0, 1.0, -2.0, 0.5, 3.0, -1.0])
+    y = np.repeat(np.arange(4), 30)
+    Z = (means[y] - shift) / gain + rng.normal(0, 0.02, (120, 6))  # a (Z) + b takes it back
+    a, b = class_map(Z, y, Zref, yref)
+    assert a == pytest.approx(gain, rel=0.05) and b == pytest.approx(shift, abs=0.15)
+    a1, b1 = class_map(Z, np.zeros(120, int), Zref, yref)          # one class: nothing to fit
+    assert (a1 == 1).all() and (b1 == 0).all()
+
+
+def graded_session(seed, gain, counts, grades=(1.0, 2.0, 3.5)):
+    """rest, a weak and a strong contraction on channels 0-3, every channel scaled by gain."""
+    rng = np.random.default_rng(seed)
+    return [(rng.normal(0, 1, (n, 8)) * np.r_[[g] * 4, [1.0] * 4] * gain, c)
+            for c, (g, n) in enumerate(zip(grades, counts))]
+
+
+def test_class_aligned_holds_where_the_new_mix_is_mostly_rest():
+    """A session's mean and spread are those of its mix: the new session's few repetitions hold
+    mostly rest, so `aligned` moves it by the wrong amount; the class means do not care how
+    much of each class there is."""
+    earlier = [graded_session(1, 1.0, (1500, 1500, 1500)), graded_session(2, 1.0, (1500, 1500, 1500))]
+    new = graded_session(3, 2.0, (1400, 150, 150))           # an electrode gain of 2, mostly rest
+    test = graded_session(4, 2.0, (1500, 1500, 1500))
+    acc = {m: (lambda c, n: c / n)(*score(adapt(earlier, new, 200.0, 8, ("rest", "weak", "strong"),
+                                                DEFAULTS, m), test))
+           for m in ("class-aligned", "aligned")}
+    assert acc["class-aligned"] > 0.98 and acc["aligned"] < 0.8, acc
