@@ -8,10 +8,11 @@ the field's answers, both measured on myo-readings (docs/sleeve_edge.md):
   together (the new ones as one more session);
 - ``aligned``: feature-space alignment before pooling. Every session's feature
   rows are standardised by that session's own mean and spread (the earlier
-  sessions by their calibration data, the new one by its K repetitions, which
-  hold the same mix of gestures and rest), so a shift or gain per channel,
-  which the log features turn into a shift, is taken out; the classifier is
-  trained on the aligned rows of all sessions.
+  sessions by their calibration data, the new one by its K repetitions), so a
+  shift or gain per channel, which the log features turn into a shift, is taken
+  out; the classifier is trained on the aligned rows of all sessions. A
+  session's mean and spread are those of its mix of gestures and rest, and K
+  repetitions with a share of the rest file are not the earlier sessions' mix.
 - ``class-aligned`` (the default): ``aligned``, then the new session's rows are
   mapped, feature by feature, by the affine map that takes its class means
   closest (least squares over the classes) to the earlier sessions' pooled
