@@ -24,7 +24,7 @@ import time
 import msgpack
 
 from protocol.keys import Keys
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from runtime.session import free_port, loopback
 from runtime.stats import cpu_seconds
 
@@ -109,7 +109,7 @@ def written(path: str, key: str) -> tuple[int, float]:
 
 def main_recorder(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench recorder", description=__doc__.splitlines()[0])
-    p.add_argument("--json", metavar="OUT", help="write the figures as JSON here")
+    p.add_argument("--json", type=json_out, metavar="OUT", help="write the figures as JSON here")
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--size", type=int, default=200, help="payload bytes")
     args = p.parse_args(argv)

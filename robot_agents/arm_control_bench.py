@@ -19,7 +19,7 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 
 from .arm_control import CONTROLLERS, DynamicModel, JointDrive, SlidingModeGains
 from .arm_sim import ARM_FORCES, ARM_JOINTS, DT
@@ -158,7 +158,7 @@ def compare() -> list[dict]:
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="sleevelink bench arm-control", description=__doc__.splitlines()[0])
-    ap.add_argument("--json", metavar="OUT", help="write the results here")
+    ap.add_argument("--json", type=json_out, metavar="OUT", help="write the results here")
     args = ap.parse_args(argv)
     rows = compare()
     print(f"{'trajectory':10} {'case':13} {'controller':26} {'RMS rad':>9} {'peak rad':>9} {'mean|dtau| Nm':>14}")

@@ -30,7 +30,7 @@ from tqdm import tqdm
 from protocol.keys import Keys
 from protocol.messages import RobotCommand, encode
 from runtime.children import stop
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from runtime.session import ZenohSettings, free_port, loopback
 from runtime.stats import cpu_seconds
 
@@ -144,7 +144,7 @@ def _status(session, keys: Keys, rid: str, probe: bool = False) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench robots", description=__doc__.splitlines()[0])
-    p.add_argument("--json", metavar="OUT", help="write the results here")
+    p.add_argument("--json", type=json_out, metavar="OUT", help="write the results here")
     p.add_argument("--kinds", default=",".join(known_kinds()),
                    help=f"comma-separated (default {','.join(known_kinds())})")
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds flat out (default 20)")

@@ -22,7 +22,6 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from scipy import signal
@@ -33,7 +32,7 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from protocol.messages import EmgBlock
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 
 from .calibration import calibrate
 from .core import EdgeCore
@@ -145,7 +144,7 @@ def reference_us(n: int = 20000) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench edge", description=__doc__.splitlines()[0])
-    p.add_argument("--json", type=Path, metavar="OUT")
+    p.add_argument("--json", type=json_out, metavar="OUT")
     p.add_argument("--stream-s", type=float, default=60.0, help="seconds of signal streamed per configuration")
     args = p.parse_args(argv)
     out = {"settings": DEFAULTS.to_dict(), "controller_delay_ms_at_p99": None, "configs": {},

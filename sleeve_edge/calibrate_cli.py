@@ -18,7 +18,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from protocol.keys import Keys
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from runtime.logs import setup_logging
 from runtime.session import ZenohSettings, add_zenoh_args
 
@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--classifier", choices=("svm", "lda", "l1"),
                    help="default: the sleeve's default (svm; lda for --one-shot)")
     p.add_argument("--png", type=Path, default=Path("confusion.png"), help="where to save the confusion matrix")
-    p.add_argument("--json", type=Path, help="also write the report as JSON")
+    p.add_argument("--json", type=json_out, help="also write the report as JSON")
     p.add_argument("--log-level", default=None)
     add_zenoh_args(p)
     return p

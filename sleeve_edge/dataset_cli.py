@@ -18,7 +18,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 
 from . import model_store
 from .adaptation import METHODS as ADAPT_METHODS
@@ -64,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--vote", type=int)
     e.add_argument("--reject-threshold", type=float)
     e.add_argument("--peers", action="store_true", help="also evaluate seed 000's and LibEMG's pipelines")
-    e.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
+    e.add_argument("--json", type=json_out, metavar="OUT", help="write the results as JSON")
     t = sub.add_parser("train", help="train the live defaults on a session's training part (or all of PATH) "
                                      "and write a model file the sleeve agent uses (`sleeve --model`)")
     t.add_argument("path", type=Path, help="dataset folder or one session's folder")
@@ -82,10 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--candidates", default="std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,"
                    "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda,logcorr,log_wl:svm,logcorr,log_wl:lda",
                    help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
-    c.add_argument("--json", type=Path, metavar="OUT")
+    c.add_argument("--json", type=json_out, metavar="OUT")
     m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
     m.add_argument("--seeds", type=int, default=3, help="independent simulated sessions")
-    m.add_argument("--json", type=Path, metavar="OUT")
+    m.add_argument("--json", type=json_out, metavar="OUT")
     return p
 
 
@@ -313,7 +313,6 @@ def main(argv: list[str] | None = None) -> int:
         out = dict(results[0])
         out["warnings"] = warnings
         out["peers"] = results[1:]
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         write_json(args.json, out)
     return 0
 

@@ -21,7 +21,7 @@ import msgpack
 import numpy as np
 
 from protocol import messages
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sleevelink bench codec", description=__doc__.splitlines()[0])
     p.add_argument("--against", metavar="REV", help="also time the codec of this git commit")
     p.add_argument("--number", type=int, default=2000, help="calls per timing (best of 5)")
-    p.add_argument("--json", type=Path, help="write the figures here")
+    p.add_argument("--json", type=json_out, help="write the figures here")
     args = p.parse_args(argv)
     report: dict = {"yardstick": time_msgpack(args.number), "codec": time_codec(messages, args.number)}
     with tempfile.TemporaryDirectory() as scratch:
@@ -112,7 +112,6 @@ def main(argv: list[str] | None = None) -> int:
             row += [old["encode_us"], old["decode_us"], old["decode_us"] / new["decode_us"]]
         print("  ".join(f"{x:>14.2f}" if isinstance(x, float) else f"{x:>14}" for x in row))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         write_json(args.json, report)
     return 0
 

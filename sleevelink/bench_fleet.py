@@ -48,7 +48,7 @@ from protocol.qos import counts_drops
 from runtime.agent import now_ns
 from runtime.children import stop
 from runtime.drops import DropCounter
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from runtime.service import open_agent, service_parser
 from runtime.session import free_port, loopback
 from runtime.stats import percentiles
@@ -416,7 +416,7 @@ def main(argv: list[str]) -> int:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--baseline-seconds", type=float, default=20.0, help="each unloaded phase")
     p.add_argument("--startup", type=float, default=12.0, help="seconds for every agent to come up")
-    p.add_argument("--json", metavar="FILE", help="write the figures here")
+    p.add_argument("--json", type=json_out, metavar="FILE", help="write the figures here")
     p.add_argument("--logs", default="out/bench/fleet-logs", help="one log per agent")
     args = p.parse_args(argv)
     if args.sleeves < 1 or args.robots < 1 or args.seconds <= MEMORY_WARMUP_S:
@@ -438,7 +438,6 @@ def main(argv: list[str]) -> int:
     result = {**figures, "verdict": compare(figures), "router": "embedded, loopback"}
     print(report(result))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         write_json(args.json, result)
     return 0
 

@@ -39,7 +39,7 @@ from protocol.qos import QOS
 from protocol.schema import ProtocolError
 from runtime.agent import zenoh_qos
 from runtime.discovery import all_statuses, wait_alive
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from runtime.logs import setup_logging
 from runtime.session import SessionError, ZenohSettings, free_port, loopback
 from runtime.stats import percentiles
@@ -437,7 +437,7 @@ def main(argv: list[str]) -> int:
                    help=f"scenario file, or an installed one by name: {', '.join(deploy.names('scenarios'))}"
                         f" (default {DEFAULT_SCENARIO})")
     p.add_argument("--out", default="out/demo", help="folder for the recording, the .rrd and logs")
-    p.add_argument("--json", metavar="FILE", help="write the report as JSON")
+    p.add_argument("--json", type=json_out, metavar="FILE", help="write the report as JSON")
     p.add_argument("--spawn-viewer", action="store_true", help="open rerun on the recording (needs a display)")
     args = p.parse_args(argv)
     setup_logging()
@@ -453,6 +453,5 @@ def main(argv: list[str]) -> int:
         return 1
     print_report(report)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         write_json(args.json, report, default=str)
     return 0 if report["ok"] else 1

@@ -27,7 +27,7 @@ from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
 from robot_agents.rover import RoverCore, RoverParams
 from robot_agents.world import World
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from sim_operator.core import Operator, Scheme, Task
 from sim_operator.population import draw
 from sleeve_edge.calibration import calibrate
@@ -554,7 +554,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "gesture decided exactly: the keyboard-like baseline)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
-    p.add_argument("--json", type=Path)
+    p.add_argument("--json", type=json_out)
     p.add_argument("--plot", type=Path)
     return p
 

@@ -40,7 +40,7 @@ from interpreter.config import DEFAULT_FILE, VJ_DIRECTIONS, CommandSet, ConfigEr
 from interpreter.core import Interpreter
 from interpreter.intent import IntentConfig
 from protocol.messages import EmgBlock, GestureDecision, ImuSample
-from runtime.json_file import write_json
+from runtime.json_file import json_out, write_json
 from sleeve_edge.core import EdgeCore
 from sleeve_edge.dataset_cli import load_folders
 from sleeve_edge.evaluation import filtered, myo_split, myo_stream_parts
@@ -346,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sessions", type=int, metavar="N", help="only N sessions, spread over the participants")
     p.add_argument("--sweep", action="store_true", help="also score the settings the defaults were chosen from")
     p.add_argument("--png", type=Path, metavar="FILE", help="trade-off curve (with --sweep)")
-    p.add_argument("--json", type=Path, metavar="OUT", help="write the results as JSON")
+    p.add_argument("--json", type=json_out, metavar="OUT", help="write the results as JSON")
     return p
 
 
@@ -401,7 +401,6 @@ def main(argv: list[str] | None = None) -> int:
                "robot": cfg.sets[set_name].robot, "lag_ms": args.lag_ms, "pitch_deg": args.pitch_deg,
                "sessions": len(sessions), "old_defaults": results[0], "new_defaults": results[1],
                "sweep": results[2:], "warnings": warnings}
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         write_json(args.json, out)
     return 0
 
