@@ -32,6 +32,8 @@ REST_ARM = ((0.0, 0.0, 0.0), (0.0, -90.0, 0.0))   # forearm forward, upper arm h
 LINK_M = 0.3                                     # the person's own forearm and upper arm
 REACH_M = 0.16                                   # hand moves this far before re-clutching
 MAX_ATTEMPTS = 3
+MAX_PRESSES = 4         # a gesture the robot did not react to is made again, up to this often
+NOTICE_S = 1.0          # how long after releasing a gesture a person expects the robot to react
 
 
 @dataclass(frozen=True)
@@ -211,6 +213,30 @@ class Operator:
         yield from self.hold(self.scheme.gestures[role], self.p.hold_s, **arm)
         yield from self.rest(self.p.transition_s, **arm)
 
+    def press_until(self, role: str, reacted: Callable[[], bool], **arm) -> Generator[Intent, None, bool]:
+        """Press, and look for the robot's reaction; a person who sees none (the sleeve missed or
+        misread the gesture) makes it again. True once it reacted."""
+        for _ in range(MAX_PRESSES):
+            yield from self.press(role, **arm)
+            end = self.now_ns + int(NOTICE_S * 1e9)
+            while self.now_ns < end:
+                if reacted():
+                    return True
+                yield Intent(self.scheme.rest, *self._rest_arm(arm))
+            self.log.corrections.append(f"t={self.elapsed_s:.1f}s: {role} ({self.scheme.gestures[role]}) "
+                                        "did nothing; again")
+        return False
+
+    def start(self, role: str, procedure: str, **arm) -> Generator[Intent, None, bool]:
+        """Press for a procedure until the robot reports it started (or refused it)."""
+        since = self.now_ns
+        return (yield from self.press_until(role, lambda: self.event_seen(
+            ("procedure_started", "procedure_failed", "cmd_rejected"), since, procedure) is not None, **arm))
+
+    @staticmethod
+    def _rest_arm(arm: dict) -> tuple:
+        return arm.get("forearm") or REST_ARM[0], arm.get("upper_arm") or REST_ARM[1]
+
     def wait_for(self, names: tuple[str, ...], since_ns: int, timeout_s: float,
                  procedure: str = "") -> Generator[Intent, None, RobotEvent | None]:
         end = self.now_ns + int(timeout_s * 1e9)
@@ -243,24 +269,35 @@ class Operator:
             if np.linalg.norm(err) < self.p.tolerance_m:
                 settled += 1
                 if settled >= 2:
+                    yield from self.relax()
                     return True
             else:
                 settled = 0
             step = np.clip(self.p.servo_gain * err, -0.05, 0.05)
             if np.linalg.norm(self.hand + step - rest_hand()) > REACH_M:   # re-clutch
-                yield from self.rest(self.p.transition_s, **self._arm())
-                self.hand = rest_hand()
+                yield from self.relax()
                 yield from self.rest(self.p.transition_s, **self._arm())
                 continue
-            start, end_hand = self.hand.copy(), self.hand + step
-            move_end = self.now_ns + int(self.p.reaction_s * 1e9)
-            t_start = self.now_ns
-            while self.now_ns < move_end:       # a smooth reach, then the eye checks again
-                f = min(1.0, (self.now_ns - t_start) / max(move_end - t_start, 1))
-                self.hand = start + (end_hand - start) * (3 * f * f - 2 * f ** 3)
-                yield Intent(gesture, *self._arm().values())
-            self.hand = end_hand
+            yield from self.reach(self.hand + step, gesture)   # then the eye checks again
+        yield from self.relax()
         return False
+
+    def reach(self, to: np.ndarray, gesture: str) -> Plan:
+        """Move the hand to ``to`` along a smooth (minimum-jerk-like) profile in a reaction time."""
+        start, t_start = self.hand.copy(), self.now_ns
+        move_end = t_start + int(self.p.reaction_s * 1e9)
+        while self.now_ns < move_end:
+            f = min(1.0, (self.now_ns - t_start) / max(move_end - t_start, 1))
+            self.hand = start + (to - start) * (3 * f * f - 2 * f ** 3)
+            yield Intent(gesture, *self._arm().values())
+        self.hand = np.asarray(to, float)
+
+    def relax(self) -> Plan:
+        """End a mimicry stretch as a person does: let go of the gesture with the arm still, then
+        bring the hand back to rest (moving it while the gesture is still read would drag the
+        robot back with it)."""
+        yield from self.rest(self.p.transition_s, **self._arm())
+        yield from self.reach(rest_hand(), self.scheme.rest)
 
     def _arm(self) -> dict:
         fa, ua = arm_angles(self.hand)
@@ -282,14 +319,15 @@ def carry_and_place(op: Operator) -> Generator[Intent, None, bool]:
     yield from op.servo("move", over, obj)
     low = lambda: np.array([*t.spot, t.table_top + half() + 0.006])  # noqa: E731
     yield from op.servo("move", low, obj)
-    for _ in range(MAX_ATTEMPTS):            # a misread gesture leaves it closed: open it again
-        yield from op.press("open")
-        yield from op.rest(0.6)
-        if op.state_seen().get("gripper_closure", 0.0) < 0.5:
-            break
-        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper did not open; open again")
+    yield from op.press_until("open", lambda: not op.state_seen().get("held"))   # a missed open leaves it held
+    yield from op.rest(op.p.reaction_s)
     seen = op.look(obj)
     return seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
+
+
+def gripper_open(op: Operator) -> bool:
+    st = op.state_seen()
+    return not st.get("held") and st.get("gripper_closure", 0.0) < 0.3
 
 
 def lifted(op: Operator, z0: float) -> bool:
@@ -309,8 +347,8 @@ def mm_pick_place(op: Operator) -> Plan:
         yield from op.servo("move", hover, f"robot:{t.robot}")
         top = lambda: op.look(obj) + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))  # noqa: E731
         yield from op.servo("move", top, f"robot:{t.robot}")
-        yield from op.press("close")
-        yield from op.rest(0.4)
+        yield from op.press_until("close", lambda: op.state_seen().get("gripper_closure", 0.0) > 0.5
+                                  or bool(op.state_seen().get("held")))
         up = lambda z0=z0: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731
         yield from op.servo("move", up, obj, timeout_s=6.0)
         if lifted(op, z0) and (yield from carry_and_place(op)):
@@ -319,7 +357,7 @@ def mm_pick_place(op: Operator) -> Plan:
             return
         op.log.attempts += 1
         op.log.corrections.append(f"t={op.elapsed_s:.1f}s: not lifted or not on the spot; again")
-        yield from op.press("open")
+        yield from op.press_until("open", lambda: gripper_open(op))
         yield from op.servo("move", lambda: op.look(f"robot:{t.robot}") + (0, 0, 0.08), f"robot:{t.robot}", timeout_s=4.0)
 
 
@@ -329,7 +367,7 @@ def pg_pick_place(op: Operator) -> Plan:
     obj = f"object:{t.target}"
     while True:
         since = op.now_ns
-        yield from op.press("scan")
+        yield from op.start("scan", "scan")
         yield from op.wait_for(("procedure_done",), since, 15.0, "scan")
         while op.look(obj) is None:
             yield Intent(op.scheme.rest, *REST_ARM)
@@ -338,7 +376,7 @@ def pg_pick_place(op: Operator) -> Plan:
         fa = aim(op.scheme.shoulder, op.look(obj))
         fa = (0.0, fa[1] + noise[0], fa[2] + noise[1])
         since = op.now_ns
-        yield from op.press("pick", forearm=fa)
+        yield from op.start("pick", "pick", forearm=fa)
         e = yield from op.wait_for(("procedure_done", "procedure_failed", "cmd_rejected"), since, 40.0, "pick")
         if e is not None and e.event == "procedure_done" and lifted(op, z0) and (yield from carry_and_place(op)):
             return
@@ -346,8 +384,8 @@ def pg_pick_place(op: Operator) -> Plan:
             return
         op.log.attempts += 1
         op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {e.event if e else 'no answer'}; point again")
-        if op.state_seen().get("held") or op.state_seen().get("gripper_closure", 0) > 0.5:
-            yield from op.press("open")
+        if not gripper_open(op):
+            yield from op.press_until("open", lambda: gripper_open(op))
 
 
 def drive_path(op: Operator) -> Plan:
