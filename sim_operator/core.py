@@ -32,6 +32,7 @@ REST_ARM = ((0.0, 0.0, 0.0), (0.0, -90.0, 0.0))   # forearm forward, upper arm h
 LINK_M = 0.3                                     # the person's own forearm and upper arm
 REACH_M = 0.16                                   # hand moves this far before re-clutching
 MAX_ATTEMPTS = 3
+PUSHED_M = 0.012        # an object seen this far from where it lay is being pushed
 MAX_PRESSES = 4         # a gesture the robot did not react to is made again, up to this often
 NOTICE_S = 1.0          # how long after releasing a gesture a person expects the robot to react
 
@@ -251,10 +252,11 @@ class Operator:
         return self.eye.look(key, self.now_ns)
 
     def servo(self, role: str, goal: Callable[[], np.ndarray | None], follow: str,
-              timeout_s: float = 20.0) -> Generator[Intent, None, bool]:
+              timeout_s: float = 20.0, abort: Callable[[], bool] = lambda: False) -> Generator[Intent, None, bool]:
         """Hold the mimicry gesture and move the hand to bring ``follow`` (what the operator
         watches) to ``goal``: look, step the hand by a share of the error, look again after a
-        reaction time; re-clutch (release, bring the hand back, form it again) at the reach."""
+        reaction time; re-clutch (release, bring the hand back, form it again) at the reach.
+        ``abort``: what makes the operator stop and let go (it sees something go wrong)."""
         gesture = self.scheme.gestures[role]
         end = self.now_ns + int(timeout_s * 1e9)
         self.hand = rest_hand()
@@ -262,6 +264,8 @@ class Operator:
         settled = 0
         while self.now_ns < end:
             g, seen = goal(), self.look(follow)
+            if abort():
+                break
             if g is None or seen is None:
                 yield Intent(self.scheme.rest, *self._arm().values())
                 continue
@@ -345,8 +349,19 @@ def mm_pick_place(op: Operator) -> Plan:
         z0 = float(op.look(obj)[2])
         hover = lambda: op.look(obj) + (0, 0, 0.10)  # noqa: E731
         yield from op.servo("move", hover, f"robot:{t.robot}")
-        top = lambda: op.look(obj) + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))  # noqa: E731
-        yield from op.servo("move", top, f"robot:{t.robot}")
+        if not gripper_open(op):      # a misread fist closed it: open before going down
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
+            yield from op.press_until("open", lambda: gripper_open(op))
+        at = op.look(obj).copy()      # straight down from over it; a cube that moves is being pushed
+        top = at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))
+        wrong = lambda at=at: (float(np.linalg.norm(op.look(obj)[:2] - at[:2])) > PUSHED_M  # noqa: E731
+                               or not gripper_open(op))
+        if not (yield from op.servo("move", lambda: top, f"robot:{t.robot}", abort=wrong)):
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: pushing the cube or the gripper closed; "
+                                      "up, open, over it again")
+            yield from op.servo("move", lambda: op.look(f"robot:{t.robot}") + (0, 0, 0.06), f"robot:{t.robot}",
+                                timeout_s=4.0)
+            continue
         yield from op.press_until("close", lambda: op.state_seen().get("gripper_closure", 0.0) > 0.5
                                   or bool(op.state_seen().get("held")))
         up = lambda z0=z0: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731

@@ -176,15 +176,16 @@ DISTURB_AFTER_NS = 800_000_000
 CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
 
 
-def pick_place_trial(method: str, seed: int, emg: str, disturb: tuple | None = None) -> dict[str, Any]:
-    """One trial; ``disturb`` (dx, dy) pushes the object that far just after the operator first lets go."""
+def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) -> dict[str, Any]:
+    """One trial; ``emg`` a spec (make_emg) or a sleeve; ``disturb`` (dx, dy) pushes the object
+    that far just after the operator first lets go."""
     rng = np.random.default_rng(seed)
     params = draw(rng)
     cfg = load_config(MYO8)
     cfg = replace(cfg, initial_set="arm1")
     interp = Interpreter(cfg)
     arm = ArmCore("arm1", "table.yaml")
-    sleeve = make_emg(emg, seed)
+    sleeve = make_emg(emg, seed) if isinstance(emg, str) else emg
     try:
         shoulder = tuple(cfg.robots["arm1"].shoulder)
         scheme = Scheme(ARM_SCHEME, shoulder, CAMERA)

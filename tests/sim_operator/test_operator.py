@@ -10,7 +10,7 @@ import pytest
 from protocol.messages import Perception, RobotState
 from sim_operator.core import LINK_M, Operator, Scheme, Task, arm_angles
 from sim_operator.population import LEVELS, draw
-from sleevelink.experiment import path_trial, pick_place_trial
+from sleevelink.experiment import PerfectKeys, path_trial, pick_place_trial
 
 SCHEME = Scheme({"move": "wrist_flexion", "open": "wrist_extension", "close": "fist", "scan": "ulnar_deviation",
                  "pick": "radial_deviation"}, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9))
@@ -73,3 +73,43 @@ def test_the_operator_steers_back_after_a_shove():
     r = path_trial("keyboard", 3, "perfect", disturb=(4.0, (0.0, 0.6)))
     assert undisturbed["success"] and r["success"], (undisturbed, r)
     assert r["time_s"] > undisturbed["time_s"]                 # it had to come back to the path
+
+
+class FaultyKeys(PerfectKeys):
+    """Perfect decisions with scripted sleeve faults: the first press of each gesture in ``miss``
+    is not seen (decided as rest), and ``glitch`` (from_s, to_s, gesture) is decided instead of
+    whatever the operator forms in that span of the trial."""
+
+    def __init__(self, miss=(), glitch=None):
+        super().__init__()
+        self.miss, self.glitch = set(miss), glitch
+        self.t0 = self.missing = None
+
+    def step(self, gesture, t_ns, imu):
+        self.t0 = self.t0 or t_ns
+        if self.missing is not None and gesture != self.missing:
+            self.miss.discard(self.missing)
+            self.missing = None
+        if gesture in self.miss:
+            self.missing, gesture = gesture, "rest"
+        if self.glitch and self.glitch[0] <= (t_ns - self.t0) / 1e9 < self.glitch[1]:
+            gesture = self.glitch[2]
+        return super().step(gesture, t_ns, imu)
+
+
+def test_the_operator_presses_again_when_the_robot_does_not_react(pg_trial):
+    """The sleeve misses the first scan and the first pick: the operator sees nothing happen
+    within a moment, makes each gesture again, and still succeeds at the first attempt."""
+    r = pick_place_trial("PG", 7, FaultyKeys(miss=("ulnar_deviation", "radial_deviation")))
+    again = [c for c in r["corrections"] if "did nothing; again" in c]
+    assert len(again) == 2 and "scan" in again[0] and "pick" in again[1], r["corrections"]
+    assert r["success"] and r["attempts"] == 1, r
+    assert pg_trial["time_s"] < r["time_s"] < pg_trial["time_s"] + 10, (r["time_s"], pg_trial["time_s"])
+
+
+def test_the_operator_opens_a_misread_closed_gripper_before_going_down():
+    """A misread fist closes the gripper on the way to the cube: the operator sees it closed
+    over the cube, opens it, and only then goes down (a closed gripper pushes the cube away)."""
+    r = pick_place_trial("MM", 7, FaultyKeys(glitch=(3.0, 3.6, "fist")))
+    assert any("gripper is closed" in c for c in r["corrections"]), r["corrections"]
+    assert r["success"] and r["attempts"] == 1 and r["placement_error_m"] < 0.03, r
