@@ -261,13 +261,13 @@ class Operator:
         end = self.now_ns + int(timeout_s * 1e9)
         self.hand = rest_hand()
         yield from self.rest(self.p.transition_s, **self._arm())
-        settled = 0
+        settled, engaged = 0, False
         while self.now_ns < end:
             g, seen = goal(), self.look(follow)
             if abort():
                 break
             if g is None or seen is None:
-                yield Intent(self.scheme.rest, *self._arm().values())
+                yield Intent(gesture if engaged else self.scheme.rest, *self._arm().values())
                 continue
             err = g - seen
             if np.linalg.norm(err) < self.p.tolerance_m:
@@ -281,7 +281,11 @@ class Operator:
             if np.linalg.norm(self.hand + step - rest_hand()) > REACH_M:   # re-clutch
                 yield from self.relax()
                 yield from self.rest(self.p.transition_s, **self._arm())
+                engaged = False
                 continue
+            if not engaged:   # form the gesture first, hand still: the sleeve reads it a moment later
+                yield from self.hold(gesture, self.p.settle_s, **self._arm())
+                engaged = True
             yield from self.reach(self.hand + step, gesture)   # then the eye checks again
         yield from self.relax()
         return False
@@ -300,7 +304,7 @@ class Operator:
         """End a mimicry stretch as a person does: let go of the gesture with the arm still, then
         bring the hand back to rest (moving it while the gesture is still read would drag the
         robot back with it)."""
-        yield from self.rest(self.p.transition_s, **self._arm())
+        yield from self.rest(self.p.settle_s, **self._arm())
         yield from self.reach(rest_hand(), self.scheme.rest)
 
     def _arm(self) -> dict:
