@@ -32,6 +32,7 @@ REST_ARM = ((0.0, 0.0, 0.0), (0.0, -90.0, 0.0))   # forearm forward, upper arm h
 LINK_M = 0.3                                     # the person's own forearm and upper arm
 REACH_M = 0.16                                   # hand moves this far before re-clutching
 MAX_ATTEMPTS = 3
+RETREAT_M = 0.06        # how far the gripper backs off upward after letting go
 PUSHED_M = 0.012        # an object seen this far from where it lay is being pushed
 MAX_PRESSES = 4         # a gesture the robot did not react to is made again, up to this often
 NOTICE_S = 1.0          # how long after releasing a gesture a person expects the robot to react
@@ -328,7 +329,9 @@ def carry_and_place(op: Operator) -> Generator[Intent, None, bool]:
     low = lambda: np.array([*t.spot, t.table_top + half() + 0.006])  # noqa: E731
     yield from op.servo("move", low, obj)
     yield from op.press_until("open", lambda: not op.state_seen().get("held"))   # a missed open leaves it held
-    yield from op.rest(op.p.reaction_s)
+    ee = op.look(f"robot:{t.robot}")
+    if ee is not None:                      # back off upward, clear of the object, before anything else
+        yield from op.servo("move", lambda: ee + (0, 0, RETREAT_M), f"robot:{t.robot}", timeout_s=4.0)
     seen = op.look(obj)
     return seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
 
