@@ -46,8 +46,9 @@ from runtime.stats import percentiles
 from sleevelink.launcher import Launcher, LaunchError
 from sleevelink.manifest import load_manifest
 
+from . import experiment
 from .demo_checks import CHECKS, Evidence, Record
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import ClosedLoopDoc, Scenario, ScenarioError, load_scenario
 from .yardstick import pybullet_steps_per_s
 
 DEFAULT_SCENARIO = "field-day"
@@ -311,6 +312,11 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
         logfile.close()
     yardstick.append(round(pybullet_steps_per_s(YARDSTICK_S)))  # and after it stopped
     report["yardstick_pybullet_steps_per_s"] = yardstick
+    if scenario.closed_loop is not None and report.get("steps"):
+        _say(log, f"closed loop: {scenario.closed_loop.experiment} {scenario.closed_loop.method}, "
+                  "a simulated operator who watches the robot and reacts")
+        report["closed_loop"], step = closed_loop(scenario.closed_loop)
+        report["steps"].append(step)
     crashed = {c.spec.id: c.exit_codes for c in launcher.children
                if any(code not in (0, -15) for code in c.exit_codes)}
     report["crashed_agents"] = crashed
@@ -321,6 +327,24 @@ def run(scenario: Scenario, out: Path, spawn_viewer: bool = False, log=None) -> 
     report["ok"] = (bool(report.get("steps")) and all(s["ok"] for s in report["steps"]) and not crashed
                     and report.get("false_deadman_stops") == 0)
     return report
+
+
+def closed_loops() -> dict[str, tuple[str, ...]]:
+    """What a scenario's closed_loop may name: each one-trial experiment and its methods."""
+    return {name: methods for name, (methods, _) in experiment.TRIALS.items()}
+
+
+def closed_loop(loop: ClosedLoopDoc) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The scenario's closed-loop trial (sleevelink/experiment.py: the same cores, in this process
+    on a simulated clock), and its step for the report."""
+    trial = experiment.TRIALS[loop.experiment][1](loop.method, loop.seed, loop.emg)
+    trial = {k: v for k, v in trial.items() if k != "trajectory_xy"}
+    measures = {k: trial[k] for k in ("time_s", "attempts", "placement_error_m", "goal_error_m",
+                                      "collisions", "decision_error_rate") if k in trial}
+    step = {"name": f"closed loop: {loop.experiment} by {loop.method}, {experiment.LABEL}, --emg {loop.emg}",
+            "ok": bool(trial["success"]), "check": "closed_loop", **measures,
+            "detail": "; ".join(trial.get("failures", []) + trial["corrections"])}
+    return {**trial, "operator": experiment.LABEL, "execution": experiment.EXECUTION}, step
 
 
 def _agent_figures(session: zenoh.Session, keys: Keys) -> tuple[dict[str, Any], dict[str, Any] | None]:
@@ -442,7 +466,7 @@ def main(argv: list[str]) -> int:
     args = p.parse_args(argv)
     setup_logging()
     try:
-        scenario = load_scenario(args.scenario, set(CHECKS))
+        scenario = load_scenario(args.scenario, set(CHECKS), closed_loops())
     except ScenarioError as e:
         print(f"sleevelink demo: {e}", file=sys.stderr)
         return 2

@@ -40,6 +40,7 @@ from sleeve_edge.sources.script import ScriptSegment
 from sleeve_edge.sources.sim import SimSleeve
 
 LABEL = "simulated operator"
+EXECUTION = "cores in one process on one simulated clock (PyBullet DIRECT), not over Zenoh"
 TICK_S = 0.05
 T0_NS = 1_000_000_000_000
 MYO8 = Path(__file__).resolve().parents[1] / "interpreter" / "command_sets" / "myo8.yaml"
@@ -524,15 +525,16 @@ def per_method(methods: tuple, trial):
                                                for i in range(trials))
 
 
-EXPERIMENTS = {"pick-place": per_method(("MM", "PG"), pick_place_trial),
-               "path": per_method(tuple(PATH_METHODS), path_trial),
-               "fsm-frames": fsm_experiment,
-               "field": per_method(tuple(FIELD_METHODS), field_trial)}
+# experiments of one trial per method and seed: (methods, trial(method, seed, emg))
+TRIALS = {"pick-place": (("MM", "PG"), pick_place_trial),
+          "path": (tuple(PATH_METHODS), path_trial),
+          "field": (tuple(FIELD_METHODS), field_trial)}
+EXPERIMENTS = {**{name: per_method(*t) for name, t in TRIALS.items()}, "fsm-frames": fsm_experiment}
 
 
 def report(name: str, trials: int, emg: str, seed: int, results: list[dict]) -> dict[str, Any]:
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
-            "execution": "cores in one process on one simulated clock (PyBullet DIRECT), not over Zenoh",
+            "execution": EXECUTION,
             "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
             "anova": anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad"),
             "trials": results}

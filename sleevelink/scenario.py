@@ -58,12 +58,23 @@ class StepDoc(msgspec.Struct):
     check: Name()
 
 
+class ClosedLoopDoc(msgspec.Struct, forbid_unknown_fields=True):
+    """One closed-loop trial after the scripted run (sleevelink/experiment.py): a simulated
+    operator who watches the robot and reacts, instead of a fixed script."""
+
+    experiment: Name()
+    method: Name()
+    emg: Str(4096) = "sim"
+    seed: int = 0
+
+
 class ScenarioDoc(msgspec.Struct, forbid_unknown_fields=True):
     operator: OperatorDoc
     steps: ListOf(StepDoc, 1000, 1)
     name: Name() | None = None
     settle_s: Float(0.0, 3600.0) = 1.5
     agents: dict[Name(), ListOf(Union[Str(4096), int, float, bool], 256)] = {}
+    closed_loop: ClosedLoopDoc | None = None
 
 
 @dataclass
@@ -83,6 +94,7 @@ class Scenario:
     steps: list[Step]
     settle_s: float
     agent_args: dict[str, list[str]] = field(default_factory=dict)
+    closed_loop: ClosedLoopDoc | None = None
 
     @property
     def duration_s(self) -> float:
@@ -105,8 +117,9 @@ class Scenario:
         return {**self.operator, "timeline": timeline}
 
 
-def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
-    """A scenario file, or the name of one installed in deploy/scenarios/ (``field-day-short``)."""
+def load_scenario(path: str | Path, checks: set[str], closed_loops: dict[str, tuple[str, ...]] | None = None) -> Scenario:
+    """A scenario file, or the name of one installed in deploy/scenarios/ (``field-day-short``);
+    ``closed_loops``: the experiments a ``closed_loop`` may name, each with its methods."""
     path = deploy.find("scenarios", path)
     try:
         raw, where = read(path, "scenario", ScenarioError)
@@ -126,8 +139,16 @@ def load_scenario(path: str | Path, checks: set[str]) -> Scenario:
         start, end = spans[s.name]
         params = {k: v for k, v in s_raw.items() if k not in ("name", "check")}
         steps.append(Step(s.name, s.check, params, start, end))
+    loop = doc.closed_loop
+    if loop is not None and closed_loops is not None:
+        if loop.experiment not in closed_loops:
+            raise where.error(["closed_loop", "experiment"],
+                              f"{loop.experiment!r} is not one of {', '.join(sorted(closed_loops))}")
+        if loop.method not in closed_loops[loop.experiment]:
+            raise where.error(["closed_loop", "method"], f"{loop.method!r} is not one of "
+                              f"{', '.join(closed_loops[loop.experiment])} ({loop.experiment})")
     return Scenario(path, doc.name or path.stem, raw["operator"], steps, doc.settle_s,
-                    {k: [str(x) for x in v] for k, v in doc.agents.items()})
+                    {k: [str(x) for x in v] for k, v in doc.agents.items()}, loop)
 
 
 def _step_spans(timeline: list[SegmentStep], where) -> dict[str, tuple[float, float]]:

@@ -106,3 +106,27 @@ def test_bad_scenario_is_named(tmp_path):
                           text=True, timeout=60)
     assert done.returncode == 2
     assert "steps[0].check: 'teleport' is not one of" in done.stderr
+
+
+def test_a_bad_closed_loop_is_named(tmp_path):
+    from sleevelink.demo import closed_loops
+    from sleevelink.scenario import ScenarioError
+    for loop, why in (("{experiment: juggle, method: PG}", "closed_loop.experiment: 'juggle' is not one of"),
+                      ("{experiment: pick-place, method: VJ}", "closed_loop.method: 'VJ' is not one of MM, PG")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text("operator: {timeline: [{gesture: rest, duration_s: 1, step: a}]}\n"
+                       f"closed_loop: {loop}\nsteps: [{{name: a, check: selected, robot: arm1}}]\n")
+        with pytest.raises(ScenarioError, match=why):
+            load_scenario(bad, set(CHECKS), closed_loops())
+
+
+def test_the_field_day_ends_with_a_closed_loop_step():
+    """make demo's scenario closes the loop once: a simulated operator picks and places the cube,
+    reacting to what it sees; the step is labelled as a simulated operator's and says how it ran."""
+    from sleevelink.demo import closed_loop, closed_loops
+    scenario = load_scenario(ROOT / "deploy" / "scenarios" / "field-day.yaml", set(CHECKS), closed_loops())
+    assert scenario.closed_loop is not None
+    trial, step = closed_loop(scenario.closed_loop)
+    assert step["ok"] and step["check"] == "closed_loop" and "simulated operator" in step["name"], step
+    assert trial["operator"] == "simulated operator" and "not over Zenoh" in trial["execution"]
+    assert trial["placement_error_m"] < 0.05 and trial["decision_error_rate"] > 0, trial

@@ -108,6 +108,11 @@ operator:
     - {step: open all fingers, gesture: open_hand, duration_s: 1.2}
     - {gesture: rest, duration_s: 0.8}
 
+# After the scripted run, one closed-loop trial (sleevelink/experiment.py, docs/experiments.md):
+# a simulated operator watches the arm and the cube and reacts, presses again when nothing
+# happened, and corrects what it sees go wrong. "Pick that up", then carry by mimicry.
+closed_loop: {experiment: pick-place, method: PG, emg: sim, seed: 0}
+
 steps:
   - {name: select the arm, check: selected, robot: arm1}
   - {name: scan the table, check: scan, robot: arm1, objects: 3}
