@@ -363,7 +363,7 @@ def mm_pick_place(op: Operator) -> Plan:
         top = at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))
         wrong = lambda at=at: (float(np.linalg.norm(op.look(obj)[:2] - at[:2])) > PUSHED_M  # noqa: E731
                                or not gripper_open(op))
-        if not (yield from op.servo("move", lambda: top, f"robot:{t.robot}", abort=wrong)):
+        if not (yield from op.servo("move", lambda top=top: top, f"robot:{t.robot}", abort=wrong)):
             op.log.corrections.append(f"t={op.elapsed_s:.1f}s: pushing the cube or the gripper closed; "
                                       "up, open, over it again")
             yield from op.servo("move", lambda: op.look(f"robot:{t.robot}") + (0, 0, 0.06), f"robot:{t.robot}",
@@ -470,22 +470,24 @@ GOAL_ACCEPT_M = 0.6
 FSM_TOL_M = 0.01
 FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
+COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
 ROTATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G7", (2, -1): "G8"}
 
 
-def fsm_errors(op: Operator) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def fsm_errors(op: Operator, to=None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """(translation error, rotation error) as the operator reads them in its method's frames,
-    and the frame rotations (the extra thought a frame other than the screen costs)."""
+    and the frame rotations (the extra thought a frame other than the screen costs). The goal
+    is the task's pose B, or the point ``to`` for the translation (no rotation wanted)."""
     t = op.task
     pos, rpy = op.look(f"robot:{t.robot}"), op.look(f"rpy:{t.robot}")
     if pos is None or rpy is None:
         return None
     R_TB = Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
-    R_goal = Rotation.from_rotvec(t.goal[3:6])
+    R_goal = Rotation.from_rotvec(t.goal[3:6]) if to is None else R_TB
     R_CB = Rotation.from_matrix(np.asarray(t.R_CB, float))
     frame = {"C": R_CB, "B": Rotation.identity(), "T": R_TB}
-    e_p = frame[t.frames[0]].inv().apply(np.asarray(t.goal[:3]) - pos)
+    e_p = frame[t.frames[0]].inv().apply(np.asarray(t.goal[:3] if to is None else to) - pos)
     w_B = (R_goal * R_TB.inv()).as_rotvec()                       # R_goal = exp(w_B) R_TB
     F = frame[t.frames[1]]
     e_r = F.inv().apply(w_B)                                      # w_B = R_FB w_F
@@ -498,50 +500,100 @@ def fsm_frames(op: Operator) -> Plan:
     error in the method's frame (thinking longer the further that frame is from the screen),
     hold its gesture until it is done, look again; Hybrid_All first covers long distances in
     coarse mode (one onset starts a sustained motion, G9 pauses it), then fine-tunes."""
-    t = op.task
-    g = op.scheme.gestures
-    hybrid = t.method == "Hybrid_All"
+    hybrid = op.task.method == "Hybrid_All"
     while fsm_errors(op) is None:
         yield Intent(op.scheme.rest, *REST_ARM)
-    for k, (roles, tol) in enumerate(((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))):
+    for k in (0, 1):
         if k == 1:
             yield from op.press("G10")                             # translation -> rotation
         if hybrid and k == 0:
             yield from coarse_moves(op)
-        while True:
-            e = fsm_errors(op)
-            err, mental = e[k], e[2][k]
-            axis = int(np.argmax(np.abs(err)))
-            if abs(err[axis]) < tol:
-                break
-            yield from op.rest(op.p.reaction_s * (1.0 + mental / (math.pi / 2)))   # mental rotation
-            sign = 1 if err[axis] > 0 else -1
-            gesture = g[roles[(axis, sign)]]
-            while True:
-                e = fsm_errors(op)[k]
-                if e[axis] * sign < tol / 2:
-                    break
-                yield Intent(gesture, *REST_ARM)
-            yield from op.rest(op.p.transition_s)
+        yield from fine_moves(op, k)
         if hybrid:
             yield from op.press("G9")                              # FineTune -> Idle
 
 
-def coarse_moves(op: Operator) -> Plan:
+def fine_moves(op: Operator, k: int, to=None) -> Plan:
+    """Fine motion (k 0: translation, 1: rotation): the axis with the largest error, its gesture
+    held until that axis is done, then the next, until every axis is within tolerance."""
+    roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
+    while True:
+        e = fsm_errors(op, to)
+        err, mental = e[k], e[2][k]
+        axis = int(np.argmax(np.abs(err)))
+        if abs(err[axis]) < tol:
+            return
+        yield from op.rest(op.p.reaction_s * (1.0 + mental / (math.pi / 2)))   # mental rotation
+        sign = 1 if err[axis] > 0 else -1
+        gesture = op.scheme.gestures[roles[(axis, sign)]]
+        while fsm_errors(op, to)[k][axis] * sign >= tol / 2:
+            yield Intent(gesture, *REST_ARM)
+        yield from op.rest(op.p.transition_s)
+
+
+def coarse_moves(op: Operator, to=None) -> Plan:
     """Hybrid_All coarse mode (seed 002 §2.3.2): G11 coarse; per long axis one onset starts a
     sustained motion; G9 stops it near the goal; G11 back to fine."""
     yield from op.press("G11")
     for axis in range(3):
-        e = fsm_errors(op)[0]
+        e = fsm_errors(op, to)[0]
         if abs(e[axis]) < COARSE_FROM_M:
             continue
         sign = 1 if e[axis] > 0 else -1
         yield from op.press(TRANSLATION_ROLES[(axis, sign)])
         yield from op.press(TRANSLATION_ROLES[(axis, sign)])        # a second step: faster
-        while fsm_errors(op)[0][axis] * sign > COARSE_FROM_M / 2:
+        end = op.now_ns + int(COARSE_WAIT_S * 1e9)
+        while fsm_errors(op, to)[0][axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
             yield Intent(op.scheme.rest, *REST_ARM)
         yield from op.press("G9")
     yield from op.press("G11")
+
+
+def fsm_translate(op: Operator, to: np.ndarray) -> Plan:
+    """Seed 002 Hybrid_All to a point: from Idle (G9), coarse along the long axes, then fine."""
+    yield from op.press("G9")
+    e = fsm_errors(op, to)
+    if e is not None and np.max(np.abs(e[0])) >= COARSE_FROM_M:
+        yield from coarse_moves(op, to)
+    yield from fine_moves(op, 0, to)
+
+
+def fsm_pick_place(op: Operator) -> Plan:
+    """Seed 002's FSM (Hybrid_All, a gripper) on the pick-and-place task: over the object, down,
+    G12 closes, up, over the spot, down, G12 opens, back off; corrections as under mimicry."""
+    t = op.task
+    obj, robot = f"object:{t.target}", f"robot:{t.robot}"
+    while op.look(obj) is None or op.look(f"rpy:{t.robot}") is None:
+        yield Intent(op.scheme.rest, *REST_ARM)
+    # G12 toggles: a gripper seen closing (on the cube, about half closed) must not get another G12
+    closed = lambda: op.state_seen().get("gripper_closure", 0.0) > 0.3 or bool(op.state_seen().get("held"))  # noqa: E731
+    while True:
+        at = op.look(obj).copy()
+        yield from fsm_translate(op, at + (0, 0, 0.10))
+        if not gripper_open(op):
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
+            yield from op.press_until("G12", lambda: gripper_open(op))
+        at = op.look(obj).copy()
+        yield from fine_moves(op, 0, at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025)))
+        yield from op.press_until("G12", closed)
+        yield from fine_moves(op, 0, at + (0, 0, 0.10))
+        if lifted(op, float(at[2])):
+            half = float(_size(op)[2]) / 2
+            yield from fsm_translate(op, np.array([*t.spot, t.table_top + half + 0.05]))
+            yield from fine_moves(op, 0, np.array([*t.spot, t.table_top + half + 0.012]))
+            yield from op.press_until("G12", lambda: not op.state_seen().get("held"))
+            ee = op.look(robot)
+            yield from fine_moves(op, 0, ee + (0, 0, RETREAT_M))
+            seen = op.look(obj)
+            if seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m:
+                return
+        if op.log.attempts >= MAX_ATTEMPTS:
+            return
+        op.log.attempts += 1
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: not lifted or not on the spot; again")
+        if not gripper_open(op):
+            yield from op.press_until("G12", lambda: gripper_open(op))
+        yield from fine_moves(op, 0, op.look(robot) + (0, 0, 0.06))
 
 
 WAYPOINT_M = 0.35
@@ -558,5 +610,6 @@ PLANS: dict[str, Callable[[Operator], Plan]] = {
     "PG": pg_pick_place,
     "VJ": drive_path,
     "FSM": fsm_frames,
+    "FSM_pick": fsm_pick_place,
     "PG_goal": point_to_goal,
 }

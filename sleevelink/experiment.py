@@ -141,11 +141,11 @@ def make_emg(spec: str, seed: int, vocabulary: str = "myo8"):
         return SimEmg(seed) if vocabulary == "myo8" else SimEmg(seed, vocabulary, 1000.0, 16)
     if spec == "perfect":
         return PerfectKeys()
+    if spec.startswith("dataset:") and vocabulary != "myo8":
+        raise SystemExit(f"--emg {spec}: this experiment needs the {vocabulary} vocabulary; use --emg sim")
     if spec.startswith("dataset:"):
         return DatasetEmg(Path(spec.split(":", 1)[1]), seed)
-    if vocabulary != "myo8":
-        raise SystemExit(f"--emg {spec}: this experiment needs the {vocabulary} vocabulary; use --emg sim")
-    raise SystemExit(f"--emg {spec}: expected sim or dataset:PATH")
+    raise SystemExit(f"--emg {spec}: expected sim, perfect or dataset:PATH")
 
 
 # -- metrics -------------------------------------------------------------------------
@@ -173,6 +173,7 @@ PLACED_WITHIN_M = 0.05
 PICK_TIMEOUT_S = 150.0
 ARM_SCHEME = {"scan": "ulnar_deviation", "pick": "radial_deviation", "move": "wrist_flexion",
               "close": "fist", "open": "wrist_extension"}
+PICK_PLANS = {"MM": "MM", "PG": "PG", "FSM": "FSM_pick"}   # method -> the operator's plan
 DISTURB_AFTER_NS = 800_000_000
 CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
 
@@ -182,20 +183,23 @@ def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) 
     that far just after the operator first lets go."""
     rng = np.random.default_rng(seed)
     params = draw(rng)
-    cfg = load_config(MYO8)
-    cfg = replace(cfg, initial_set="arm1")
+    if method == "FSM":   # seed 002's twelve gestures: the FSM set of the 16-gesture vocabulary
+        cfg, roles = fsm_config("Hybrid_All", "front", "gripper")
+    else:
+        cfg, roles = replace(load_config(MYO8), initial_set="arm1"), ARM_SCHEME
     interp = Interpreter(cfg)
     arm = ArmCore("arm1", "table.yaml")
-    sleeve = make_emg(emg, seed) if isinstance(emg, str) else emg
+    sleeve = make_emg(emg, seed, cfg.vocabulary.name) if isinstance(emg, str) else emg
     try:
         shoulder = tuple(cfg.robots["arm1"].shoulder)
-        scheme = Scheme(ARM_SCHEME, shoulder, CAMERA)
+        scheme = Scheme(roles, shoulder, CAMERA)
         task = Task("pick-place", robot="arm1", target=PICK_TARGET, spot=PICK_SPOT,
-                    table_top=arm.world.table_top)
-        op = Operator(params, scheme, task, method, seed=seed)
+                    table_top=arm.world.table_top, R_CB=tuple(map(tuple, np.array(VIEWS["front"], float).T)),
+                    method="Hybrid_All", frames=("C", "C"))
+        op = Operator(params, scheme, task, PICK_PLANS[method], seed=seed)
         arm.now_ns = T0_NS
         arm.run(0.3)
-        track, collisions, events, released = Track([]), 0, [], None
+        track, collisions, events, released, any_held = Track([]), 0, [], None, False
         t = arm.now_ns
         while not op.log.done and (t - T0_NS) / 1e9 < PICK_TIMEOUT_S:
             t += int(TICK_S * 1e9)
@@ -220,8 +224,9 @@ def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) 
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
             intent, imu = op.act(t)
-            if released is None and intent.gesture == ARM_SCHEME["open"]:
+            if released is None and arm.held is None and any_held:   # the first let-go
                 released = t
+            any_held = any_held or arm.held is not None
             for e in _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu):
                 op.step(e, "arm1")
                 events.append(e)
@@ -372,19 +377,26 @@ FSM_TIMEOUT_S = 150.0
 FSM_METHOD_NAMES = ("Hybrid_All", "Hybrid_Discrete", "Camera", "Base", "Tool")
 
 
-def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, Any]:
+def fsm_config(method: str, view: str, ee: str):
+    """The default (16-gesture) config with its FSM set active, driven by ``method`` from that
+    camera view; and the operator's role -> gesture table (G1..G12)."""
     import msgspec
+    cfg = load_config()
+    cs = cfg.sets[FSM_SET]
+    fsm = msgspec.structs.replace(cs.fsm, method=method, R_BC=np.array(VIEWS[view], float), end_effector=ee)
+    cfg = replace(cfg, sets={**cfg.sets, FSM_SET: replace(cs, fsm=fsm)}, initial_set=FSM_SET)
+    return cfg, {role: g for g, role in cs.fsm.roles.items()}
+
+
+def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, Any]:
     from scipy.spatial.transform import Rotation
 
     from interpreter.config import FSM_METHODS
     rng = np.random.default_rng(seed)
     params = draw(rng)
     ee, view = FSM_TASKS[task_no]
-    cfg = load_config()
-    cs = cfg.sets[FSM_SET]
+    cfg, roles = fsm_config(method, view, ee)
     R_BC = np.array(VIEWS[view], float)
-    fsm = msgspec.structs.replace(cs.fsm, method=method, R_BC=R_BC, end_effector=ee)
-    cfg = replace(cfg, sets={**cfg.sets, FSM_SET: replace(cs, fsm=fsm)}, initial_set=FSM_SET)
     interp = Interpreter(cfg)
     arm = ArmCore("arm1", FSM_WORLD[ee])
     sleeve = make_emg(emg, seed, cfg.vocabulary.name)
@@ -397,7 +409,6 @@ def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, A
         goal_R = Rotation.from_rotvec(FSM_TURN) * R0
         goal = (*(start + FSM_MOVE), *goal_R.as_rotvec())
         frames = tuple(f if f != "hybrid" else ("C" if ee == "gripper" else "T") for f in FSM_METHODS[method])
-        roles = {role: g for g, role in cs.fsm.roles.items()}
         scheme = Scheme(roles, tuple(cfg.robots["arm1"].shoulder), tuple(R_BC[2] * 1.5 + (0.4, 0, 0.3)))
         task = Task("fsm-frames", robot="arm1", goal=goal, R_CB=tuple(map(tuple, R_BC.T)), method=method,
                     frames=frames)
@@ -520,21 +531,32 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+# methods the recorded EMG cannot drive: the dataset's seven gestures are not seed 002's twelve
+NEEDS_SIM = {"FSM": "seed 002's FSM needs twelve gestures; the recorded sessions hold seven (--emg sim)"}
+
+
+def skipped(methods: tuple, emg: str, only: tuple = ()) -> dict[str, str]:
+    """The methods a run with this EMG leaves out, each with the reason (none that --methods names:
+    those run, or fail with the reason)."""
+    return {m: NEEDS_SIM[m] for m in methods if m in NEEDS_SIM and emg.startswith("dataset:") and not only}
+
+
 def per_method(methods: tuple, trial):
     return lambda trials, emg, seed, only=(): (trial(m, seed + i, emg) for m in methods if not only or m in only
-                                               for i in range(trials))
+                                               if m not in skipped(methods, emg, only) for i in range(trials))
 
 
 # experiments of one trial per method and seed: (methods, trial(method, seed, emg))
-TRIALS = {"pick-place": (("MM", "PG"), pick_place_trial),
+TRIALS = {"pick-place": (tuple(PICK_PLANS), pick_place_trial),
           "path": (tuple(PATH_METHODS), path_trial),
           "field": (tuple(FIELD_METHODS), field_trial)}
 EXPERIMENTS = {**{name: per_method(*t) for name, t in TRIALS.items()}, "fsm-frames": fsm_experiment}
 
 
-def report(name: str, trials: int, emg: str, seed: int, results: list[dict]) -> dict[str, Any]:
+def report(name: str, trials: int, emg: str, seed: int, results: list[dict], only: tuple = ()) -> dict[str, Any]:
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
             "execution": EXECUTION,
+            "skipped": skipped(TRIALS[name][0], emg, only) if name in TRIALS else {},
             "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
             "anova": anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad"),
             "trials": results}
@@ -546,7 +568,7 @@ def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=
     for r in EXPERIMENTS[name](trials, emg, seed, only):
         results.append(r)
         on_trial(r, results)
-    return report(name, trials, emg, seed, results)
+    return report(name, trials, emg, seed, results, only)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -564,18 +586,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
+    only = tuple(m for m in a.methods.split(",") if m)
+
     def progress(r: dict, done: list[dict]) -> None:
         print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "
               f"time {r['time_s']:.1f} s attempts {r['attempts']}", flush=True)
         if a.json:  # a partial report survives an interrupted run
-            write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done), indent=1)
+            write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done, only), indent=1)
 
-    rep = run(a.name, a.trials, a.emg, a.seed, tuple(m for m in a.methods.split(",") if m), progress)
+    rep = run(a.name, a.trials, a.emg, a.seed, only, progress)
     for e in rep["methods"]:
         cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")
     for x in rep["anova"]:
         print(f"ANOVA {x['task']} {x['metric']}: F {x['F']:.3g} p {x['p']:.3g}")
+    for m, why in rep["skipped"].items():
+        print(f"{m} not run: {why}")
     print(f"({LABEL}; {rep['execution']})")
     if a.json:
         write_json(a.json, rep, indent=1)

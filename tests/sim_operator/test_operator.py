@@ -113,3 +113,20 @@ def test_the_operator_opens_a_misread_closed_gripper_before_going_down():
     r = pick_place_trial("MM", 7, FaultyKeys(glitch=(3.0, 3.6, "fist")))
     assert any("gripper is closed" in c for c in r["corrections"]), r["corrections"]
     assert r["success"] and r["attempts"] == 1 and r["placement_error_m"] < 0.03, r
+
+
+def test_the_fsm_picks_and_places_with_g12():
+    """Seed 002's FSM on the pick-place task: Hybrid_All translation (coarse, then fine) over the
+    cube and down, G12 closes, carry, G12 opens; with exact decisions it lands on the spot."""
+    r = pick_place_trial("FSM", 7, "perfect")
+    assert r["success"] and r["attempts"] == 1 and r["placement_error_m"] < 0.03, r
+    assert r["translational_path_m"] > 0.5, r                # it travelled there and back by FSM deltas
+
+
+def test_a_recorded_dataset_cannot_drive_the_fsm():
+    from sleevelink.experiment import TRIALS, make_emg, skipped
+    methods = TRIALS["pick-place"][0]
+    assert set(skipped(methods, "dataset:/data")) == {"FSM"} and "twelve" in skipped(methods, "dataset:/d")["FSM"]
+    assert skipped(methods, "sim") == {} and skipped(methods, "dataset:/d", ("FSM",)) == {}
+    with pytest.raises(SystemExit, match="needs the biosleeve16 vocabulary"):
+        make_emg("dataset:/data", 0, "biosleeve16")
