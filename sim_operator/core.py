@@ -33,6 +33,8 @@ LINK_M = 0.3                                     # the person's own forearm and 
 REACH_M = 0.16                                   # hand moves this far before re-clutching
 MAX_ATTEMPTS = 3
 RETREAT_M = 0.06        # how far the gripper backs off upward after letting go
+GRIP_SEEN = 0.3         # gripper closure above which the fingers are seen closed (or on an object)
+RESTING_M = 0.012       # an object seen this close to its resting height lies on the table
 PUSHED_M = 0.012        # an object seen this far from where it lay is being pushed
 MAX_PRESSES = 4         # a gesture the robot did not react to is made again, up to this often
 NOTICE_S = 1.0          # how long after releasing a gesture a person expects the robot to react
@@ -328,17 +330,32 @@ def carry_and_place(op: Operator) -> Generator[Intent, None, bool]:
     yield from op.servo("move", over, obj)
     low = lambda: np.array([*t.spot, t.table_top + half() + 0.006])  # noqa: E731
     yield from op.servo("move", low, obj)
-    yield from op.press_until("open", lambda: not op.state_seen().get("held"))   # a missed open leaves it held
+    yield from op.press_until("open", lambda: gripper_open(op))   # a missed open leaves it closed
     ee = op.look(f"robot:{t.robot}")
     if ee is not None:                      # back off upward, clear of the object, before anything else
         yield from op.servo("move", lambda: ee + (0, 0, RETREAT_M), f"robot:{t.robot}", timeout_s=4.0)
-    seen = op.look(obj)
-    return seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
+    return placed(op)
+
+
+def placed(op: Operator) -> bool:
+    """The object lies on the spot: there in the plane, down on the table, the fingers apart."""
+    t = op.task
+    seen = op.look(f"object:{t.target}")
+    return (seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m
+            and abs(float(seen[2]) - (t.table_top + float(_size(op)[2]) / 2)) < RESTING_M and gripper_open(op))
 
 
 def gripper_open(op: Operator) -> bool:
+    """What the screen shows of the fingers: apart (a grip by hand holds nothing the arm knows of,
+    so the operator reads the fingers, not the arm's 'held')."""
     st = op.state_seen()
-    return not st.get("held") and st.get("gripper_closure", 0.0) < 0.3
+    return not st.get("held") and st.get("gripper_closure", 0.0) < GRIP_SEEN
+
+
+def gripper_closed(op: Operator) -> bool:
+    """The fingers closed, or closing on an object (it stops them about half closed)."""
+    st = op.state_seen()
+    return bool(st.get("held")) or st.get("gripper_closure", 0.0) > GRIP_SEEN
 
 
 def lifted(op: Operator, z0: float) -> bool:
@@ -361,16 +378,20 @@ def mm_pick_place(op: Operator) -> Plan:
             yield from op.press_until("open", lambda: gripper_open(op))
         at = op.look(obj).copy()      # straight down from over it; a cube that moves is being pushed
         top = at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))
-        wrong = lambda at=at: (float(np.linalg.norm(op.look(obj)[:2] - at[:2])) > PUSHED_M  # noqa: E731
-                               or not gripper_open(op))
-        if not (yield from op.servo("move", lambda top=top: top, f"robot:{t.robot}", abort=wrong)):
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: pushing the cube or the gripper closed; "
-                                      "up, open, over it again")
+        pushed = lambda at=at: float(np.linalg.norm(op.look(obj)[:2] - at[:2])) > PUSHED_M  # noqa: E731
+        for _ in range(MAX_PRESSES):     # a gripper seen closing on the way down: stop, open it, go on
+            down = yield from op.servo("move", lambda top=top: top, f"robot:{t.robot}",
+                                       abort=lambda pushed=pushed: pushed() or not gripper_open(op))
+            if down or pushed():
+                break
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper closed on the way down; open it")
+            yield from op.press_until("open", lambda: gripper_open(op))
+        if not down:
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: pushing the cube; up and over it again")
             yield from op.servo("move", lambda: op.look(f"robot:{t.robot}") + (0, 0, 0.06), f"robot:{t.robot}",
                                 timeout_s=4.0)
             continue
-        yield from op.press_until("close", lambda: op.state_seen().get("gripper_closure", 0.0) > 0.5
-                                  or bool(op.state_seen().get("held")))
+        yield from op.press_until("close", lambda: gripper_closed(op))
         up = lambda z0=z0: np.array([*op.look(obj)[:2], z0 + 0.10])  # noqa: E731
         yield from op.servo("move", up, obj, timeout_s=6.0)
         if lifted(op, z0) and (yield from carry_and_place(op)):
@@ -565,8 +586,6 @@ def fsm_pick_place(op: Operator) -> Plan:
     obj, robot = f"object:{t.target}", f"robot:{t.robot}"
     while op.look(obj) is None or op.look(f"rpy:{t.robot}") is None:
         yield Intent(op.scheme.rest, *REST_ARM)
-    # G12 toggles: a gripper seen closing (on the cube, about half closed) must not get another G12
-    closed = lambda: op.state_seen().get("gripper_closure", 0.0) > 0.3 or bool(op.state_seen().get("held"))  # noqa: E731
     while True:
         at = op.look(obj).copy()
         yield from fsm_translate(op, at + (0, 0, 0.10))
@@ -575,17 +594,16 @@ def fsm_pick_place(op: Operator) -> Plan:
             yield from op.press_until("G12", lambda: gripper_open(op))
         at = op.look(obj).copy()
         yield from fine_moves(op, 0, at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025)))
-        yield from op.press_until("G12", closed)
+        yield from op.press_until("G12", lambda: gripper_closed(op))   # a toggle: once it is seen closing, no more
         yield from fine_moves(op, 0, at + (0, 0, 0.10))
         if lifted(op, float(at[2])):
             half = float(_size(op)[2]) / 2
             yield from fsm_translate(op, np.array([*t.spot, t.table_top + half + 0.05]))
             yield from fine_moves(op, 0, np.array([*t.spot, t.table_top + half + 0.012]))
-            yield from op.press_until("G12", lambda: not op.state_seen().get("held"))
+            yield from op.press_until("G12", lambda: gripper_open(op))
             ee = op.look(robot)
             yield from fine_moves(op, 0, ee + (0, 0, RETREAT_M))
-            seen = op.look(obj)
-            if seen is not None and float(np.linalg.norm(seen[:2] - np.asarray(t.spot))) < 3 * op.p.tolerance_m:
+            if placed(op):
                 return
         if op.log.attempts >= MAX_ATTEMPTS:
             return
