@@ -27,6 +27,10 @@ TOOL_LINK = "tool"
 PALM_MOUNT = {"xyz": "0 0 0.05", "rpy": "0 -1.5707963268 0"}
 # {T}: 0.1 m out from the flange (between the fingers), turned like panda_grasptarget
 TOOL_MOUNT = {"xyz": "0 0 0.1", "rpy": "0 0 -0.785398163397"}
+# On the arm the four fingers curl on past the perpendicular, back toward the palm's heel, so a
+# bottle held against the palm is squeezed between them and the heel (a power grasp).
+FINGER_WRAP_RAD = 2.4
+WRAPPING = ("f1_index_joint", "f2_middle_joint", "f4_ring_joint", "f5_little_joint")
 
 
 def hand_on_arm(panda_urdf: str) -> str:
@@ -49,6 +53,8 @@ def hand_on_arm(panda_urdf: str) -> str:
         link.set("name", HAND_PREFIX + link.get("name"))
         panda.append(link)
     for joint in hand.findall("joint"):
+        if joint.get("name") in WRAPPING:
+            joint.find("limit").set("upper", str(FINGER_WRAP_RAD))
         joint.set("name", HAND_PREFIX + joint.get("name"))
         for end in ("parent", "child"):
             joint.find(end).set("link", HAND_PREFIX + joint.find(end).get("link"))

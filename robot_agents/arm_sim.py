@@ -19,7 +19,7 @@ import numpy as np
 import pybullet as p
 
 from .arm_control import JointDrive
-from .arm_hand_urdf import HAND_PREFIX, TOOL_LINK, hand_on_arm
+from .arm_hand_urdf import FINGER_WRAP_RAD, HAND_PREFIX, TOOL_LINK, hand_on_arm
 from .arm_world import DEXTEROUS_HAND, ArmWorld
 
 DT = 1.0 / 240.0
@@ -29,7 +29,7 @@ GRIPPER_EE_LINK = "panda_grasptarget"  # between the finger pads
 HAND_JOINTS = tuple(HAND_PREFIX + n for n in ("f1_index_joint", "f2_middle_joint", "f3_thumb_joint",
                                               "f4_ring_joint", "f5_little_joint"))
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
-HAND_CLOSED_RAD = 1.6  # hand.urdf: each finger curls 0 .. 1.6 rad
+HAND_CLOSED_RAD = FINGER_WRAP_RAD  # each finger of the arm's hand curls 0 .. this (the thumb stops at its own limit)
 HAND_FINGER_FORCE = 2.0  # N m per hand finger (hand.urdf's effort limit)
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
@@ -67,6 +67,12 @@ class ArmSim:
         info = [p.getJointInfo(self.robot, j, physicsClientId=self.client) for j in ARM_JOINTS]
         self.q_lo = np.array([i[8] for i in info])
         self.q_hi = np.array([i[9] for i in info])
+        # null-space IK needs its four lists over every movable joint (the arm's, then the
+        # fingers'), else PyBullet quietly solves without them and the wrist winds up
+        self.movable = tuple(i[0] for i in joint_info if i[2] != p.JOINT_FIXED)
+        assert self.movable[:7] == ARM_JOINTS, self.movable
+        self.dof_lo = [i[8] for i in joint_info if i[2] != p.JOINT_FIXED]
+        self.dof_hi = [i[9] for i in joint_info if i[2] != p.JOINT_FIXED]
         for f in self.finger_joints:
             p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
                              physicsClientId=self.client)
@@ -138,10 +144,12 @@ class ArmSim:
     # -- commanding ------------------------------------------------------------
     def ik(self, position, orientation) -> np.ndarray:
         """Joint angles putting the tool frame at ``position`` with quaternion ``orientation``."""
+        fingers = [s[0] for s in p.getJointStates(self.robot, self.movable[7:], physicsClientId=self.client)]
         sol = p.calculateInverseKinematics(
             self.robot, self.ee_link, list(position), list(orientation),
-            lowerLimits=list(self.q_lo), upperLimits=list(self.q_hi),
-            jointRanges=list(self.q_hi - self.q_lo), restPoses=list(self.world.home),
+            lowerLimits=self.dof_lo, upperLimits=self.dof_hi,
+            jointRanges=[hi - lo for lo, hi in zip(self.dof_lo, self.dof_hi)],
+            restPoses=[*self.world.home, *fingers],
             maxNumIterations=60, residualThreshold=1e-5, physicsClientId=self.client)
         return np.clip(np.array(sol[:7]), self.q_lo, self.q_hi)
 

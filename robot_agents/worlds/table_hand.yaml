@@ -1,6 +1,7 @@
 # The arm world with the five-fingered hand (urdf/hand.urdf) on the Panda's flange
 # instead of its gripper: seed 002's dexterous-hand end effector, whose rotation the
-# FSM binds to the tool frame {T}. Same table, objects and camera as table.yaml.
+# FSM binds to the tool frame {T}. Same table and camera as table.yaml; on the table the
+# box of table.yaml and seed 002's bottle, which the hand takes from the side (docs/robots.md).
 # Frame: origin at the arm's base, x forward over the table, z up, metres; table top z = 0.
 kind: arm
 ground: false  # the arm stands on its pedestal; the table is the only surface
@@ -30,5 +31,4 @@ camera:
   seed: 0
 objects:
   - {id: cube, cls: cube, shape: box, size: [0.04, 0.04, 0.04], position: [0.5, -0.22, 0.02], mass: 0.1, color: [0.8, 0.2, 0.2, 1]}
-  - {id: can, cls: can, shape: cylinder, size: [0.05, 0.05, 0.08], position: [0.55, 0.06, 0.04], mass: 0.15, color: [0.2, 0.6, 0.8, 1]}
-  - {id: block, cls: block, shape: box, size: [0.03, 0.05, 0.06], position: [0.55, 0.14, 0.03], mass: 0.1, color: [0.3, 0.7, 0.3, 1]}
+  - {id: bottle, cls: bottle, shape: cylinder, size: [0.05, 0.05, 0.12], position: [0.55, 0.2, 0.06], mass: 0.15, color: [0.3, 0.7, 0.3, 1]}
