@@ -61,6 +61,8 @@ class Task:
     R_CB: tuple = ()                            # the screen's axes in the robot's base frame (columns)
     method: str = ""                            # seed 002 §3.3 method the operator drives
     frames: tuple[str, str] = ("C", "C")        # its translation and rotation frames: C, B or T
+    fsm_states: bool = False                    # the method has seed 002's FSM (Idle, coarse / fine)
+    grasp: str = "top"                          # how the end effector takes the object (GRASPS)
 
 
 @dataclass
@@ -491,55 +493,49 @@ GOAL_ACCEPT_M = 0.6
 FSM_TOL_M = 0.01
 FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
+STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
+WRONG_MODE = (0.02, 0.1)  # moved (m) or turned (rad) this much in a stall: the other motion mode is on
+TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
 ROTATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G7", (2, -1): "G8"}
 
 
-def fsm_errors(op: Operator, to=None) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def fsm_errors(op: Operator, to=None, turn_to: Rotation | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """(translation error, rotation error) as the operator reads them in its method's frames,
-    and the frame rotations (the extra thought a frame other than the screen costs). The goal
-    is the task's pose B, or the point ``to`` for the translation (no rotation wanted)."""
+    and the frame rotations (the extra thought a frame other than the screen costs). The goals:
+    the point ``to`` and the orientation ``turn_to`` (None: no motion of that kind wanted)."""
     t = op.task
     pos, rpy = op.look(f"robot:{t.robot}"), op.look(f"rpy:{t.robot}")
     if pos is None or rpy is None:
         return None
     R_TB = Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
-    R_goal = Rotation.from_rotvec(t.goal[3:6]) if to is None else R_TB
+    R_goal = R_TB if turn_to is None else turn_to
     R_CB = Rotation.from_matrix(np.asarray(t.R_CB, float))
     frame = {"C": R_CB, "B": Rotation.identity(), "T": R_TB}
-    e_p = frame[t.frames[0]].inv().apply(np.asarray(t.goal[:3] if to is None else to) - pos)
+    e_p = frame[t.frames[0]].inv().apply((pos if to is None else np.asarray(to)) - pos)
     w_B = (R_goal * R_TB.inv()).as_rotvec()                       # R_goal = exp(w_B) R_TB
-    F = frame[t.frames[1]]
-    e_r = F.inv().apply(w_B)                                      # w_B = R_FB w_F
+    e_r = frame[t.frames[1]].inv().apply(w_B)                     # w_B = R_FB w_F
     mental = np.array([(frame[f].inv() * R_CB).magnitude() for f in t.frames])
     return e_p, e_r, mental
 
 
-def fsm_frames(op: Operator) -> Plan:
-    """Seed 002 §3.3: bring the tool from A to B. Each motion: pick the axis with the largest
-    error in the method's frame (thinking longer the further that frame is from the screen),
-    hold its gesture until it is done, look again; Hybrid_All first covers long distances in
-    coarse mode (one onset starts a sustained motion, G9 pauses it), then fine-tunes."""
-    hybrid = op.task.method == "Hybrid_All"
-    while fsm_errors(op) is None:
-        yield Intent(op.scheme.rest, *REST_ARM)
-    for k in (0, 1):
-        if k == 1:
-            yield from op.press("G10")                             # translation -> rotation
-        if hybrid and k == 0:
-            yield from coarse_moves(op)
-        yield from fine_moves(op, k)
-        if hybrid:
-            yield from op.press("G9")                              # FineTune -> Idle
+def tool_rotation(op: Operator) -> Rotation | None:
+    rpy = op.look(f"rpy:{op.task.robot}")
+    return None if rpy is None else Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
 
 
-def fine_moves(op: Operator, k: int, to=None) -> Plan:
-    """Fine motion (k 0: translation, 1: rotation): the axis with the largest error, its gesture
-    held until that axis is done, then the next, until every axis is within tolerance."""
+def fine_moves(op: Operator, k: int, goal) -> Plan:
+    """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
+    ``goal``): the axis with the largest error, its gesture held until that axis is done, then
+    the next, until every axis is within tolerance. A gesture that moves nothing is let go and
+    looked at again; one that turns the tool instead of moving it (or the reverse) means the
+    motion mode is not the one intended: switch it (G10)."""
     roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
+    errors = (lambda: fsm_errors(op, to=goal)) if k == 0 else (lambda: fsm_errors(op, turn_to=goal))
     while True:
-        e = fsm_errors(op, to)
+        e = errors()
         err, mental = e[k], e[2][k]
         axis = int(np.argmax(np.abs(err)))
         if abs(err[axis]) < tol:
@@ -547,12 +543,27 @@ def fine_moves(op: Operator, k: int, to=None) -> Plan:
         yield from op.rest(op.p.reaction_s * (1.0 + mental / (math.pi / 2)))   # mental rotation
         sign = 1 if err[axis] > 0 else -1
         gesture = op.scheme.gestures[roles[(axis, sign)]]
-        while fsm_errors(op, to)[k][axis] * sign >= tol / 2:
+        best, best_t = abs(errors()[k][axis]), op.now_ns
+        pos0, R0 = op.look(f"robot:{op.task.robot}"), tool_rotation(op)
+        while (now := errors()[k][axis] * sign) >= tol / 2:
+            if now < best - tol / 4:
+                best, best_t = now, op.now_ns
+            elif op.now_ns - best_t > STALL_S * 1e9:
+                break
             yield Intent(gesture, *REST_ARM)
         yield from op.rest(op.p.transition_s)
+        if op.now_ns - best_t > STALL_S * 1e9:
+            moved = float(np.linalg.norm(op.look(f"robot:{op.task.robot}") - pos0))
+            turned = (tool_rotation(op) * R0.inv()).magnitude()
+            if (k == 0 and turned > WRONG_MODE[1]) or (k == 1 and moved > WRONG_MODE[0]):
+                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {'turned' if k == 0 else 'moved'} "
+                                          "instead; switch the motion mode")
+                yield from fsm_mode(op)
+            else:
+                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {gesture} moved nothing; look again")
 
 
-def coarse_moves(op: Operator, to=None) -> Plan:
+def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
     """Hybrid_All coarse mode (seed 002 §2.3.2): G11 coarse; per long axis one onset starts a
     sustained motion; G9 stops it near the goal; G11 back to fine."""
     yield from op.press("G11")
@@ -570,39 +581,93 @@ def coarse_moves(op: Operator, to=None) -> Plan:
     yield from op.press("G11")
 
 
-def fsm_translate(op: Operator, to: np.ndarray) -> Plan:
-    """Seed 002 Hybrid_All to a point: from Idle (G9), coarse along the long axes, then fine."""
-    yield from op.press("G9")
-    e = fsm_errors(op, to)
-    if e is not None and np.max(np.abs(e[0])) >= COARSE_FROM_M:
-        yield from coarse_moves(op, to)
+def fsm_go(op: Operator, to: np.ndarray) -> Plan:
+    """Translate the tool to the point ``to`` in the method's translation frame. Hybrid_All
+    (seed 002 §2.3.2): from Idle (G9), coarse along the long axes, then fine; the discrete
+    methods: fine only, one axis at a time while the gesture is held."""
+    if op.task.fsm_states:
+        yield from op.press("G9")
+        e = fsm_errors(op, to)
+        if e is not None and np.max(np.abs(e[0])) >= COARSE_FROM_M:
+            yield from coarse_moves(op, to)
     yield from fine_moves(op, 0, to)
 
 
+def fsm_mode(op: Operator) -> Plan:
+    """Switch translation <-> rotation: G10 (Hybrid_All: in Idle, so G9 first)."""
+    if op.task.fsm_states:
+        yield from op.press("G9")
+    yield from op.press("G10")
+
+
+def fsm_turn(op: Operator, to: Rotation) -> Plan:
+    """Turn the tool to the orientation ``to`` in the method's rotation frame, between two
+    switches of the motion mode."""
+    yield from fsm_mode(op)
+    yield from fine_moves(op, 1, to)
+    yield from fsm_mode(op)
+
+
+def top_grasp(size: np.ndarray) -> tuple[Rotation | None, np.ndarray, np.ndarray]:
+    """A gripper takes a box from above as it points down: its grasp point a little below the
+    box's top, approached straight down."""
+    return None, np.array([0.0, 0.0, max(-0.005, float(size[2]) / 2 - 0.025)]), np.array([0.0, 0.0, 0.10])
+
+
+S45 = math.sqrt(0.5)
+SIDE_GRASP_R = Rotation.from_matrix([[0, 0, 1], [S45, S45, 0], [-S45, S45, 0]])   # columns: x_T, y_T, z_T in {B}
+
+
+def side_grasp(size: np.ndarray) -> tuple[Rotation | None, np.ndarray, np.ndarray]:
+    """A five-fingered hand takes a standing bottle from the side, as a person does: fingers
+    forward (z_T along +x_B), the palm facing -y_B against the bottle, the fingers curling about
+    the vertical round it (a turn of about 150° from pointing down, the palm being mounted at
+    45° on the flange); the tool frame (at the finger roots) then lies a palm's length ahead of
+    the bottle's axis and beside it, low on the bottle; approached along -y_B."""
+    radius = float(size[0]) / 2
+    offset = np.array([0.05, 0.01 + radius, 0.05 - float(size[2]) / 2])
+    return SIDE_GRASP_R, offset, np.array([0.0, 0.08, 0.0])
+
+
+GRASPS = {"top": top_grasp, "side": side_grasp}
+
+
 def fsm_pick_place(op: Operator) -> Plan:
-    """Seed 002's FSM (Hybrid_All, a gripper) on the pick-and-place task: over the object, down,
-    G12 closes, up, over the spot, down, G12 opens, back off; corrections as under mimicry."""
+    """Seed 002 §3.3's tasks (and seed 004's pick-and-place under Hybrid_All): to the object at
+    A (turning the tool to the grasp first, where the grasp asks for it), in, G12 closes, up,
+    turn to B's orientation (when the task gives one), over the spot B, down, G12 opens, back
+    off; every motion in the method's frames; corrections as under mimicry."""
     t = op.task
     obj, robot = f"object:{t.target}", f"robot:{t.robot}"
-    while op.look(obj) is None or op.look(f"rpy:{t.robot}") is None:
+    while op.look(obj) is None or tool_rotation(op) is None:
         yield Intent(op.scheme.rest, *REST_ARM)
     while True:
+        R_grasp, offset, approach = GRASPS[t.grasp](_size(op))
         at = op.look(obj).copy()
-        yield from fsm_translate(op, at + (0, 0, 0.10))
+        if R_grasp is not None and (R_grasp * tool_rotation(op).inv()).magnitude() > FSM_TOL_RAD:
+            yield from fsm_go(op, at + offset + approach + (0, 0, TURN_CLEAR_M))   # turn clear of the table
+            yield from fsm_turn(op, R_grasp)
+        yield from fsm_go(op, at + offset + approach)
         if not gripper_open(op):
             op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
             yield from op.press_until("G12", lambda: gripper_open(op))
         at = op.look(obj).copy()
-        yield from fine_moves(op, 0, at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025)))
+        yield from fine_moves(op, 0, at + offset)
         yield from op.press_until("G12", lambda: gripper_closed(op))   # a toggle: once it is seen closing, no more
-        yield from fine_moves(op, 0, at + (0, 0, 0.10))
+        yield from fine_moves(op, 0, at + offset + (0, 0, 0.10))
         if lifted(op, float(at[2])):
+            turn = Rotation.identity()
+            if t.goal:
+                R_B = Rotation.from_rotvec(t.goal[3:6])
+                turn = R_B * tool_rotation(op).inv()
+                yield from fsm_turn(op, R_B)
             half = float(_size(op)[2]) / 2
-            yield from fsm_translate(op, np.array([*t.spot, t.table_top + half + 0.05]))
-            yield from fine_moves(op, 0, np.array([*t.spot, t.table_top + half + 0.012]))
+            held = op.look(robot) - op.look(obj)                        # where the tool is, from the object
+            yield from fsm_go(op, np.array([*t.spot, t.table_top + half + 0.05]) + held)
+            yield from fine_moves(op, 0, np.array([*t.spot, t.table_top + half + 0.012]) + held)
             yield from op.press_until("G12", lambda: gripper_open(op))
-            ee = op.look(robot)
-            yield from fine_moves(op, 0, ee + (0, 0, RETREAT_M))
+            back = turn.apply(approach) / np.linalg.norm(approach) * RETREAT_M   # the way it went in
+            yield from fine_moves(op, 0, op.look(robot) + back)
             if placed(op):
                 return
         if op.log.attempts >= MAX_ATTEMPTS:
@@ -627,7 +692,6 @@ PLANS: dict[str, Callable[[Operator], Plan]] = {
     "MM": mm_pick_place,
     "PG": pg_pick_place,
     "VJ": drive_path,
-    "FSM": fsm_frames,
-    "FSM_pick": fsm_pick_place,
+    "FSM": fsm_pick_place,
     "PG_goal": point_to_goal,
 }

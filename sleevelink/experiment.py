@@ -19,16 +19,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from interpreter.config import load_config
+from interpreter.config import FSM_METHODS, load_config
 from interpreter.core import Interpreter
-from protocol.messages import EmgBlock, GestureDecision, Perception
+from interpreter.fsm import HYBRID_ALL
+from protocol.messages import EmgBlock, GestureDecision, Perception, RobotCommand
 from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
 from robot_agents.rover import RoverCore, RoverParams
 from robot_agents.world import World
 from runtime.json_file import json_out, write_json
-from sim_operator.core import Operator, Scheme, Task
+from sim_operator.core import GRASPS, GRIP_SEEN, Operator, Scheme, Task
 from sim_operator.population import draw
 from sleeve_edge.calibration import calibrate
 from sleeve_edge.core import EdgeCore
@@ -157,11 +159,13 @@ class Track:
     last: tuple | None = None
 
     def add(self, pose) -> None:
-        p, r = np.asarray(pose[:3]), np.asarray(pose[3:6])
+        """One pose (x, y, z, roll, pitch, yaw): the paths grow by the step's distance and by the
+        angle of the rotation between the two orientations (not by the change of Euler angles,
+        which jump near a pointing-down or horizontal tool)."""
+        p, r = np.asarray(pose[:3]), Rotation.from_euler("ZYX", pose[5:2:-1])
         if self.last is not None:
             self.trans_m += float(np.linalg.norm(p - self.last[0]))
-            d = (r - self.last[1] + np.pi) % (2 * np.pi) - np.pi
-            self.rot_rad += float(np.linalg.norm(d))
+            self.rot_rad += float((r * self.last[1].inv()).magnitude())
         self.last = (p, r)
         self.xy.append((float(p[0]), float(p[1])))
 
@@ -170,10 +174,11 @@ class Track:
 PICK_TARGET = "cube"
 PICK_SPOT = (0.42, -0.05)
 PLACED_WITHIN_M = 0.05
+TURNED_WITHIN_RAD = 0.1     # and, where the task turns it, the tool within this of its orientation at B
 PICK_TIMEOUT_S = 150.0
 ARM_SCHEME = {"scan": "ulnar_deviation", "pick": "radial_deviation", "move": "wrist_flexion",
               "close": "fist", "open": "wrist_extension"}
-PICK_PLANS = {"MM": "MM", "PG": "PG", "FSM": "FSM_pick"}   # method -> the operator's plan
+PICK_PLANS = {"MM": "MM", "PG": "PG", "FSM": "FSM"}   # method -> the operator's plan
 DISTURB_AFTER_NS = 800_000_000
 CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
 
@@ -181,31 +186,46 @@ CAMERA = (1.4, 0.0, 0.9)     # the operator's screen: a camera across the table
 def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) -> dict[str, Any]:
     """One trial; ``emg`` a spec (make_emg) or a sleeve; ``disturb`` (dx, dy) pushes the object
     that far just after the operator first lets go."""
-    rng = np.random.default_rng(seed)
-    params = draw(rng)
     if method == "FSM":   # seed 002's twelve gestures: the FSM set of the 16-gesture vocabulary
-        cfg, roles = fsm_config("Hybrid_All", "front", "gripper")
+        cfg, roles = fsm_config(HYBRID_ALL, "front", "gripper")
     else:
         cfg, roles = replace(load_config(MYO8), initial_set="arm1"), ARM_SCHEME
+    return {"method": method, "task": "pick-place",
+            **arm_trial(cfg, roles, PICK_PLANS[method], seed, emg, disturb=disturb)}
+
+
+def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.yaml", target: str = PICK_TARGET,
+              view: str = "front", method: str = HYBRID_ALL, camera=CAMERA, turn=None, grasp: str = "top",
+              timeout_s: float = PICK_TIMEOUT_S, disturb: tuple | None = None) -> dict[str, Any]:
+    """The operator moves ``target`` from where it lies to PICK_SPOT with the arm, under ``plan``,
+    taking it by ``grasp`` (sim_operator GRASPS); with ``turn`` (a rotation vector about {B}'s
+    axes) the tool must arrive turned by it from its grasp. The FSM plan drives ``method``
+    (seed 002 §3.3) from the ``view`` camera. Metrics of the trial."""
+    params = draw(np.random.default_rng(seed))
     interp = Interpreter(cfg)
-    arm = ArmCore("arm1", "table.yaml")
+    arm = ArmCore("arm1", world)
     sleeve = make_emg(emg, seed, cfg.vocabulary.name) if isinstance(emg, str) else emg
     try:
-        shoulder = tuple(cfg.robots["arm1"].shoulder)
-        scheme = Scheme(roles, shoulder, CAMERA)
-        task = Task("pick-place", robot="arm1", target=PICK_TARGET, spot=PICK_SPOT,
-                    table_top=arm.world.table_top, R_CB=tuple(map(tuple, np.array(VIEWS["front"], float).T)),
-                    method="Hybrid_All", frames=("C", "C"))
-        op = Operator(params, scheme, task, PICK_PLANS[method], seed=seed)
         arm.now_ns = T0_NS
         arm.run(0.3)
-        track, collisions, events, released, any_held = Track([]), 0, [], None, False
+        st = arm.state()
+        R_grasp = GRASPS[grasp](arm._true_size(target))[0] or Rotation.from_euler("ZYX", st.pose[5:2:-1])
+        goal_R = Rotation.from_rotvec(turn) * R_grasp if turn is not None else None
+        R_BC = np.array(VIEWS[view], float)
+        frames = tuple(f if f != "hybrid" else ("C" if arm.world.end_effector == "gripper" else "T")
+                       for f in FSM_METHODS[method])
+        task = Task("pick-place", robot="arm1", target=target, spot=PICK_SPOT, table_top=arm.world.table_top,
+                    R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL, grasp=grasp,
+                    goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
+        op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), task, plan, seed=seed)
+        track, collisions, released, any_held = Track([]), 0, None, False
+        closing, let_go_R = 0.0, None
         t = arm.now_ns
-        while not op.log.done and (t - T0_NS) / 1e9 < PICK_TIMEOUT_S:
+        while not op.log.done and (t - T0_NS) / 1e9 < timeout_s:
             t += int(TICK_S * 1e9)
             evs = arm.run((t - arm.now_ns) / 1e9)
             if disturb is not None and released is not None and t - released >= DISTURB_AFTER_NS:
-                _push(arm, PICK_TARGET, disturb)                    # once, just after the first release
+                _push(arm, target, disturb)                         # once, just after the first release
                 disturb = None
             st = arm.state()
             track.add(st.pose)
@@ -219,28 +239,36 @@ def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) 
             if seen is not None:
                 interp.step(seen, "arm1")
             for e in evs:
-                events.append(e)
                 op.step(e, "arm1")
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
+            closure = st.extra.get("gripper_closure", 0.0)
+            if closure < GRIP_SEEN <= closing:                         # the fingers open: a let-go
+                let_go_R = Rotation.from_euler("ZYX", st.pose[5:2:-1])
+            closing = closure
             intent, imu = op.act(t)
             if released is None and arm.held is None and any_held:   # the first let-go
                 released = t
             any_held = any_held or arm.held is not None
             for e in _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu):
                 op.step(e, "arm1")
-                events.append(e)
         arm.run(1.0)
-        rest = arm.sim.object_position(PICK_TARGET)
+        st = arm.state()
+        rest = arm.sim.object_position(target)
         err = float(np.linalg.norm(np.asarray(rest[:2]) - np.asarray(PICK_SPOT)))
-        on_table = abs(rest[2] - (arm.world.table_top + arm._true_size(PICK_TARGET)[2] / 2)) < 0.01
+        on_table = abs(rest[2] - (arm.world.table_top + arm._true_size(target)[2] / 2)) < 0.01
+        turned = {}
+        if goal_R is not None:   # the tool's orientation as it last let go of the object
+            R1 = let_go_R or Rotation.from_euler("ZYX", st.pose[5:2:-1])
+            turned = {"goal_error_rad": round(float((goal_R * R1.inv()).magnitude()), 4)}
         failures = [why for why, bad in (("operator not done", not op.log.done), ("not resting on the table", not on_table),
                                          (f"over {PLACED_WITHIN_M * 100:g} cm off the spot", err >= PLACED_WITHIN_M),
-                                         ("still held", arm.held is not None)) if bad]
-        success = not failures
-        return {"method": method, "task": "pick-place", "seed": seed, "operator_level": params.level,
-                "success": bool(success), "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
-                "placement_error_m": round(err, 4), "translational_path_m": round(track.trans_m, 4),
+                                         ("still held", arm.held is not None),
+                                         (f"turned over {TURNED_WITHIN_RAD:g} rad off",
+                                          turned.get("goal_error_rad", 0.0) >= TURNED_WITHIN_RAD)) if bad]
+        return {"seed": seed, "operator_level": params.level, "success": not failures,
+                "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
+                "placement_error_m": round(err, 4), **turned, "translational_path_m": round(track.trans_m, 4),
                 "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
                 "corrections": list(op.log.corrections), "failures": failures,
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
@@ -276,6 +304,7 @@ ROVER_SCHEME = {"forward": "fist", "left": "wrist_flexion", "right": "wrist_exte
 FIELD_CAMERA = (0.0, -1.5, 2.5)   # the operator's view from behind the start, above
 PATH_TIMEOUT_S = 120.0
 GOAL_WITHIN_M = 0.6            # a rover trial succeeds when it stops this close to the end of the path
+FELL_M = 0.08                  # and it never sank this far below where it started (off a deck's ledge)
 PATH_METHODS = {"gestures": None, "keyboard": "perfect"}   # method -> EMG it forces (None: --emg)
 
 
@@ -292,18 +321,26 @@ def path_error(xy: np.ndarray, path=PATH) -> float:
 
 
 def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, course=PATH,
-               plan: str = "VJ", task: str = "path") -> dict[str, Any]:
+               plan: str = "VJ", task: str = "path", on_ground: bool = True, peers: dict | None = None
+               ) -> dict[str, Any]:
+    """Rover A from the course's first point along it (``on_ground``: from the ground there; else
+    from the world's start for rover1, which lies on course[0]). ``peers``: other rovers' poses,
+    mirrored as rover A's shell mirrors them."""
     rng = np.random.default_rng(seed)
     params = draw(rng)
     cfg = load_config(MYO8)
     interp = Interpreter(cfg)
-    rover = RoverCore("rover1", World.load("field.yaml"), RoverParams(start=((*course[0], 0.0), 0.0)))
+    rover = RoverCore("rover1", World.load("field.yaml"),
+                      RoverParams(start=((*course[0], 0.0), 0.0) if on_ground else None))
+    for rid, pose in (peers or {}).items():
+        rover.set_peer(rid, "rover", pose)
     sleeve = make_emg(PATH_METHODS.get(method) or emg, seed)
     try:
         scheme = Scheme(ROVER_SCHEME, tuple(cfg.robots["rover1"].shoulder), FIELD_CAMERA)
         op = Operator(params, scheme, Task(task, robot="rover1", path=course), plan, seed=seed)
         rover.now_ns = T0_NS
         track, collisions, guard_trips, was_touching = Track([]), 0, 0, set()
+        z0 = lowest = rover.state().pose[2]
         t = T0_NS
         while not op.log.done and (t - T0_NS) / 1e9 < PATH_TIMEOUT_S:
             t += int(TICK_S * 1e9)
@@ -312,6 +349,7 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
                 _shove(rover, disturb[1])
             st = rover.state()
             track.add(st.pose)
+            lowest = min(lowest, st.pose[2])
             op.step(st, "rover1")
             interp.step(st, "rover1")
             touching = _touching(rover)
@@ -325,12 +363,14 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
         xy = np.array(track.xy)
         end = np.asarray(track.xy[-1])
         goal_err = float(np.linalg.norm(end - np.asarray(course[-1])))
+        falls = int(z0 - lowest > FELL_M)
         return {"method": method, "task": task, "seed": seed, "operator_level": params.level,
-                "success": bool(op.log.done and goal_err < GOAL_WITHIN_M), "time_s": round(op.elapsed_s, 3),
+                "success": bool(op.log.done and goal_err < GOAL_WITHIN_M and not falls),
+                "time_s": round(op.elapsed_s, 3),
                 "attempts": op.log.attempts,
                 **({"path_error_m": round(path_error(xy, course), 4)} if plan == "VJ" else {}), "goal_error_m": round(goal_err, 4),
                 "translational_path_m": round(track.trans_m, 4), "rotational_path_rad": round(track.rot_rad, 4),
-                "collisions": int(collisions), "guard_trips": int(guard_trips),
+                "collisions": int(collisions), "falls": falls, "guard_trips": int(guard_trips),
                 "corrections": list(op.log.corrections),
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
                 "trajectory_xy": track.xy[::4]}
@@ -338,13 +378,38 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
         rover.world.close()
 
 
-# -- field (seed 000 §V): the obstacle course by VJ and by PG --------------------------
+# -- field (seed 000 §V): the obstacle course and the bridge, by VJ and by PG ---------------
 COURSE = ((1.0, -1.5), (2.0, -0.45), (5.4, -0.45), (6.0, -1.5))   # VJ: the operator's own route
+BRIDGE = ((2.0, 2.0), (4.6, 2.0))   # rover A's start on deck_west, over rover B, to deck_east
+BRIDGE_GAP_M = 1.75                 # rover B's SP straight from its start: its deck centred on y = 2.0
 FIELD_METHODS = {"VJ": "VJ", "PG": "PG_goal"}
 
 
-def field_trial(method: str, seed: int, emg: str) -> dict[str, Any]:
-    return path_trial(method, seed, emg, course=COURSE, plan=FIELD_METHODS[method], task="field: obstacle course")
+def rover_b_in_the_gap() -> tuple:
+    """Rover B drives into the bridge gap by SP straight, as on the field day (scripted: the
+    operator drives rover A); its pose there."""
+    b = RoverCore("rover2", World.load("field.yaml"), RoverParams())
+    try:
+        b.now_ns = T0_NS
+        b.handle(RobotCommand(t_ns=T0_NS, seq=1, ctype="SP", name="straight", args={"distance": BRIDGE_GAP_M},
+                              source="experiment", ttl_ms=500, decision_t_ns=T0_NS), T0_NS)
+        b.run(8.0)
+        return tuple(b.state().pose)
+    finally:
+        b.world.close()
+
+
+FIELD_TASKS = {
+    "obstacle course": lambda method, seed, emg: path_trial(method, seed, emg, course=COURSE,
+                                                            plan=FIELD_METHODS[method], task="field: obstacle course"),
+    "bridge": lambda method, seed, emg: path_trial(method, seed, emg, course=BRIDGE, plan=FIELD_METHODS[method],
+                                                   task="field: bridge", on_ground=False,
+                                                   peers={"rover2": rover_b_in_the_gap()}),
+}
+
+
+def field_trial(method: str, seed: int, emg: str, task: str = "obstacle course") -> dict[str, Any]:
+    return FIELD_TASKS[task](method, seed, emg)
 
 
 def _touching(rover) -> set[str]:
@@ -371,10 +436,10 @@ VIEWS = {"front": ((0, 1, 0), (0, 0, 1), (1, 0, 0)),     # rows x_C, y_C, z_C in
 FSM_TASKS = {1: ("gripper", "front"), 2: ("gripper", "side"), 3: ("dexterous_hand", "front"),
              4: ("dexterous_hand", "side")}
 FSM_WORLD = {"gripper": "table.yaml", "dexterous_hand": "table_hand.yaml"}
-FSM_MOVE = (0.12, -0.15, -0.08)          # A -> B in {B}, m
-FSM_TURN = (0.0, 0.0, math.radians(30))  # and a turn about the vertical (rotation vector, rad)
-FSM_TIMEOUT_S = 150.0
-FSM_METHOD_NAMES = ("Hybrid_All", "Hybrid_Discrete", "Camera", "Base", "Tool")
+FSM_OBJECT = {"gripper": ("cube", "top"), "dexterous_hand": ("bottle", "side")}   # seed 002: a box, a bottle
+FSM_TIMEOUT_S = 300.0
+FSM_TURN = (0.0, 0.0, math.radians(30))  # from A to B the tool turns about the vertical (rotation vector, rad)
+FSM_METHOD_NAMES = tuple(FSM_METHODS)   # seed 002 §3.3, in its order
 
 
 def fsm_config(method: str, view: str, ee: str):
@@ -389,60 +454,20 @@ def fsm_config(method: str, view: str, ee: str):
 
 
 def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, Any]:
-    from scipy.spatial.transform import Rotation
-
-    from interpreter.config import FSM_METHODS
-    rng = np.random.default_rng(seed)
-    params = draw(rng)
+    """Seed 002 §3.3 task ``task_no``: the box (gripper) or the bottle (dexterous hand) from A to
+    B, arriving turned by FSM_TURN, by ``method`` from the task's camera view."""
     ee, view = FSM_TASKS[task_no]
     cfg, roles = fsm_config(method, view, ee)
-    R_BC = np.array(VIEWS[view], float)
-    interp = Interpreter(cfg)
-    arm = ArmCore("arm1", FSM_WORLD[ee])
-    sleeve = make_emg(emg, seed, cfg.vocabulary.name)
-    try:
-        arm.now_ns = T0_NS
-        arm.run(0.3)
-        st = arm.state()
-        start = np.array(st.pose[:3])
-        R0 = Rotation.from_euler("ZYX", [st.pose[5], st.pose[4], st.pose[3]])
-        goal_R = Rotation.from_rotvec(FSM_TURN) * R0
-        goal = (*(start + FSM_MOVE), *goal_R.as_rotvec())
-        frames = tuple(f if f != "hybrid" else ("C" if ee == "gripper" else "T") for f in FSM_METHODS[method])
-        scheme = Scheme(roles, tuple(cfg.robots["arm1"].shoulder), tuple(R_BC[2] * 1.5 + (0.4, 0, 0.3)))
-        task = Task("fsm-frames", robot="arm1", goal=goal, R_CB=tuple(map(tuple, R_BC.T)), method=method,
-                    frames=frames)
-        op = Operator(params, scheme, task, "FSM", seed=seed)
-        interp.step(st, "arm1")
-        track, collisions = Track([]), 0
-        t = arm.now_ns
-        while not op.log.done and (t - T0_NS) / 1e9 < FSM_TIMEOUT_S:
-            t += int(TICK_S * 1e9)
-            evs = arm.run((t - arm.now_ns) / 1e9)
-            st = arm.state()
-            track.add(st.pose)
-            op.step(st, "arm1")
-            interp.step(st, "arm1")
-            for e in evs:
-                op.step(e, "arm1")
-                collisions += e.event == "guard_tripped"
-            intent, imu = op.act(t)
-            _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu)
-        arm.run(0.5)
-        st = arm.state()
-        pos_err = float(np.linalg.norm(np.array(st.pose[:3]) - goal[:3]))
-        R1 = Rotation.from_euler("ZYX", [st.pose[5], st.pose[4], st.pose[3]])
-        rot_err = float((goal_R * R1.inv()).magnitude())
-        return {"method": method, "task": f"task {task_no} ({ee}, {view} camera)", "seed": seed,
-                "operator_level": params.level, "success": bool(op.log.done and pos_err < 0.02 and rot_err < 0.1),
-                "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts, "goal_error_m": round(pos_err, 4),
-                "goal_error_rad": round(rot_err, 4), "translational_path_m": round(track.trans_m, 4),
-                "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
-                "corrections": list(op.log.corrections),
-                "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
-                "trajectory_xy": track.xy[::4]}
-    finally:
-        arm.close()
+    camera = tuple(np.array(VIEWS[view], float)[2] * 1.5 + (0.4, 0, 0.3))
+    target, grasp = FSM_OBJECT[ee]
+    r = arm_trial(cfg, roles, "FSM", seed, emg, world=FSM_WORLD[ee], target=target, view=view, method=method,
+                  camera=camera, turn=FSM_TURN, grasp=grasp, timeout_s=FSM_TIMEOUT_S)
+    return {"method": method, "task": fsm_task_name(task_no), **r}
+
+
+def fsm_task_name(task_no: int) -> str:
+    ee, view = FSM_TASKS[task_no]
+    return f"task {task_no} ({ee}, {view} camera)"
 
 
 def fsm_experiment(trials: int, emg: str, seed: int, only=()):
@@ -466,10 +491,46 @@ def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
 
 # -- report --------------------------------------------------------------------------
 FIELDS = ("success_rate", "time_s", "attempts", "placement_error_m", "path_error_m", "goal_error_m",
-          "translational_path_m", "rotational_path_rad", "collisions", "guard_trips", "decision_error_rate")
+          "goal_error_rad", "translational_path_m", "rotational_path_rad", "collisions", "falls", "guard_trips",
+          "decision_error_rate")
 PAPER = {("pick-place", "any"): {"source": "seed 004 (people)", "success_rate": 0.88, "time_s": 53.48,
                                  "attempts": 2.24, "placement_error_m": 0.0673},
          ("path", "keyboard - gestures"): {"source": "seed 003 (people)", "time_s_saved_by_gestures": 23.7}}
+
+
+# seed 002 Table 1 (15 people): per task and metric, mean (sd) for FSM_METHOD_NAMES in order,
+# then the paper's one-way ANOVA F(4, 70) and p
+TABLE1 = {
+    (1, "time_s"): (((101.4, 12.6), (110.1, 16.1), (110.0, 15.8), (119.5, 15.5), (129.7, 15.2)), 7.67, "<0.001"),
+    (1, "translational_path_m"): (((1.87, 0.21), (1.99, 0.25), (1.98, 0.27), (2.08, 0.35), (2.37, 0.33)), 6.58, "<0.001"),
+    (1, "rotational_path_rad"): (((3.57, 0.38), (3.60, 0.43), (3.62, 0.46), (3.98, 0.43), (3.78, 0.36)), 2.51, "0.051"),
+    (2, "time_s"): (((125.6, 13.6), (134.7, 11.9), (131.1, 15.9), (142.9, 14.3), (154.9, 19.1)), 8.51, "<0.001"),
+    (2, "translational_path_m"): (((2.22, 0.20), (2.35, 0.28), (2.33, 0.26), (2.51, 0.28), (2.52, 0.27)), 3.55, "0.011"),
+    (2, "rotational_path_rad"): (((5.00, 0.48), (4.96, 0.43), (4.99, 0.54), (5.33, 0.42), (5.12, 0.46)), 1.64, "0.173"),
+    (3, "time_s"): (((81.8, 14.1), (90.9, 10.9), (100.1, 12.6), (106.1, 13.8), (110.9, 13.2)), 12.31, "<0.001"),
+    (3, "translational_path_m"): (((1.87, 0.29), (2.08, 0.42), (2.07, 0.41), (2.14, 0.38), (2.20, 0.34)), 1.71, "0.157"),
+    (3, "rotational_path_rad"): (((3.13, 0.49), (3.20, 0.46), (3.57, 0.35), (3.62, 0.55), (3.25, 0.51)), 3.24, "0.017"),
+    (4, "time_s"): (((104.7, 15.2), (109.5, 13.4), (115.6, 14.8), (116.5, 16.4), (123.3, 17.6)), 3.13, "0.021"),
+    (4, "translational_path_m"): (((2.52, 0.29), (2.51, 0.37), (2.53, 0.29), (2.79, 0.43), (3.09, 0.38)), 7.6, "<0.001"),
+    (4, "rotational_path_rad"): (((3.64, 0.38), (3.72, 0.38), (4.00, 0.37), (3.99, 0.40), (3.68, 0.35)), 3.34, "0.015"),
+}
+
+
+def table1(summary: list[dict], tests: list[dict]) -> list[dict]:
+    """Seed 002 Table 1's layout: per task and metric, each method's mean (sd), ours beside the
+    paper's, and both ANOVAs."""
+    rows = []
+    for (k, metric), (paper, F, p) in TABLE1.items():
+        task = fsm_task_name(k)
+        ours = {e["method"]: e[metric] for e in summary if e["task"] == task and metric in e}
+        if not ours:
+            continue
+        test = next((a for a in tests if a["task"] == task and a["metric"] == metric), {})
+        rows.append({"task": task, "metric": metric, "lowest": min(ours, key=lambda m: ours[m]["mean"]),
+                     "ours": ours, "ours_F": test.get("F"), "ours_p": test.get("p"),
+                     "paper": {m: {"mean": mu, "sd": sd} for m, (mu, sd) in zip(FSM_METHOD_NAMES, paper)},
+                     "paper_F": F, "paper_p": p, "paper_source": "seed 002 Table 1 (15 people)"})
+    return rows
 
 
 def summarise(trials: list[dict]) -> list[dict]:
@@ -541,24 +602,32 @@ def skipped(methods: tuple, emg: str, only: tuple = ()) -> dict[str, str]:
     return {m: NEEDS_SIM[m] for m in methods if m in NEEDS_SIM and emg.startswith("dataset:") and not only}
 
 
-def per_method(methods: tuple, trial):
-    return lambda trials, emg, seed, only=(): (trial(m, seed + i, emg) for m in methods if not only or m in only
-                                               if m not in skipped(methods, emg, only) for i in range(trials))
+def per_method(methods: tuple, trial, tasks: tuple = ()):
+    """Trials of each method (of ``only``) and seed, on each of ``tasks`` (trial's 4th argument)
+    or on the experiment's one task."""
+    def trials_of(trials: int, emg: str, seed: int, only=()):
+        runs = [m for m in methods if (not only or m in only) and m not in skipped(methods, emg, only)]
+        return (trial(m, seed + i, emg, *task) for task in ([(k,) for k in tasks] or [()])
+                for m in runs for i in range(trials))
+    return trials_of
 
 
 # experiments of one trial per method and seed: (methods, trial(method, seed, emg))
 TRIALS = {"pick-place": (tuple(PICK_PLANS), pick_place_trial),
           "path": (tuple(PATH_METHODS), path_trial),
           "field": (tuple(FIELD_METHODS), field_trial)}
-EXPERIMENTS = {**{name: per_method(*t) for name, t in TRIALS.items()}, "fsm-frames": fsm_experiment}
+EXPERIMENTS = {**{name: per_method(*t) for name, t in TRIALS.items()},
+               "field": per_method(*TRIALS["field"], tuple(FIELD_TASKS)), "fsm-frames": fsm_experiment}
 
 
 def report(name: str, trials: int, emg: str, seed: int, results: list[dict], only: tuple = ()) -> dict[str, Any]:
+    summary = summarise(results)
+    tests = anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad")
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
             "execution": EXECUTION,
             "skipped": skipped(TRIALS[name][0], emg, only) if name in TRIALS else {},
-            "methods": summarise(results), "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
-            "anova": anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad"),
+            "methods": summary, "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
+            "anova": tests, **({"table1": table1(summary, tests)} if name == "fsm-frames" else {}),
             "trials": results}
 
 
@@ -600,6 +669,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")
     for x in rep["anova"]:
         print(f"ANOVA {x['task']} {x['metric']}: F {x['F']:.3g} p {x['p']:.3g}")
+    for row in rep.get("table1", []):   # seed 002 Table 1's layout, the paper's people in brackets
+        cells = "  ".join(f"{m} {row['ours'][m]['mean']:.3g} ({row['ours'][m]['sd']:.2g}) [{row['paper'][m]['mean']:g}]"
+                          for m in FSM_METHOD_NAMES if m in row["ours"])
+        print(f"Table 1 {row['task']} {row['metric']}: {cells}  lowest {row['lowest']}  "
+              f"F {row['ours_F']} [{row['paper_F']}]")
     for m, why in rep["skipped"].items():
         print(f"{m} not run: {why}")
     print(f"({LABEL}; {rep['execution']})")

@@ -130,3 +130,37 @@ def test_a_recorded_dataset_cannot_drive_the_fsm():
     assert skipped(methods, "sim") == {} and skipped(methods, "dataset:/d", ("FSM",)) == {}
     with pytest.raises(SystemExit, match="needs the biosleeve16 vocabulary"):
         make_emg("dataset:/data", 0, "biosleeve16")
+
+
+@pytest.fixture(scope="module")
+def bottle_trial():
+    from sleevelink.experiment import fsm_trial
+    return fsm_trial("Hybrid_All", 0, "perfect", 3)
+
+
+def test_the_hand_takes_the_bottle_from_the_side_and_places_it_turned(bottle_trial):
+    """Seed 002 task 3: the dexterous hand turns to a side grasp over the bottle, closes round it,
+    carries it to B turned by 30° about the vertical, and lets go with the bottle standing there."""
+    r = bottle_trial
+    assert r["success"] and r["attempts"] == 1 and not r["failures"], r
+    assert r["placement_error_m"] < 0.03 and r["goal_error_rad"] < 0.1, r
+    assert r["rotational_path_rad"] > 2.5, r        # the side grasp is a turn of about 150° from pointing down
+
+
+def test_a_missed_mode_switch_is_seen_and_made_again(bottle_trial):
+    """The sleeve misses the first G10 (translation -> rotation): the first rotation gesture moves
+    the hand instead of turning it; the operator sees that, switches the mode, and goes on."""
+    from sleevelink.experiment import fsm_trial
+    r = fsm_trial("Hybrid_All", 0, FaultyKeys(miss=("middle_flex",)), 3)
+    assert any("moved instead; switch the motion mode" in c for c in r["corrections"]), r["corrections"]
+    assert r["success"] and r["attempts"] == 1, r
+    assert r["time_s"] > bottle_trial["time_s"], (r["time_s"], bottle_trial["time_s"])
+
+
+def test_rover_a_crosses_the_bridge_on_rover_b():
+    """Seed 000 §V's bridge: rover B is in the gap; the operator drives rover A across by VJ onto
+    deck_east, and it never drops off a ledge."""
+    from sleevelink.experiment import field_trial
+    r = field_trial("VJ", 0, "perfect", "bridge")
+    assert r["task"] == "field: bridge" and r["success"] and r["falls"] == 0 and r["collisions"] == 0, r
+    assert r["trajectory_xy"][-1][0] > 3.42 + 0.3, r["trajectory_xy"][-1]   # on deck_east, past the gap
