@@ -13,8 +13,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import sys
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
 from dataclasses import dataclass, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -470,9 +474,9 @@ def fsm_task_name(task_no: int) -> str:
     return f"task {task_no} ({ee}, {view} camera)"
 
 
-def fsm_experiment(trials: int, emg: str, seed: int, only=()):
-    return (fsm_trial(m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES if not only or m in only
-            for i in range(trials))
+def fsm_experiment(trials: int, emg: str, seed: int, only=()) -> list[partial]:
+    return [partial(fsm_trial, m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES
+            if not only or m in only for i in range(trials)]
 
 
 def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
@@ -603,12 +607,12 @@ def skipped(methods: tuple, emg: str, only: tuple = ()) -> dict[str, str]:
 
 
 def per_method(methods: tuple, trial, tasks: tuple = ()):
-    """Trials of each method (of ``only``) and seed, on each of ``tasks`` (trial's 4th argument)
-    or on the experiment's one task."""
-    def trials_of(trials: int, emg: str, seed: int, only=()):
+    """The trials (calls, run by ``run``) of each method (of ``only``) and seed, on each of
+    ``tasks`` (trial's 4th argument) or on the experiment's one task."""
+    def trials_of(trials: int, emg: str, seed: int, only=()) -> list[partial]:
         runs = [m for m in methods if (not only or m in only) and m not in skipped(methods, emg, only)]
-        return (trial(m, seed + i, emg, *task) for task in ([(k,) for k in tasks] or [()])
-                for m in runs for i in range(trials))
+        return [partial(trial, m, seed + i, emg, *task) for task in ([(k,) for k in tasks] or [()])
+                for m in runs for i in range(trials)]
     return trials_of
 
 
@@ -631,13 +635,27 @@ def report(name: str, trials: int, emg: str, seed: int, results: list[dict], onl
             "trials": results}
 
 
-def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=lambda r, done: None) -> dict:
-    """All trials; ``on_trial(result, results so far)`` after each (progress, partial JSON)."""
+def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=lambda r, done: None,
+        jobs: int = 1) -> dict:
+    """All trials, in order; ``on_trial(result, results so far)`` after each (progress, partial
+    JSON). ``jobs`` > 1 runs them in that many processes: each trial is seeded and owns its
+    physics, so the results are the same, only sooner on a machine with the cores."""
+    calls = EXPERIMENTS[name](trials, emg, seed, only)
     results: list[dict] = []
-    for r in EXPERIMENTS[name](trials, emg, seed, only):
-        results.append(r)
-        on_trial(r, results)
+    with ExitStack() as stack:
+        if jobs > 1:
+            pool = stack.enter_context(ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")))
+            done = pool.map(_call, calls)
+        else:
+            done = map(_call, calls)
+        for r in done:
+            results.append(r)
+            on_trial(r, results)
     return report(name, trials, emg, seed, results, only)
+
+
+def _call(trial: partial) -> dict[str, Any]:
+    return trial()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -648,6 +666,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "gesture decided exactly: the keyboard-like baseline)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
+    p.add_argument("--jobs", type=int, default=1, help="trials run in this many processes at once (default 1)")
     p.add_argument("--json", type=json_out)
     p.add_argument("--plot", type=Path)
     return p
@@ -663,7 +682,7 @@ def main(argv: list[str] | None = None) -> int:
         if a.json:  # a partial report survives an interrupted run
             write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done, only), indent=1)
 
-    rep = run(a.name, a.trials, a.emg, a.seed, only, progress)
+    rep = run(a.name, a.trials, a.emg, a.seed, only, progress, a.jobs)
     for e in rep["methods"]:
         cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")

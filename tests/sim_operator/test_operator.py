@@ -164,3 +164,12 @@ def test_rover_a_crosses_the_bridge_on_rover_b():
     r = field_trial("VJ", 0, "perfect", "bridge")
     assert r["task"] == "field: bridge" and r["success"] and r["falls"] == 0 and r["collisions"] == 0, r
     assert r["trajectory_xy"][-1][0] > 3.42 + 0.3, r["trajectory_xy"][-1]   # on deck_east, past the gap
+
+
+def test_trials_in_parallel_processes_give_the_same_report():
+    """--jobs runs trials in processes of their own: each is seeded and owns its physics, so the
+    trials come back the same and in the same order."""
+    from sleevelink.experiment import run
+    one, two = (run("field", 1, "perfect", 0, ("VJ",), jobs=j)["trials"] for j in (1, 2))
+    assert [t["task"] for t in one] == ["field: obstacle course", "field: bridge"]
+    assert one == two
