@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from interpreter.config import FSM_METHODS, load_config
+from interpreter.config import DEFAULT_FILE, FSM_METHODS, load_config
 from interpreter.core import Interpreter
 from interpreter.fsm import HYBRID_ALL
 from protocol.messages import EmgBlock, GestureDecision, Perception, RobotCommand
@@ -309,7 +309,11 @@ FIELD_CAMERA = (0.0, -1.5, 2.5)   # the operator's view from behind the start, a
 PATH_TIMEOUT_S = 120.0
 GOAL_WITHIN_M = 0.6            # a rover trial succeeds when it stops this close to the end of the path
 FELL_M = 0.08                  # and it never sank this far below where it started (off a deck's ledge)
-PATH_METHODS = {"gestures": None, "keyboard": "perfect"}   # method -> EMG it forces (None: --emg)
+# method -> (command sets, the EMG it forces; None: --emg). seed 003's basic set is the Myo's own
+# (fist, wave in, wave out: myo8's fist and wrist flexion / extension); seed 000's Table I set
+# drives the rover with the same gestures among sixteen (biosleeve16); the keyboard-like
+# baseline decides every intended command exactly
+PATH_METHODS = {"basic": (MYO8, None), "table1": (DEFAULT_FILE, None), "keyboard": (MYO8, "perfect")}
 
 
 def path_error(xy: np.ndarray, path=PATH) -> float:
@@ -332,13 +336,14 @@ def path_trial(method: str, seed: int, emg: str, disturb: tuple | None = None, c
     mirrored as rover A's shell mirrors them."""
     rng = np.random.default_rng(seed)
     params = draw(rng)
-    cfg = load_config(MYO8)
+    sets, forced = PATH_METHODS.get(method, (MYO8, None))
+    cfg = replace(load_config(sets), initial_set="rover1")
     interp = Interpreter(cfg)
     rover = RoverCore("rover1", World.load("field.yaml"),
                       RoverParams(start=((*course[0], 0.0), 0.0) if on_ground else None))
     for rid, pose in (peers or {}).items():
         rover.set_peer(rid, "rover", pose)
-    sleeve = make_emg(PATH_METHODS.get(method) or emg, seed)
+    sleeve = make_emg(forced or emg, seed, cfg.vocabulary.name)
     try:
         scheme = Scheme(ROVER_SCHEME, tuple(cfg.robots["rover1"].shoulder), FIELD_CAMERA)
         op = Operator(params, scheme, Task(task, robot="rover1", path=course), plan, seed=seed)
@@ -597,7 +602,9 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
 
 
 # methods the recorded EMG cannot drive: the dataset's seven gestures are not seed 002's twelve
-NEEDS_SIM = {"FSM": "seed 002's FSM needs twelve gestures; the recorded sessions hold seven (--emg sim)"}
+NEEDS_SIM = {"FSM": "seed 002's FSM needs twelve gestures; the recorded sessions hold seven (--emg sim)",
+             "table1": "seed 000's Table I set is the 16-gesture vocabulary; the recorded sessions hold seven "
+                       "(--emg sim)"}
 
 
 def skipped(methods: tuple, emg: str, only: tuple = ()) -> dict[str, str]:

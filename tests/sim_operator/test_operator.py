@@ -128,6 +128,7 @@ def test_a_recorded_dataset_cannot_drive_the_fsm():
     methods = TRIALS["pick-place"][0]
     assert set(skipped(methods, "dataset:/data")) == {"FSM"} and "twelve" in skipped(methods, "dataset:/d")["FSM"]
     assert skipped(methods, "sim") == {} and skipped(methods, "dataset:/d", ("FSM",)) == {}
+    assert set(skipped(TRIALS["path"][0], "dataset:/d")) == {"table1"}   # seed 000's 16-gesture set
     with pytest.raises(SystemExit, match="needs the biosleeve16 vocabulary"):
         make_emg("dataset:/data", 0, "biosleeve16")
 
