@@ -174,3 +174,20 @@ def test_trials_in_parallel_processes_give_the_same_report():
     one, two = (run("field", 1, "perfect", 0, ("VJ",), jobs=j)["trials"] for j in (1, 2))
     assert [t["task"] for t in one] == ["field: obstacle course", "field: bridge"]
     assert one == two
+
+
+def test_fsm_frames_report_lays_out_seed_002_table_1():
+    """The fsm-frames report puts our mean (sd) per method beside the paper's people, per task
+    and metric, with both ANOVAs and the method of lowest mean."""
+    from sleevelink.experiment import FSM_METHOD_NAMES, TABLE1, fsm_task_name, report
+    rows = [{"task": fsm_task_name(1), "method": m, "seed": i, "success": True, "time_s": t + i,
+             "translational_path_m": 1.0 + 0.1 * i, "rotational_path_rad": 0.6}
+            for m, t in (("Hybrid_All", 70.0), ("Base", 80.0)) for i in range(3)]
+    rep = report("fsm-frames", 3, "perfect", 0, rows)
+    time_row = next(r for r in rep["table1"] if r["task"] == fsm_task_name(1) and r["metric"] == "time_s")
+    assert time_row["ours"]["Hybrid_All"]["mean"] == 71.0 and time_row["ours"]["Base"]["sd"] == 1.0
+    assert time_row["lowest"] == "Hybrid_All" and time_row["ours_F"] > 100
+    paper = TABLE1[(1, "time_s")]
+    assert [time_row["paper"][m]["mean"] for m in FSM_METHOD_NAMES] == [mu for mu, _sd in paper[0]]
+    assert time_row["paper_F"] == 7.67 and "people" in time_row["paper_source"]
+    assert {r["task"] for r in rep["table1"]} == {fsm_task_name(1)}      # only the tasks that ran
