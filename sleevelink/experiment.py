@@ -558,44 +558,54 @@ def summarise(trials: list[dict]) -> list[dict]:
 
 SECOND_METRIC = {"placement_error_m": "placement error (cm)", "path_error_m": "mean distance to the path (cm)",
                  "goal_error_m": "goal error (cm)"}
-MARKS = {"pick-place": ("marked spot", (PICK_SPOT,)), "path": ("marked path", PATH),
-         "field": ("route (VJ) and goal", COURSE)}
+MARKS = {"pick-place": ("marked spot", ((PICK_SPOT,),)), "fsm-frames": ("B", ((PICK_SPOT,),)),
+         "path": ("marked path", (PATH,)), "field": ("routes (VJ) and goals", (COURSE, BRIDGE))}
 
 
 def plot(trials: list[dict], path: Path, title: str) -> None:
-    """Box plots per method (time, the task's error) and trajectories on a top view."""
+    """Box plots per task and method (time, the task's error) and trajectories on a top view;
+    the title gives each method's success rate."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    methods = sorted({t["method"] for t in trials})
+    methods = [m for m in dict.fromkeys(t["method"] for t in trials)]
+    tasks = sorted({t["task"] for t in trials})
     metric = next(m for m in SECOND_METRIC if all(m in t for t in trials))
-    fig, (a, b, c) = plt.subplots(1, 3, figsize=(16, 4.8))
-    a.boxplot([[t["time_s"] for t in trials if t["method"] == m] for m in methods], tick_labels=methods)
-    a.set_ylabel("time to complete (s)")
-    a.set_xlabel("method")
-    a.set_title("time per trial")
-    b.boxplot([[100 * t[metric] for t in trials if t["method"] == m] for m in methods], tick_labels=methods)
-    b.set_ylabel(SECOND_METRIC[metric])
-    b.set_xlabel("method")
-    b.set_title(SECOND_METRIC[metric].split(" (")[0])
-    for label in (a, b):
-        label.tick_params(axis="x", labelrotation=20)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for m, colour in zip(methods, colours):
+    colours = dict(zip(methods, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(17, 5.2))
+    for ax, value, label in ((a, lambda t: t["time_s"], "time to complete (s)"),
+                             (b, lambda t: 100 * t[metric], SECOND_METRIC[metric])):
+        for ti, task in enumerate(tasks):
+            for mi, m in enumerate(methods):
+                vals = [value(t) for t in trials if t["task"] == task and t["method"] == m]
+                if vals:
+                    box = ax.boxplot([vals], positions=[ti * (len(methods) + 1) + mi], widths=0.7,
+                                     patch_artist=True)
+                    box["boxes"][0].set_facecolor(colours[m])
+        ax.set_xticks([ti * (len(methods) + 1) + (len(methods) - 1) / 2 for ti in range(len(tasks))],
+                      [task.replace(" camera", "").replace("dexterous_hand", "hand").replace(" (", "\n(")
+                       for task in tasks])
+        ax.set_ylabel(label)
+        ax.set_xlabel("task" if len(tasks) > 1 else "")
+        ax.set_title(label.split(" (")[0] + " per trial, by method")
+    a.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=colours[m]) for m in methods], labels=methods, fontsize=8)
+    for m in methods:
         for i, t in enumerate(x for x in trials if x["method"] == m):
             xy = np.array(t["trajectory_xy"])
-            c.plot(xy[:, 0], xy[:, 1], color=colour, alpha=0.5, label=m if i == 0 else None)
+            c.plot(xy[:, 0], xy[:, 1], color=colours[m], alpha=0.5, label=m if i == 0 else None)
     if title in MARKS:
-        name, pts = MARKS[title]
-        pts = np.array(pts)
-        c.plot(pts[:, 0], pts[:, 1], "kx--", markersize=10, label=name)
+        name, lines = MARKS[title]
+        for i, pts in enumerate(np.array(line) for line in lines):
+            c.plot(pts[:, 0], pts[:, 1], "kx--", markersize=10, label=name if i == 0 else None)
     c.set_xlabel("x (m)")
     c.set_ylabel("y (m)")
     c.set_aspect("equal", adjustable="datalim")
     c.legend(fontsize=8)
     c.set_title("trajectories, top view")
-    n = len(trials) // max(len(methods), 1)
-    fig.suptitle(f"{title}: {n} trials per method — {LABEL}, not a human study")
+    n = len(trials) // max(len(methods) * len(tasks), 1)
+    rates = ", ".join(f"{m} {100 * np.mean([t['success'] for t in trials if t['method'] == m]):.0f} %"
+                      for m in methods)
+    fig.suptitle(f"{title}: {n} trials per method and task, success {rates} — {LABEL}, not a human study")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
