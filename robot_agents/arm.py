@@ -125,7 +125,7 @@ class ArmCore(RobotCore):
 
     @command("FSM", "delta", continuous=True,
              args={"dp": vector(3, -1.0, 1.0, doc="m, base frame"), "drot": vector(3, -3.2, 3.2, doc="rad")},
-             doc="seed 002 §2.3: move the target by dp and turn the wrist by drot[2]")
+             doc="seed 002 §2.3: move the target by dp and turn the tool by the rotation vector drot")
     def _fsm_delta_cmd(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
         return self._fsm_delta(np.array(cmd.args["dp"]), np.array(cmd.args["drot"]))
 
