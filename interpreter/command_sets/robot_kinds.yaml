@@ -194,7 +194,7 @@ kinds:
         max: 3.2
         size: 3
         doc: rad
-    doc: 'seed 002 §2.3: move the target by dp and turn the wrist by drot[2]'
+    doc: 'seed 002 §2.3: move the target by dp and turn the tool by the rotation vector drot'
   - type: MM
     name: joints
     continuous: true
