@@ -507,10 +507,9 @@ def fsm_errors(op: Operator, to=None, turn_to: Rotation | None = None
     and the frame rotations (the extra thought a frame other than the screen costs). The goals:
     the point ``to`` and the orientation ``turn_to`` (None: no motion of that kind wanted)."""
     t = op.task
-    pos, rpy = op.look(f"robot:{t.robot}"), op.look(f"rpy:{t.robot}")
-    if pos is None or rpy is None:
+    pos, R_TB = op.look(f"robot:{t.robot}"), tool_rotation(op)
+    if pos is None or R_TB is None:
         return None
-    R_TB = Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
     R_goal = R_TB if turn_to is None else turn_to
     R_CB = Rotation.from_matrix(np.asarray(t.R_CB, float))
     frame = {"C": R_CB, "B": Rotation.identity(), "T": R_TB}
@@ -522,6 +521,7 @@ def fsm_errors(op: Operator, to=None, turn_to: Rotation | None = None
 
 
 def tool_rotation(op: Operator) -> Rotation | None:
+    """The tool's orientation as the screen shows it (from the state's roll, pitch, yaw)."""
     rpy = op.look(f"rpy:{op.task.robot}")
     return None if rpy is None else Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
 
