@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from protocol.frames import direction  # noqa: F401 (the ray of the IMU's angles, part of the contract)
+from protocol.frames import direction, orientation  # noqa: F401 (direction: the ray of the IMU's angles, part of the contract)
 
 
 @dataclass(frozen=True)
@@ -68,8 +68,8 @@ def hand_position(forearm: tuple, upper_arm: tuple, link: float) -> np.ndarray:
 
 
 def rpy_matrix(rpy: tuple) -> np.ndarray:
-    """Orientation from roll, pitch, yaw in rad (R = Rz(yaw) Ry(pitch) Rx(roll))."""
-    return Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]]).as_matrix()
+    """Orientation from roll, pitch, yaw in rad (protocol.frames.orientation) as a matrix."""
+    return orientation(rpy).as_matrix()
 
 
 def rotvec_matrix(v: np.ndarray) -> np.ndarray:

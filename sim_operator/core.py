@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from protocol.frames import direction
+from protocol.frames import direction, orientation
 from protocol.messages import ImuSample, Message, Perception, RobotEvent, RobotState
 
 from .population import OperatorParams
@@ -523,7 +523,7 @@ def fsm_errors(op: Operator, to=None, turn_to: Rotation | None = None
 def tool_rotation(op: Operator) -> Rotation | None:
     """The tool's orientation as the screen shows it (from the state's roll, pitch, yaw)."""
     rpy = op.look(f"rpy:{op.task.robot}")
-    return None if rpy is None else Rotation.from_euler("ZYX", [rpy[2], rpy[1], rpy[0]])
+    return None if rpy is None else orientation(rpy)
 
 
 def fine_moves(op: Operator, k: int, goal) -> Plan:

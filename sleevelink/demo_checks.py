@@ -15,6 +15,7 @@ from typing import Any
 
 from scipy.spatial.transform import Rotation
 
+from protocol.frames import orientation
 from protocol.messages import InterpreterState, Message, Perception, RobotCommand, RobotEvent, RobotState
 
 
@@ -257,7 +258,7 @@ def fsm_pose(ev: Evidence, robot: str, position: list[float], rpy_deg: list[floa
     if st is None or not deltas:
         return False, {"fsm_deltas": len(deltas)}, "no FSM delta commands or no arm state"
     pos_err = math.dist(st.pose[:3], position)
-    got = Rotation.from_euler("ZYX", st.pose[3:6][::-1])  # the pose's roll, pitch, yaw (PyBullet's order)
+    got = orientation(st.pose[3:6])
     want = Rotation.from_euler("ZYX", [math.radians(a) for a in rpy_deg[::-1]])
     ang_err = math.degrees((want * got.inv()).magnitude())
     m = {"fsm_deltas": len(deltas), "commanded_path_m": round(moved, 4), "commanded_turn_deg": round(math.degrees(turned), 2),

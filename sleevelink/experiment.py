@@ -28,6 +28,7 @@ from scipy.spatial.transform import Rotation
 from interpreter.config import DEFAULT_FILE, FSM_METHODS, load_config
 from interpreter.core import Interpreter
 from interpreter.fsm import HYBRID_ALL
+from protocol.frames import orientation
 from protocol.messages import EmgBlock, GestureDecision, Perception, RobotCommand
 from protocol.vocabulary import load_vocabulary
 from robot_agents.arm import ArmCore
@@ -166,7 +167,7 @@ class Track:
         """One pose (x, y, z, roll, pitch, yaw): the paths grow by the step's distance and by the
         angle of the rotation between the two orientations (not by the change of Euler angles,
         which jump near a pointing-down or horizontal tool)."""
-        p, r = np.asarray(pose[:3]), Rotation.from_euler("ZYX", pose[5:2:-1])
+        p, r = np.asarray(pose[:3]), orientation(pose[3:6])
         if self.last is not None:
             self.trans_m += float(np.linalg.norm(p - self.last[0]))
             self.rot_rad += float((r * self.last[1].inv()).magnitude())
@@ -213,7 +214,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
         arm.now_ns = T0_NS
         arm.run(0.3)
         st = arm.state()
-        R_grasp = GRASPS[grasp](arm._true_size(target))[0] or Rotation.from_euler("ZYX", st.pose[5:2:-1])
+        R_grasp = GRASPS[grasp](arm._true_size(target))[0] or orientation(st.pose[3:6])
         goal_R = Rotation.from_rotvec(turn) * R_grasp if turn is not None else None
         R_BC = np.array(VIEWS[view], float)
         frames = tuple(f if f != "hybrid" else ("C" if arm.world.end_effector == "gripper" else "T")
@@ -248,7 +249,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
             closure = st.extra.get("gripper_closure", 0.0)
             if closure < GRIP_SEEN <= closing:                         # the fingers open: a let-go
-                let_go_R = Rotation.from_euler("ZYX", st.pose[5:2:-1])
+                let_go_R = orientation(st.pose[3:6])
             closing = closure
             intent, imu = op.act(t)
             if released is None and arm.held is None and any_held:   # the first let-go
@@ -263,7 +264,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
         on_table = abs(rest[2] - (arm.world.table_top + arm._true_size(target)[2] / 2)) < 0.01
         turned = {}
         if goal_R is not None:   # the tool's orientation as it last let go of the object
-            R1 = let_go_R or Rotation.from_euler("ZYX", st.pose[5:2:-1])
+            R1 = let_go_R or orientation(st.pose[3:6])
             turned = {"goal_error_rad": round(float((goal_R * R1.inv()).magnitude()), 4)}
         failures = [why for why, bad in (("operator not done", not op.log.done), ("not resting on the table", not on_table),
                                          (f"over {PLACED_WITHIN_M * 100:g} cm off the spot", err >= PLACED_WITHIN_M),
