@@ -70,7 +70,9 @@ class ArmSim:
         # null-space IK needs its four lists over every movable joint (the arm's, then the
         # fingers'), else PyBullet quietly solves without them and the wrist winds up
         self.movable = tuple(i[0] for i in joint_info if i[2] != p.JOINT_FIXED)
-        assert self.movable[:7] == ARM_JOINTS, self.movable
+        if self.movable[:7] != ARM_JOINTS:
+            raise ValueError(f"{world.urdf}: robot.urdf: the arm's joints must be its first seven movable joints "
+                             f"(0-6); its movable joints are {list(self.movable)}")
         self.dof_lo = [i[8] for i in joint_info if i[2] != p.JOINT_FIXED]
         self.dof_hi = [i[9] for i in joint_info if i[2] != p.JOINT_FIXED]
         for f in self.finger_joints:
