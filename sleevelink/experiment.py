@@ -224,7 +224,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
                     goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
         op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), task, plan, seed=seed)
         track, collisions, released, any_held = Track([]), 0, None, False
-        closing, let_go_R = 0.0, None
+        was_closure, let_go_R = 0.0, None
         t = arm.now_ns
         while not op.log.done and (t - T0_NS) / 1e9 < timeout_s:
             t += int(TICK_S * 1e9)
@@ -248,9 +248,9 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
             closure = st.extra.get("gripper_closure", 0.0)
-            if closure < GRIP_SEEN <= closing:                         # the fingers open: a let-go
+            if closure < GRIP_SEEN <= was_closure:                     # the fingers open: a let-go
                 let_go_R = orientation(st.pose[3:6])
-            closing = closure
+            was_closure = closure
             intent, imu = op.act(t)
             if released is None and arm.held is None and any_held:   # the first let-go
                 released = t
@@ -569,7 +569,7 @@ def plot(trials: list[dict], path: Path, title: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    methods = [m for m in dict.fromkeys(t["method"] for t in trials)]
+    methods = list(dict.fromkeys(t["method"] for t in trials))
     tasks = sorted({t["task"] for t in trials})
     metric = next(m for m in SECOND_METRIC if all(m in t for t in trials))
     colours = dict(zip(methods, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
@@ -638,8 +638,9 @@ def per_method(methods: tuple, trial, tasks: tuple = ()):
 TRIALS = {"pick-place": (tuple(PICK_PLANS), pick_place_trial),
           "path": (tuple(PATH_METHODS), path_trial),
           "field": (tuple(FIELD_METHODS), field_trial)}
-EXPERIMENTS = {**{name: per_method(*t) for name, t in TRIALS.items()},
-               "field": per_method(*TRIALS["field"], tuple(FIELD_TASKS)), "fsm-frames": fsm_experiment}
+TASKS = {"field": tuple(FIELD_TASKS)}   # experiments of several tasks (the trial's 4th argument)
+EXPERIMENTS = {**{name: per_method(*t, TASKS.get(name, ())) for name, t in TRIALS.items()},
+               "fsm-frames": fsm_experiment}
 
 
 def report(name: str, trials: int, emg: str, seed: int, results: list[dict], only: tuple = ()) -> dict[str, Any]:
@@ -676,15 +677,22 @@ def _call(trial: partial) -> dict[str, Any]:
     return trial()
 
 
+def positive_int(text: str) -> int:
+    n = int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n}: must be at least 1")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sleevelink experiment", description=__doc__.split("\n\n")[0])
     p.add_argument("name", choices=sorted(EXPERIMENTS))
-    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--trials", type=positive_int, default=5)
     p.add_argument("--emg", default="sim", help="sim, dataset:PATH (myo-readings) or perfect (every intended "
                    "gesture decided exactly: the keyboard-like baseline)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
-    p.add_argument("--jobs", type=int, default=1, help="trials run in this many processes at once (default 1)")
+    p.add_argument("--jobs", type=positive_int, default=1, help="trials run in this many processes at once (default 1)")
     p.add_argument("--json", type=json_out)
     p.add_argument("--plot", type=Path)
     return p

@@ -191,3 +191,12 @@ def test_fsm_frames_report_lays_out_seed_002_table_1():
     assert [time_row["paper"][m]["mean"] for m in FSM_METHOD_NAMES] == [mu for mu, _sd in paper[0]]
     assert time_row["paper_F"] == 7.67 and "people" in time_row["paper_source"]
     assert {r["task"] for r in rep["table1"]} == {fsm_task_name(1)}      # only the tasks that ran
+
+
+def test_a_count_below_one_is_refused_when_the_flags_are_parsed(capsys):
+    from sleevelink.experiment import build_parser
+    for flag in ("--jobs", "--trials"):
+        with pytest.raises(SystemExit) as stop:
+            build_parser().parse_args(["path", flag, "0"])
+        assert stop.value.code == 2
+        assert f"argument {flag}: 0: must be at least 1" in capsys.readouterr().err
