@@ -195,11 +195,11 @@ def pick_place_trial(method: str, seed: int, emg, disturb: tuple | None = None) 
         cfg, roles = fsm_config(HYBRID_ALL, "front", "gripper")
     else:
         cfg, roles = replace(load_config(MYO8), initial_set="arm1"), ARM_SCHEME
-    return {"method": method, "task": "pick-place",
-            **arm_trial(cfg, roles, PICK_PLANS[method], seed, emg, disturb=disturb)}
+    return {"method": method, **arm_trial(cfg, roles, PICK_PLANS[method], seed, emg, disturb=disturb)}
 
 
-def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.yaml", target: str = PICK_TARGET,
+def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-place", world: str = "table.yaml",
+              target: str = PICK_TARGET,
               view: str = "front", method: str = HYBRID_ALL, camera=CAMERA, turn=None, grasp: str = "top",
               timeout_s: float = PICK_TIMEOUT_S, disturb: tuple | None = None) -> dict[str, Any]:
     """The operator moves ``target`` from where it lies to PICK_SPOT with the arm, under ``plan``,
@@ -219,10 +219,10 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
         R_BC = np.array(VIEWS[view], float)
         frames = tuple(f if f != "hybrid" else ("C" if arm.world.end_effector == "gripper" else "T")
                        for f in FSM_METHODS[method])
-        task = Task("pick-place", robot="arm1", target=target, spot=PICK_SPOT, table_top=arm.world.table_top,
-                    R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL, grasp=grasp,
-                    goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
-        op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), task, plan, seed=seed)
+        goals = Task(task, robot="arm1", target=target, spot=PICK_SPOT, table_top=arm.world.table_top,
+                     R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL,
+                     grasp=grasp, goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
+        op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), goals, plan, seed=seed)
         track, collisions, released, any_held = Track([]), 0, None, False
         was_closure, let_go_R = 0.0, None
         t = arm.now_ns
@@ -271,7 +271,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, world: str = "table.y
                                          ("still held", arm.held is not None),
                                          (f"turned over {TURNED_WITHIN_RAD:g} rad off",
                                           turned.get("goal_error_rad", 0.0) >= TURNED_WITHIN_RAD)) if bad]
-        return {"seed": seed, "operator_level": params.level, "success": not failures,
+        return {"task": task, "seed": seed, "operator_level": params.level, "success": not failures,
                 "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
                 "placement_error_m": round(err, 4), **turned, "translational_path_m": round(track.trans_m, 4),
                 "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
@@ -470,9 +470,9 @@ def fsm_trial(method: str, seed: int, emg: str, task_no: int = 1) -> dict[str, A
     cfg, roles = fsm_config(method, view, ee)
     camera = tuple(np.array(VIEWS[view], float)[2] * 1.5 + (0.4, 0, 0.3))
     target, grasp = FSM_OBJECT[ee]
-    r = arm_trial(cfg, roles, "FSM", seed, emg, world=FSM_WORLD[ee], target=target, view=view, method=method,
-                  camera=camera, turn=FSM_TURN, grasp=grasp, timeout_s=FSM_TIMEOUT_S)
-    return {"method": method, "task": fsm_task_name(task_no), **r}
+    return {"method": method, **arm_trial(cfg, roles, "FSM", seed, emg, fsm_task_name(task_no), world=FSM_WORLD[ee],
+                                          target=target, view=view, method=method, camera=camera, turn=FSM_TURN,
+                                          grasp=grasp, timeout_s=FSM_TIMEOUT_S)}
 
 
 def fsm_task_name(task_no: int) -> str:
