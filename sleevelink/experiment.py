@@ -699,8 +699,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    a = build_parser().parse_args(argv)
+    parser = build_parser()
+    a = parser.parse_args(argv)
     only = tuple(m for m in a.methods.split(",") if m)
+    known = TRIALS[a.name][0] if a.name in TRIALS else FSM_METHOD_NAMES
+    if unknown := [m for m in only if m not in known]:
+        parser.error(f"argument --methods: {', '.join(unknown)}: not a method of {a.name} ({', '.join(known)})")
 
     def progress(r: dict, done: list[dict]) -> None:
         print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "

@@ -200,3 +200,11 @@ def test_a_count_below_one_is_refused_when_the_flags_are_parsed(capsys):
             build_parser().parse_args(["path", flag, "0"])
         assert stop.value.code == 2
         assert f"argument {flag}: 0: must be at least 1" in capsys.readouterr().err
+
+
+def test_an_unknown_method_is_named(capsys):
+    from sleevelink.experiment import main
+    with pytest.raises(SystemExit) as stop:
+        main(["fsm-frames", "--methods", "Hybrid_All,Joystick"])
+    assert stop.value.code == 2
+    assert "--methods: Joystick: not a method of fsm-frames (Hybrid_All, Hybrid_Discrete" in capsys.readouterr().err
