@@ -6,6 +6,9 @@ Commands (what ``apply`` accepts; everything else is refused with a reason):
 - MM joints {servo_deg}: seed 004's six servo angles (90° = home): servo 0 base -> joint 1,
   1 arm tilt -> joint 2, 2 extension -> joint 4, 3 wrist rotation -> joint 7, 4 wrist
   pitch -> joint 6, each home + (angle - 90°); servo 5 the gripper, closure = angle / 140°
+- MM human_arm {angles, rates, accelerations}: seed 001's joint mimicry: a person's arm
+  angles Tn, j1, j2, j3 set joints 1, 2, 4, 6 (HUMAN_ARM_JOINTS), their desired speeds and
+  accelerations the trajectory the joint controller follows (ArmSim.follow)
 - FSM delta {dp, drot}: move the tool frame {T} by dp (m, base frame) and turn it by the
   base-frame rotation vector drot (R_TB <- exp(drot) R_TB, seed 002 §2.2.3): all three axes
 - SP scan: a segmented depth image of the table -> a Perception message
@@ -38,13 +41,14 @@ import pybullet as p
 from scipy.spatial.transform import Rotation
 
 from protocol.capabilities import number, string, vector
+from protocol.frames import HUMAN_ARM_ANGLES
 from protocol.messages import Perception, RobotCommand, RobotEvent
 
 from .arm_control import CONTROLLERS
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
-from .arm_sim import ArmSim, down_orientation
+from .arm_sim import ARM_JOINTS, ArmSim, down_orientation
 from .arm_world import ArmWorld, arm_world
 from .base import Rejected, RobotCore, command
 from .params import RobotParams, param
@@ -57,8 +61,32 @@ GRIPPER_ONLY = ("put_down", "grasp_a", "grasp_b", "pick")  # grasp procedures ma
 # seed 004 §2.4.3 servo -> (Panda joint, sign): the 5R arm's base, tilt, extension, wrist rotation, pitch
 SERVO_JOINTS = ((0, 1.0), (1, -1.0), (3, 1.0), (6, 1.0), (5, 1.0))
 SERVO_GRIPPER_CLOSED_DEG = 140.0  # seed 004's gripper clamp: 0 open .. 140 closed
+# seed 001's arm angles -> (Panda joint, sign, offset rad): joint = sign * angle + offset. The
+# human elbow's interior angle j2 (π straight) bends joint 4 over its whole range, -π..0; the
+# wrist j3 (π in line) bends joint 6 up from its home, 1.8, to its limit, 3.82 (at j3 = 0.96);
+# joints 3, 5 and 7 stay at home. The arm's joint limits clip the rest.
+HUMAN_ARM_JOINTS = {"Tn": (0, 1.0, 0.0), "j1": (1, -1.0, 0.0), "j2": (3, 1.0, -math.pi),
+                    "j3": (5, -1.0, math.pi + 1.8)}
 POSITION = vector(3, -10.0, 10.0, doc="grasp point in the world frame, m")
 CLOSURE = number(0.0, 1.0, doc="0 open .. 1 closed")
+
+
+def human_arm_targets(angles, home) -> np.ndarray:
+    """The Panda's 7 joint targets: home, with the mapped joints set from (Tn, j1, j2, j3)."""
+    out = np.array(home, float)
+    for name, angle in zip(HUMAN_ARM_ANGLES, angles):
+        joint, sign, offset = HUMAN_ARM_JOINTS[name]
+        out[joint] = sign * angle + offset
+    return out
+
+
+def human_arm_rates(rates) -> np.ndarray:
+    """The 7 joints' speeds (or accelerations) from the angles' own: zero on the joints left at home."""
+    out = np.zeros(len(ARM_JOINTS))
+    for name, rate in zip(HUMAN_ARM_ANGLES, rates):
+        joint, sign, _offset = HUMAN_ARM_JOINTS[name]
+        out[joint] = sign * rate
+    return out
 
 
 @dataclass(frozen=True)
@@ -134,6 +162,22 @@ class ArmCore(RobotCore):
              doc="seed 004 §2.4.3: servo angles mapped onto the Panda's joints")
     def _mm_joints(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
         return self._servos(cmd.args["servo_deg"])
+
+    @command("MM", "human_arm", continuous=True,
+             args={"angles": vector(4, 0.0, math.pi, doc=f"seed 001 eqs. 6-9: {', '.join(HUMAN_ARM_ANGLES)}, rad"),
+                   "rates": vector(4, required=False, doc="their desired speeds, rad/s (default 0)"),
+                   "accelerations": vector(4, required=False, doc="their desired accelerations, rad/s^2 (default 0)")},
+             doc="seed 001 §II joint mimicry: a person's arm angles onto joints 1, 2, 4, 6; speeds and "
+                 "accelerations feed the joint controller's desired trajectory")
+    def _mm_human_arm(self, cmd: RobotCommand, now_ns: int) -> list[RobotEvent]:
+        events = self._preempt("MM")
+        still = (0.0,) * len(HUMAN_ARM_ANGLES)
+        self.sim.follow(human_arm_targets(cmd.args["angles"], self.world.home),
+                        human_arm_rates(cmd.args.get("rates", still)),
+                        human_arm_rates(cmd.args.get("accelerations", still)))
+        self.ee_target, self.ee_orn = None, None
+        self.mode = "mm"
+        return events
 
     @command("PG", "pick", args={"object_id": string(max_len=64, doc="an object of the last scan")},
              doc="approach, grasp, lift, hold 2 s, one retry (seed 000 §IV-D)")

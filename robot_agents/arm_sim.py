@@ -6,6 +6,14 @@ most ``max_joint_speed * dt`` per step, so every motion, whoever asked for it,
 respects the joint speed limit. IK is solved only when a target changes (or at
 ``IK_PERIOD_STEPS`` while a Cartesian move is in progress), never per step.
 
+A goal may also be a sample of a desired trajectory (joint mimicry, seed 001 §II:
+angles with their desired speed and acceleration): ``follow`` sets it, and the goal
+then moves on at that speed and acceleration (capped at the joints' limits) for up to
+``FOLLOW_S`` or until the next sample, while the profile tracks it with the goal's
+speed as feed-forward. When the trajectory is within the limits, ``q_cmd``,
+``qd_cmd`` and ``qdd_cmd`` (what the controller is given, either controller of
+arm_control.py) are the trajectory's own position, speed and acceleration.
+
 The end effector is the world's choice: the Panda's parallel gripper, or the
 five-fingered hand mounted on its flange (arm_hand_urdf.py). Either way
 ``ee_pose`` is the tool frame {T} (seed 002) and ``set_gripper`` closes it 0..1.
@@ -35,6 +43,7 @@ ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
 MAX_JOINT_ACC = 6.0  # rad/s^2
 IK_PERIOD_STEPS = 12  # 20 Hz re-solves while a Cartesian move runs
+FOLLOW_S = 0.1  # s: a followed goal moves on for at most this long after its sample (3 frames at 30 fps)
 
 
 def down_orientation(yaw: float) -> tuple[float, ...]:
@@ -88,6 +97,9 @@ class ArmSim:
         for j, q in zip(ARM_JOINTS, home):
             p.resetJointState(self.robot, j, q, physicsClientId=self.client)
         self.q_goal = home.copy()
+        self.qd_goal = np.zeros(7)  # a followed goal's own speed and acceleration (zero: a fixed target)
+        self.qdd_goal = np.zeros(7)
+        self.follow_steps = 0  # steps the followed goal still moves on for
         self.q_cmd = home.copy()
         self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
         self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
@@ -156,7 +168,19 @@ class ArmSim:
         return np.clip(np.array(sol[:7]), self.q_lo, self.q_hi)
 
     def set_goal(self, q: np.ndarray) -> None:
-        self.q_goal = np.clip(np.asarray(q, float), self.q_lo, self.q_hi)
+        self._fixed_goal(np.clip(np.asarray(q, float), self.q_lo, self.q_hi))
+
+    def _fixed_goal(self, q: np.ndarray) -> None:
+        self.q_goal = q
+        self.qd_goal, self.qdd_goal, self.follow_steps = np.zeros(7), np.zeros(7), 0
+
+    def follow(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
+        """A desired trajectory's sample: the goal q moves on at speed qd and acceleration qdd
+        for up to FOLLOW_S (see the module docstring)."""
+        self.set_goal(q)
+        self.qd_goal = np.clip(np.asarray(qd, float), -self.max_joint_speed, self.max_joint_speed)
+        self.qdd_goal = np.clip(np.asarray(qdd, float), -MAX_JOINT_ACC, MAX_JOINT_ACC)
+        self.follow_steps = round(FOLLOW_S / DT)
 
     def set_gripper(self, closure: float) -> None:
         """0 open .. 1 closed: the gripper's pads, or every finger of the hand alike."""
@@ -167,20 +191,36 @@ class ArmSim:
     def halt_motion(self) -> None:
         """Stop at once: the rate-limited command stops where it is (no sag: the
         motors keep holding that command, not the measured, gravity-loaded joints)."""
-        self.q_goal = self.q_cmd.copy()
+        self._fixed_goal(self.q_cmd.copy())
         self.qd_cmd = np.zeros(7)
         self.qdd_cmd = np.zeros(7)
 
+    def _move_goal(self) -> None:
+        """A followed goal one step on, no faster than the joints may go nor than they can still
+        stop at the limit ahead; at the end of FOLLOW_S it stops."""
+        self.follow_steps -= 1
+        qd = self.qd_goal + self.qdd_goal * DT
+        room = np.where(qd > 0, self.q_hi - self.q_goal, self.q_goal - self.q_lo)
+        cap = np.minimum(self.max_joint_speed, np.sqrt(2 * MAX_JOINT_ACC * room))
+        self.qd_goal = np.clip(qd, -cap, cap)
+        self.q_goal = np.clip(self.q_goal + self.qd_goal * DT, self.q_lo, self.q_hi)
+        if self.follow_steps == 0:
+            self.qd_goal, self.qdd_goal = np.zeros(7), np.zeros(7)
+
     def step(self) -> None:
-        # Per-joint trapezoid: the speed that can still stop at the goal, capped at the limit,
-        # reached at no more than MAX_JOINT_ACC, so the motors never see a step to follow.
+        # Per-joint trapezoid: the speed that can still stop at the goal (plus the goal's own
+        # speed, when it moves), capped at the limit, reached at no more than MAX_JOINT_ACC, so
+        # the motors never see a step to follow.
         err = self.q_goal - self.q_cmd
         v_stop = np.sqrt(2 * MAX_JOINT_ACC * np.abs(err))
-        v_want = np.sign(err) * np.minimum(self.max_joint_speed, np.minimum(v_stop, np.abs(err) / DT))
+        v_want = np.clip(self.qd_goal + np.sign(err) * np.minimum(v_stop, np.abs(err) / DT),
+                         -self.max_joint_speed, self.max_joint_speed)
         dv = np.clip(v_want - self.qd_cmd, -MAX_JOINT_ACC * DT, MAX_JOINT_ACC * DT)
         self.qdd_cmd = dv / DT
         self.qd_cmd = self.qd_cmd + dv
         self.q_cmd = self.q_cmd + self.qd_cmd * DT
+        if self.follow_steps > 0:  # the goal moves on to where the trajectory is at the step's end
+            self._move_goal()
         self._apply_motors()
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1

@@ -206,6 +206,28 @@ kinds:
         size: 6
         doc: 'seed 004: servos 0-4 of the 5R arm + the gripper'
     doc: 'seed 004 §2.4.3: servo angles mapped onto the Panda''s joints'
+  - type: MM
+    name: human_arm
+    continuous: true
+    args:
+      angles:
+        type: vector
+        min: 0.0
+        max: 3.141592653589793
+        size: 4
+        doc: 'seed 001 eqs. 6-9: Tn, j1, j2, j3, rad'
+      rates:
+        type: vector
+        size: 4
+        required: false
+        doc: their desired speeds, rad/s (default 0)
+      accelerations:
+        type: vector
+        size: 4
+        required: false
+        doc: their desired accelerations, rad/s^2 (default 0)
+    doc: 'seed 001 §II joint mimicry: a person''s arm angles onto joints 1, 2, 4, 6; speeds and accelerations
+      feed the joint controller''s desired trajectory'
   - type: PG
     name: pick
     continuous: false
