@@ -15,7 +15,9 @@ landmarks are flipped by their adapter), origin at the torso point.
 The paper's absolute values are kept: the angles are magnitudes in [0, π/2] (Tn, j1) and
 [0, π] (j2, j3). "At each execution ... the desired speed and acceleration" are finite
 differences of successive valid frames (``JointMimic``), which holds the last valid
-angles, at zero speed, while tracking is lost.
+angles, at zero speed, while tracking is lost. The four angles, in protocol.frames'
+HUMAN_ARM_ANGLES order, are what an arm receives (``MM human_arm``); how they move its
+joints is the arm's knowledge (robot_agents/arm.py).
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from protocol.frames import HUMAN_ARM_ANGLES
+
 JOINT_NAMES = ("shoulder", "elbow", "wrist", "hand", "torso")
-ANGLE_NAMES = ("Tn", "j1", "j2", "j3")
 
 
 def _dist(u: np.ndarray, v: np.ndarray) -> float:
@@ -76,7 +79,7 @@ class JointMimic:
             self.lost_frames += 1
             if self.last is None:
                 return None
-            z = np.zeros(len(ANGLE_NAMES))
+            z = np.zeros(len(HUMAN_ARM_ANGLES))
             self.last = Desired(t_s, self.last.q, z, z, tracked=False)
             return self.last
         q = arm_angles(joints["shoulder"], joints["elbow"], joints["wrist"], joints["hand"])
@@ -91,17 +94,3 @@ class JointMimic:
         self.last = out
         return out
 
-
-# The Panda's joints each seed 001 angle drives (MM joint mimicry), and how: joint index,
-# sign, offset (rad). The human elbow's interior angle j2 (π straight) bends joint 4, whose
-# range is -3.07..-0.07; the wrist j3 bends joint 6 about its home.
-ARM_MAP = {"Tn": (0, 1.0, 0.0), "j1": (1, -1.0, 0.0), "j2": (3, 1.0, -math.pi), "j3": (5, -1.0, math.pi + 1.8)}
-
-
-def arm_joint_targets(q: np.ndarray, home: np.ndarray) -> np.ndarray:
-    """The Panda's 7 joint targets: home, with the mapped joints set from (Tn, j1, j2, j3)."""
-    out = np.array(home, float)
-    for name, angle in zip(ANGLE_NAMES, q):
-        joint, sign, offset = ARM_MAP[name]
-        out[joint] = sign * angle + offset
-    return out

@@ -22,6 +22,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "interpreter": ("interpreter.agent", "run an interpreter: gestures + arm angles -> robot commands"),
     "robot": ("robot_agents.cli", "run a robot agent: robot rover|arm|hand --id ID"),
     "hand-tracking": ("hand_tracking.agent", "seed 004: hand landmarks (file, sim, MediaPipe) -> an arm's joints"),
+    "skeleton": ("skeleton_tracking.agent", "seed 001: a person's arm joints (file, sim, MediaPipe Pose) -> an arm's joints"),
     "record": ("fleet.record_cli", "record Zenoh traffic to MCAP (and `record repair|export`)"),
     "replay": ("fleet.replay", "republish an MCAP recording as live data"),
     "viz": ("fleet.viz", "turn a recording (or live traffic) into a rerun recording"),

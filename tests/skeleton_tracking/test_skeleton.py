@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from skeleton_tracking.angles import JointMimic, arm_angles, arm_joint_targets
+from skeleton_tracking.angles import JointMimic, arm_angles
 from skeleton_tracking.sources import COLUMNS, SimArm, SkeletonError, read_skeleton, result_joints, write_skeleton
 
 
@@ -98,23 +98,24 @@ def test_mediapipe_world_landmarks_parsed():
 
 @pytest.mark.slow
 def test_sim_arm_drives_the_panda():
-    from robot_agents.arm import ArmCore
+    """The simulated person's frames as the agent's MM human_arm commands, into the arm's core."""
+    from robot_agents.arm import ArmCore, human_arm_targets
+    from skeleton_tracking.agent import human_arm_command
 
     core = ArmCore("arm1")
     try:
         mimic = JointMimic()
         sim = SimArm(seconds=2.0, noise_m=0.0, dropout=0.0)
-        home = np.array(core.world.home)
+        frames = list(sim.frames())
+        frames += [(2.0 + i / sim.fps, None) for i in range(30)]  # then tracking is lost for 1 s: the arm holds
         seen = []
-        for t, joints in sim.frames():
-            want = np.clip(arm_joint_targets(mimic.step(t, joints).q, home), core.sim.q_lo, core.sim.q_hi)
-            core.sim.set_goal(want)
-            for _ in range(8):  # 30 fps frames, 240 Hz physics
-                core.sim.step()
+        for seq, (t, joints) in enumerate(frames, start=1):
+            desired = mimic.step(t, joints)
+            assert core.handle(human_arm_command(desired, seq, core.now_ns, "test"), core.now_ns) == []
+            core.run(1 / sim.fps)  # 30 fps frames, 240 Hz physics
             seen.append(core.sim.joints())
-        for _ in range(240):
-            core.sim.step()
-        assert core.sim.joints() == pytest.approx(want, abs=0.02)
+        want = np.clip(human_arm_targets(desired.q, core.world.home), core.sim.q_lo, core.sim.q_hi)
+        assert not desired.tracked and core.sim.joints() == pytest.approx(want, abs=0.02)
         seen = np.array(seen)  # the person's flexion swings 0.6 → 0.9 → 0.6 rad in these 2 s
         assert np.ptp(seen[:, 1]) > 0.2 and np.ptp(seen[:, 0]) > 0.2
     finally:
