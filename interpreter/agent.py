@@ -41,15 +41,41 @@ class InterpreterShell:
         agent.subscribe(keys.sleeve_gesture(sleeve), GestureDecision, self.on_message)
         agent.subscribe(keys.sleeve_imu(sleeve), ImuSample, self.on_message)
         if any(s.grasp is not None for s in cfg.sets.values()):
-            # the gesture message carries no EMG; seed 001's grasp reads the raw stream
+            # the gesture message carries no EMG; seed 001's grasp reads the filtered stream,
             # decoded only while a grasp set is selected: 200 blocks/s otherwise cost the decisions
-            agent.subscribe(keys.sleeve_emg(sleeve), EmgBlock, self.on_message,
+            agent.subscribe(keys.sleeve_emg_filtered(sleeve), EmgBlock, self.on_message,
                             wanted=lambda: self.core.grasp is not None)
+            # its channels and ranges: the calibration report put when the sleeve takes a model,
+            # and the sleeve's current one asked for once, in case it was put before we came up
+            agent.subscribe_raw(keys.sleeve_calibration_report(sleeve), self.on_calibration)
+            agent.session.get(keys.sleeve_calibration(sleeve), handler=self.on_calibration_reply,
+                              payload=json.dumps({"action": "report"}))
         for rid in cfg.robots:
             for key, typ in ((keys.robot_perception(rid), Perception), (keys.robot_event(rid), RobotEvent),
                              (keys.robot_state(rid), RobotState)):
                 agent.subscribe(key, typ, self._robot_handler(rid))
         agent.status_extra = self.status
+
+    def on_calibration(self, sample) -> None:
+        """A sleeve calibration report (JSON): a bad one is counted and named, never fatal."""
+        try:
+            report = json.loads(sample.payload.to_bytes())
+            if not isinstance(report, dict):
+                raise ValueError("expected a JSON map")
+        except ValueError as e:
+            self.agent.note_decode_error(str(sample.key_expr), f"calibration report: {e}")
+            return
+        self.core.calibrated(report)
+
+    def on_calibration_reply(self, reply) -> None:
+        if reply.ok is None:
+            return
+        try:
+            answer = json.loads(reply.ok.payload.to_bytes())
+        except ValueError:
+            return
+        if isinstance(answer, dict) and isinstance(answer.get("report"), dict):
+            self.agent.guarded(self.core.calibrated, answer["report"])
 
     def _robot_handler(self, rid: str):
         def handler(msg: Message, _key: str) -> None:

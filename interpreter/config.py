@@ -164,10 +164,16 @@ class Channel(_Section):
 
 
 class GraspSettings(_Section):
-    """Seed 001 §IV fuzzy grasp from a flexor and an extensor channel of the sleeve's EMG."""
+    """Seed 001 §IV fuzzy grasp from a flexor and an extensor channel of the sleeve's filtered EMG.
 
-    flexor: Channel
-    extensor: Channel
+    The channels and their eq. 24 ranges come from the sleeve's calibration report (its
+    ``emg_levels`` of the rest, the ``flexion`` and the ``extension``); ``flexor`` and
+    ``extensor`` written here fix them instead, for a sleeve that sends no such report."""
+
+    flexor: Channel | None = None
+    extensor: Channel | None = None
+    flexion: Name(64) = "fist"             # the calibration gesture that finds the flexor (FDS)
+    extension: Name(64) = "wrist_extension"  # ... and the extensor (EDC)
     window_ms: Float(5.0, 5000.0) = 200.0
     step_ms: Float(1.0, 5000.0) = 50.0
     onset: Float(0.0, 10.0) = 3.0          # flexor MAV2, normalised 0..10 (eq. 24), launches the controller
@@ -405,7 +411,7 @@ def _command_set(name: str, d: CommandSetDoc, vocab: Vocabulary, robots: dict, e
         rules = tuple(_rule(r, vocab, robot, where.at("rules", i), bins) for i, r in enumerate(d.rules))
     _check_overlaps(rules, where)
     fsm = _fsm(d.fsm, vocab, robot, where.at("fsm")) if d.fsm is not None else None
-    grasp = _grasp(d.grasp, robot, where.at("grasp")) if d.grasp is not None else None
+    grasp = _grasp(d.grasp, robot, vocab, where.at("grasp")) if d.grasp is not None else None
     if not rules and fsm is None and grasp is None:
         raise where.error([], "a command set needs rules, like, fsm or grasp")
     ctl = controls(d.clutch, d.confirm, d.lease, vocab.names, vocab.rest, where)
@@ -526,17 +532,29 @@ def _fsm(d: FsmDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) -> FsmC
     return FsmConfig(**settings, roles=roles, R_BC=R_BC)
 
 
-def _grasp(d: GraspSettings, robot: RobotConfig, where: Where) -> GraspConfig:
+def check_channels(flexor: Channel, extensor: Channel, where: Where | None = None) -> None:
+    """Eq. 24 needs max above min on each channel, and the two must differ."""
+    problems = [([side, "max"], f"max {c.max} must be above min {c.min} (eq. 24 range)")
+                for side, c in (("flexor", flexor), ("extensor", extensor)) if c.max <= c.min]
+    if flexor.channel == extensor.channel:
+        problems.append((["extensor"], "flexor and extensor must be different channels"))
+    if problems:
+        path, why = problems[0]
+        raise where.error(path, why) if where is not None else ValueError(f"grasp {'.'.join(path)}: {why}")
+
+
+def _grasp(d: GraspSettings, robot: RobotConfig, vocab: Vocabulary, where: Where) -> GraspConfig:
     target = next((t for k, t in GRASP_TARGETS.items() if k in robot.capabilities), None)
     if target is None:
         raise where.error([], f"the fuzzy grasp sends MM fingers or MM gripper; robot {robot.id} "
                               f"(kind {robot.kind}) takes neither (it takes {robot.capabilities.summary()})")
     if d.follow_arm:
         _takes(robot, where, ["follow_arm"], MM_EE, "following the operator's arm sends MM ee: ")
-    for side in ("flexor", "extensor"):
-        c = getattr(d, side)
-        if c.max <= c.min:
-            raise where.error([side, "max"], f"max {c.max} must be above min {c.min} (eq. 24 range)")
-    if d.flexor.channel == d.extensor.channel:
-        raise where.error(["extensor"], "flexor and extensor must be different channels")
+    for side in ("flexion", "extension"):
+        _gesture(where, [side], getattr(d, side), vocab)
+    if (d.flexor is None) != (d.extensor is None):
+        raise where.error(["flexor" if d.flexor is None else "extensor"],
+                          "fixed channels need both flexor and extensor (or neither: the sleeve's calibration sets them)")
+    if d.flexor is not None:
+        check_channels(d.flexor, d.extensor, where)
     return GraspConfig(**msgspec.structs.asdict(d), target=target)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections import Counter
 from typing import Any
 
+import msgspec
 import numpy as np
 
 from protocol.messages import (
@@ -28,10 +29,10 @@ from protocol.messages import (
 )
 
 from .clutch import Clutch
-from .config import MM_EE, VJ_DIRECTIONS, CommandSet, InterpreterConfig, RobotConfig, Rule
+from .config import MM_EE, VJ_DIRECTIONS, Channel, CommandSet, GraspConfig, InterpreterConfig, RobotConfig, Rule, check_channels
 from .fsm import FsmTeleop
 from .geometry import choose_object, direction, hand_position, ray_ground, rpy_matrix
-from .grasp import GraspController
+from .grasp import GraspController, grasp_channels
 from .intent import IntentFilter
 from .speed import decision_speed
 from .stabilise import Stabiliser
@@ -76,6 +77,9 @@ class Interpreter:
         self.pending: dict[str, dict] = {}       # robot -> the autonomous command waiting for a confirm
         self.leases: dict[str, str] = {}         # robot -> what its lease is for this interpreter
         self.last_cmd_ns: dict[str, int] = {}    # robot -> stamp of the last command sent to it
+        self.emg_levels: dict[str, list] | None = None  # the sleeve calibration's, for the grasp
+        self.emg_levels_model = ""               # ... and the model it came with
+        self.grasp_sets = self._grasp_sets()     # set -> its grasp config with channels, or why none yet
         self._enter_set()
 
     # -- public -------------------------------------------------------------
@@ -129,7 +133,8 @@ class Interpreter:
                 "clutch": self.clutch.state, "clutch_blocked": self.clutch.blocked,
                 "pending": {r: dict(p) for r, p in self.pending.items()}, "leases": dict(self.leases),
                 "intent": self.intent.status(), "interpreter_error": self.last_error,
-                "heading": self._heading_status(), **({"fsm": self.fsm.report()} if self.fsm else {})}
+                "heading": self._heading_status(), **({"fsm": self.fsm.report()} if self.fsm else {}),
+                **self._grasp_status()}
 
     # -- inputs -------------------------------------------------------------
     def _reject(self, what: str, why: str) -> None:
@@ -289,7 +294,9 @@ class Interpreter:
         self.continuous = None
         self.mm_ref = None
         self.fsm = FsmTeleop(cs.fsm) if cs.fsm is not None else None
-        self.grasp = GraspController(cs.grasp) if cs.grasp is not None else None
+        self.grasp = None
+        if cs.grasp is not None:
+            self._enter_grasp()
         m = self.robot.mimic
         self.stab = Stabiliser(m.average_samples, m.min_interval_s, m.deadband_m,
                                m.workspace_min, m.workspace_max)
@@ -523,6 +530,51 @@ class Interpreter:
             self.last_command["misalignment_deg"] = round(m, 3)
 
     # -- seed 001 grasp -------------------------------------------------------
+    def calibrated(self, report: dict) -> None:
+        """A sleeve calibration report: its ``emg_levels`` set the grasp sets' channels and ranges."""
+        levels = report.get("emg_levels")
+        if not isinstance(levels, dict) or not levels:
+            self._reject("calibration_without_levels", f"calibration {report.get('model_id', '?')}: no emg_levels")
+            return
+        self.emg_levels, self.emg_levels_model = levels, str(report.get("model_id", ""))
+        self.grasp_sets = self._grasp_sets()
+        if self.active.grasp is not None:
+            self._enter_grasp()
+
+    def _grasp_sets(self) -> dict[str, GraspConfig | str]:
+        """Each grasp set's config with its channels: the set's fixed ones, else those the sleeve's
+        calibration finds; or why there are none yet (no calibration, a gesture it lacks)."""
+        out: dict[str, GraspConfig | str] = {}
+        for name, cs in self.cfg.sets.items():
+            g = cs.grasp
+            if g is None or g.flexor is not None:
+                if g is not None:
+                    out[name] = g
+                continue
+            if self.emg_levels is None:
+                out[name] = f"no calibration report from sleeve {self.sleeve} yet"
+                continue
+            try:
+                found = {k: Channel(**v) for k, v in
+                         grasp_channels(self.emg_levels, self.cfg.vocabulary.rest, g.flexion, g.extension).items()}
+                check_channels(found["flexor"], found["extensor"])
+                out[name] = msgspec.structs.replace(g, **found)
+            except ValueError as e:
+                out[name] = str(e)
+        return out
+
+    def _enter_grasp(self) -> None:
+        g = self.grasp_sets[self.set_name]
+        self.grasp = GraspController(g) if isinstance(g, GraspConfig) else None
+
+    def _grasp_status(self) -> dict:
+        if not self.grasp_sets:
+            return {}
+        sets = {name: {"waiting": g} if isinstance(g, str) else
+                {"flexor": msgspec.structs.asdict(g.flexor), "extensor": msgspec.structs.asdict(g.extensor)}
+                for name, g in self.grasp_sets.items()}
+        return {"grasp": {"calibration": self.emg_levels_model, "sets": sets}}
+
     def _on_emg(self, b: EmgBlock, out: Output) -> None:
         if b.samples.shape[0]:
             self.now_ns = max(self.now_ns, b.t_ns + int((b.samples.shape[0] - 1) * 1e9 / b.fs))

@@ -16,19 +16,13 @@ from collections import deque
 
 import numpy as np
 
+from protocol.emg_levels import mav2, window_samples
+
 from .config import GraspConfig
 
 N_IN = 5    # very low, low, medium, high, very high
 N_OUT = 7   # opened, very wide, wide, very low / low / medium / high grasping
 UNIVERSE = np.linspace(-1.0 / 6.0, 7.0 / 6.0, 281)  # output axis; end sets are whole triangles
-
-
-def mav2(x: np.ndarray) -> float:
-    """Seed 001 eq. 22: MAV with the continuous trapezoid weight w_i."""
-    n = len(x)
-    i = np.arange(1, n + 1)
-    w = np.where(i < 0.25 * n, 4.0 * i / n, np.where(i <= 0.75 * n, 1.0, 4.0 * (n - i) / n))
-    return float(np.mean(w * np.abs(x)))
 
 
 def rms(x: np.ndarray) -> float:
@@ -86,32 +80,25 @@ def fuzzy_position(flexor: float, extensor: float, last: float) -> float:
     return float(np.clip((agg * UNIVERSE).sum() / area, 0.0, 1.0))  # eq. 25, centre of area
 
 
-def window_mav2(x: np.ndarray, n_window: int) -> np.ndarray:
-    """(n_windows, channels) MAV2 of consecutive, offset-removed windows of x (samples, channels)."""
-    n = len(x) // n_window
-    if n < 1:
-        raise ValueError(f"grasp calibration: {len(x)} samples, fewer than one {n_window}-sample window")
-    w = x[: n * n_window].reshape(n, n_window, -1)
-    w = w - w.mean(axis=1, keepdims=True)
-    return np.array([[mav2(win[:, c]) for c in range(w.shape[2])] for win in w])
+def grasp_channels(emg_levels: dict[str, list[float]], rest: str, flexion: str, extension: str) -> dict:
+    """The user's flexor and extensor channels and their Ymin / Ymax (seed 001 eq. 24), from a
+    sleeve calibration's ``emg_levels`` (gesture -> each channel's median MAV2, protocol.emg_levels).
 
-
-def calibrate_grasp(rest: np.ndarray, flex: np.ndarray, extend: np.ndarray, fs: float,
-                    window_ms: float = 200.0) -> dict:
-    """The user's flexor and extensor channels and their Ymin / Ymax (seed 001 eq. 24).
-
-    From filtered EMG (samples, channels) of a rest, a held flexion (a fist) and a held
-    extension: the flexor channel is the one whose MAV2 rises most in the fist over the
+    The flexor channel is the one whose MAV2 rises most in the flexion (a fist) over the
     extension, the extensor the reverse, so the channel picked is the one that tells the
-    two apart, not one that sees both through crosstalk. Ymin is the channel's median MAV2
-    at rest, Ymax its median in its own contraction. Returns the grasp section's
-    ``flexor`` and ``extensor`` fields."""
-    n = max(2, int(round(window_ms * fs / 1000.0)))
-    m_rest, m_flex, m_ext = (np.median(window_mav2(np.asarray(x, float), n), axis=0) for x in (rest, flex, extend))
+    two apart, not one that sees both through crosstalk. Ymin is the channel's level at
+    rest, Ymax its level in its own contraction. Returns the grasp's ``flexor`` and
+    ``extensor`` sections; a ValueError says which recording is missing or why none fits."""
+    missing = [g for g in (rest, flexion, extension) if g not in emg_levels]
+    if missing:
+        raise ValueError(f"grasp calibration: the sleeve's calibration has no {', '.join(missing)} recording")
+    m_rest, m_flex, m_ext = (np.asarray(emg_levels[g], float) for g in (rest, flexion, extension))
+    if not m_rest.shape == m_flex.shape == m_ext.shape:
+        raise ValueError("grasp calibration: the gestures' levels have different channel counts")
     flexor = int(np.argmax(m_flex - m_ext))
     extensor = int(np.argmax(m_ext - m_flex))
     if m_flex[flexor] <= m_rest[flexor] or m_ext[extensor] <= m_rest[extensor]:
-        raise ValueError("grasp calibration: no channel rises above rest in the flexion or the extension")
+        raise ValueError(f"grasp calibration: no channel rises above rest in the {flexion} or the {extension}")
     return {"flexor": {"channel": flexor, "min": float(m_rest[flexor]), "max": float(m_flex[flexor])},
             "extensor": {"channel": extensor, "min": float(m_rest[extensor]), "max": float(m_ext[extensor])}}
 
@@ -140,7 +127,7 @@ class GraspController:
         need = max(c.flexor.channel, c.extensor.channel) + 1
         if samples.ndim != 2 or samples.shape[1] < need:
             raise ValueError(f"emg block has {samples.shape[-1]} channels; the grasp reads channel {need - 1}")
-        self.n_window = max(2, int(round(c.window_ms * fs / 1000.0)))
+        self.n_window = window_samples(fs, c.window_ms)
         self.n_step = max(1, int(round(c.step_ms * fs / 1000.0)))
         out = []
         for i, row in enumerate(samples):

@@ -55,6 +55,10 @@ class Keys:
     def sleeve_emg(self, sid: str) -> str:
         return self._k("sleeve", sid, "emg")
 
+    def sleeve_emg_filtered(self, sid: str) -> str:
+        """The same EMG through the sleeve's filter (what seed 001's grasp windows)."""
+        return self._k("sleeve", sid, "emg_filtered")
+
     def sleeve_imu(self, sid: str) -> str:
         return self._k("sleeve", sid, "imu")
 
@@ -69,7 +73,8 @@ class Keys:
         return self._k("sleeve", sid, "calibrate")
 
     def sleeve_calibration_report(self, sid: str) -> str:
-        """A calibration report put as JSON (the recorder keeps each as an attachment)."""
+        """A calibration report put as JSON whenever the sleeve starts using a model (the
+        recorder keeps each as an attachment; the interpreter's grasp reads its emg_levels)."""
         return self._k("sleeve", sid, CALIBRATION)
 
     # interpreter
@@ -146,6 +151,7 @@ class Keys:
 # (agent kind, last key chunk) -> message type name in protocol.messages
 STREAM_TYPES = {
     ("sleeve", "emg"): "emg",
+    ("sleeve", "emg_filtered"): "emg",
     ("sleeve", "imu"): "imu",
     ("sleeve", "gesture"): "gesture",
     ("sleeve", "feedback"): "feedback",

@@ -35,6 +35,7 @@ from . import model_store
 from .calibration import calibrate, calibrate_adapted, load_recordings, save_recordings
 from .core import EdgeCore
 from .emg_batch import EMG_EVERY, EmgBatch
+from .filters import StreamingFilter
 from .haptics import HapticOut
 from .health import StreamHealth
 from .pitch import parse_edges
@@ -150,6 +151,8 @@ class SleeveShell:
         self.agent, self.source, self.args = agent, source, args
         k = agent.keys
         self.pub_emg = agent.publisher(k.sleeve_emg(agent.id))
+        self.pub_emg_filtered = agent.publisher(k.sleeve_emg_filtered(agent.id))
+        self.filter = StreamingFilter(source.fs, source.n_channels, DEFAULTS.filter)  # the filtered stream's
         self.pub_imu = agent.publisher(k.sleeve_imu(agent.id))
         self.pub_gesture = agent.publisher(k.sleeve_gesture(agent.id))
         self.emg_batch = EmgBatch(args.emg_every)
@@ -207,9 +210,16 @@ class SleeveShell:
 
     def use(self, model, how: str) -> None:
         self.core = EdgeCore(model, self.args.pitch_bins, pitch_edges=self.args.pitch_edges)
+        self.filter = StreamingFilter(model.fs, model.n_channels, model.settings.filter)
         self.names = model.class_names if getattr(self.source, "live", False) else (self.names or model.class_names)
         self.calibration = how
         self.agent.log.info("model %s (%s): cv accuracy %s", model.model_id, how, model.report.get("cv_accuracy"))
+        # the interpreter's grasp takes its channels from the report's emg_levels; the recorder keeps it
+        self.agent.session.put(self.agent.keys.sleeve_calibration_report(self.agent.id), json.dumps(self.report()))
+
+    def report(self) -> dict:
+        m = self.core.model if self.core else None
+        return {"model_id": m.model_id, "calibration": self.calibration, **m.report} if m else {}
 
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:
@@ -218,7 +228,7 @@ class SleeveShell:
             (self.run_live if getattr(self.source, "live", False) else self.run_paced)()
         finally:  # a batch still filling when the stream ends or the agent stops goes out too
             for batch in self.emg_batch.flush():
-                self.agent.guarded(self.pub_emg.put, batch, what="emg flush", lock=False)
+                self.agent.guarded(self.put_emg, batch, what="emg flush", lock=False)
 
     def run_paced(self) -> None:
         speed = self.args.speed
@@ -270,9 +280,11 @@ class SleeveShell:
                 # stamps never run backwards: a block stamped (by jitter) before the last one's end follows it
                 t_first = block.t_ns if self.next_t_ns is None else max(block.t_ns, self.next_t_ns)
                 self.next_t_ns = t_first + int(round(len(block.samples) * 1e9 / self.source.fs))
-                if self.health.step(t_first, block.samples, now) and self.core:
-                    # back after a loss: the filter and the window start afresh on the new samples
-                    self.core = EdgeCore(self.core.model, self.args.pitch_bins)
+                if self.health.step(t_first, block.samples, now):
+                    # back after a loss: the filters and the window start afresh on the new samples
+                    self.filter.reset()
+                    if self.core:
+                        self.core = EdgeCore(self.core.model, self.args.pitch_bins)
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()
 
@@ -342,11 +354,17 @@ class SleeveShell:
                     self.rejected[reasons[0].split(":")[0]] += 1
                 self.publish(d)
         for batch in self.emg_batch.add(emg):
-            self.pub_emg.put(batch)
+            self.put_emg(batch)
         for imu in imus:
             self.pub_imu.put(imu)
         if self.recording is not None:
             self._record(block)
+
+    def put_emg(self, batch: EmgBlock) -> None:
+        """The raw batch, then the same samples through the sleeve's filter (seed 001's grasp reads those)."""
+        self.pub_emg.put(batch)
+        self.pub_emg_filtered.put(EmgBlock(t_ns=batch.t_ns, fs=batch.fs, label=batch.label,
+                                           samples=self.filter(batch.samples).astype(np.float32)))
 
     # -- calibration over Zenoh --------------------------------------------
     def _record(self, block) -> None:
@@ -395,6 +413,8 @@ class SleeveShell:
             if not self.source.perform(self.names.index(name), secs):
                 raise ValueError(f"perform drives the simulated sleeve only, not a {self.source.kind} source")
             return {"ok": True, "performing": name, "seconds": secs}
+        if action == "report":  # the model in use and its calibration report (emg_levels among it)
+            return {"ok": True, "report": self.report()}
         if action == "status":
             r = self.recording
             return {"ok": True, "recording": r is not None, "progress": (r["have"] / r["need"]) if r else 1.0,
@@ -416,7 +436,7 @@ class SleeveShell:
             model_store.save(model, self.model_path)
             self.use(model, "operator")
             return {"ok": True, "model_id": model.model_id, "report": model.report, "path": str(self.model_path)}
-        raise ValueError(f"action {action!r}: expected start, record, perform, status or train")
+        raise ValueError(f"action {action!r}: expected start, record, perform, status, report or train")
 
     def status(self) -> dict:
         up = max(time.monotonic() - self.started, 1e-9)

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from protocol.emg_levels import levels, window_samples
+
 from .adaptation import METHODS, adapt
 from .evaluation import score_predictions
 from .filters import filter_offline, settle_samples
@@ -28,8 +30,7 @@ def calibrate(raw_parts: list[Part], fs: float, class_names: tuple[str, ...], s:
               model_id: str = "") -> EdgeModel:
     """Filter each recording, cross-validate, train on all of it; the report goes in model.report."""
     t0 = time.perf_counter()
-    settle = settle_samples(fs)
-    parts = [(filter_offline(x, fs, s.filter)[settle:], label) for x, label in raw_parts]
+    parts = _prepared(raw_parts, fs, s)
     n_ch = parts[0][0].shape[1]
     labels = sorted({label for _, label in parts})
     confusion = np.zeros((len(class_names), len(class_names)), dtype=np.int64)
@@ -55,8 +56,19 @@ def calibrate(raw_parts: list[Part], fs: float, class_names: tuple[str, ...], s:
                       for c, lo, hi in zip(model.force.classes, model.force.rho_min, model.force.rho_max)},
         "training_s": time.perf_counter() - t0,
         "seconds_per_class": {class_names[label]: len(x) / fs for x, label in parts},
+        "emg_levels": emg_levels(parts, fs, class_names),
     })
     return model
+
+
+def emg_levels(parts: list[Part], fs: float, class_names: tuple[str, ...]) -> dict[str, list[float]]:
+    """Gesture -> each channel's median MAV2 in its filtered recordings (protocol.emg_levels):
+    what the interpreter's grasp takes its flexor and extensor channels and ranges from."""
+    by_class: dict[int, list[np.ndarray]] = {}
+    for x, label in parts:
+        by_class.setdefault(label, []).append(x)
+    return {class_names[label]: levels(xs, fs) for label, xs in sorted(by_class.items())
+            if any(len(x) >= window_samples(fs) for x in xs)}
 
 
 def _prepared(raw_parts: list[Part], fs: float, s: Settings) -> list[Part]:
@@ -87,6 +99,7 @@ def calibrate_adapted(raw_new: list[Part], earlier_raw: list[list[Part]], fs: fl
                       for c, lo, hi in zip(model.force.classes, model.force.rho_min, model.force.rho_max)},
         "training_s": time.perf_counter() - t0,
         "seconds_per_class": {class_names[label]: len(x) / fs for x, label in raw_new},
+        "emg_levels": emg_levels(new, fs, class_names),  # the new electrode positions' own
     })
     return model
 

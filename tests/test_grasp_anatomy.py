@@ -1,18 +1,23 @@
-"""Seed 001's grasp on the simulated sleeve with forearm anatomy: calibration finds the
-flexor and extensor channels and the user's Ymin / Ymax from filtered EMG, a fist starts
-the grasp, it holds while the hand relaxes, and a wrist extension releases it."""
+"""Seed 001's grasp on the simulated sleeve with forearm anatomy: the sleeve's calibration
+reports each gesture's EMG levels, the interpreter's grasp finds the flexor and extensor
+channels and the user's Ymin / Ymax from them, a fist starts the grasp, it holds while the
+hand relaxes, and a wrist extension releases it."""
 
 import numpy as np
 import pytest
 
 from interpreter.config import Channel, GraspConfig
-from interpreter.grasp import GraspController, calibrate_grasp
+from interpreter.grasp import GraspController, grasp_channels
+from protocol.vocabulary import load_vocabulary
+from sleeve_edge.calibration import calibrate
 from sleeve_edge.filters import filter_offline
+from sleeve_edge.settings import DEFAULTS
 from sleeve_edge.sources.script import ScriptSegment
 from sleeve_edge.sources.sim import EXTENSOR_GESTURE, Nuisances, SimSleeve
 
 FS = 1000.0
 FIST, REST = 1, 0
+NAMES = load_vocabulary("biosleeve16").names  # the simulated sleeve's 16 gestures, in its order
 NUISANCES = Nuisances.like_real()  # as hard as the real recordings (see the last test)
 
 
@@ -26,13 +31,20 @@ def record(sim, segments):
     return emg
 
 
+def calibration_report(sim) -> dict:
+    """The sleeve's calibration of a rest, a held fist and a held wrist extension (3 s each,
+    the first second of each dropped as the operator's reaction): its report, as published."""
+    parts = []
+    for g in (REST, FIST, EXTENSOR_GESTURE):
+        parts.append((record(sim, [seg(g, 3.0)])[int(FS):], g))
+        record(sim, [seg(REST, 1.0)])
+    return calibrate(parts, FS, NAMES, DEFAULTS).report
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_fist_grasps_and_extension_releases(seed):
     sim = SimSleeve(16, FS, seed=seed, anatomy=True, nuisances=NUISANCES)
-    calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
-                                        seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
-    k = int(FS)  # skip each phase's first second: the onset and the filter's settling
-    cal = calibrate_grasp(calib[k:3 * k], calib[4 * k:6 * k], calib[9 * k:11 * k], FS)
+    cal = grasp_channels(calibration_report(sim)["emg_levels"], "rest", "fist", "wrist_extension")
     assert abs(cal["flexor"]["channel"] - sim.flexor_electrode) <= 1
     assert abs(cal["extensor"]["channel"] - sim.extensor_electrode) <= 1
     assert cal["flexor"]["max"] > 3 * cal["flexor"]["min"]
@@ -59,15 +71,14 @@ def test_arm_follows_while_emg_grasps():
     from tests.interpreter.interp_stream import seg as arm_seg
 
     sim = SimSleeve(16, FS, seed=7, anatomy=True, nuisances=NUISANCES)
-    calib = filter_offline(record(sim, [seg(REST, 3.0), seg(FIST, 3.0), seg(REST, 2.0),
-                                        seg(EXTENSOR_GESTURE, 3.0), seg(REST, 1.0)]), FS)
-    k = int(FS)
-    cal = calibrate_grasp(calib[k:3 * k], calib[4 * k:6 * k], calib[9 * k:11 * k], FS)
     core = Interpreter(load_config())
     core.set_name = "arm1_grasp"
     core._enter_set()
-    core.grasp = GraspController(GraspConfig(target="gripper", flexor=Channel(**cal["flexor"]),
-                                             extensor=Channel(**cal["extensor"])))
+    assert core.grasp is None and "no calibration report" in core.status()["grasp"]["sets"]["arm1_grasp"]["waiting"]
+    core.calibrated({"model_id": "s1-m1", **calibration_report(sim)})  # the shipped set's channels: calibrated
+    grasp = core.status()["grasp"]
+    assert grasp["calibration"] == "s1-m1"
+    assert abs(grasp["sets"]["arm1_grasp"]["flexor"]["channel"] - sim.flexor_electrode) <= 1
     phases = [(REST, "rest", 1000, -90.0), (FIST, "fist", 1500, -60.0), (REST, "rest", 2000, -30.0),
               (EXTENSOR_GESTURE, "wrist_extension", 1000, -30.0), (REST, "rest", 1000, -30.0)]
     emg = filter_offline(record(sim, [seg(g, ms / 1000) for g, _n, ms, _p in phases]), FS)

@@ -154,12 +154,11 @@ sets:
       max_steps: 10
       cue_s: 0.5
 
-  # seed 001: the arm follows the operator's arm, EMG grips (flexor channel 0, extensor 8)
+  # seed 001: the arm follows the operator's arm, EMG grips; the flexor and extensor channels
+  # and their ranges come from the sleeve's calibration (its fist and wrist_extension)
   arm1_grasp:
     robot: arm1
     grasp:
-      flexor: {channel: 0, min: 0.0, max: 0.5}
-      extensor: {channel: 8, min: 0.0, max: 0.5}
       window_ms: 200
       step_ms: 50
       onset: 3.0
@@ -169,8 +168,6 @@ sets:
   hand1_grasp:
     robot: hand1
     grasp:
-      flexor: {channel: 0, min: 0.0, max: 0.5}
-      extensor: {channel: 8, min: 0.0, max: 0.5}
       window_ms: 200
       step_ms: 50
       onset: 3.0

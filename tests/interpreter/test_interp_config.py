@@ -56,6 +56,14 @@ def test_unknown_gesture_names_file_line_and_field(tmp_path):
     ("    tripod: arm1_fsm", "    tripod: arm9_fsm", "select.gestures.tripod: no command set 'arm9_fsm'"),
     ("  debounce_windows: 3 ", "  debounce_windows: 0 ", "safety.debounce_windows: 0 out of range [1, 100]"),
     ("        G12: pinch", "        G12: fist", "sets.arm1_fsm.fsm.gestures.G12: gesture 'fist' already plays G5"),
+    ("      follow_arm: true", "      follow_arm: true\n      flexion: wave",
+     "sets.arm1_grasp.grasp.flexion: gesture 'wave' is not in vocabulary biosleeve16"),
+    ("      follow_arm: true", "      follow_arm: true\n      flexor: {channel: 3, min: 0.0, max: 0.5}",
+     "sets.arm1_grasp.grasp.extensor: fixed channels need both flexor and extensor"),
+    ("      follow_arm: true", "      follow_arm: true\n      flexor: {channel: 3, min: 0.0, max: 0.5}\n"
+     "      extensor: {channel: 3, min: 0.0, max: 0.5}", "sets.arm1_grasp.grasp.extensor: flexor and extensor must be different"),
+    ("      follow_arm: true", "      follow_arm: true\n      flexor: {channel: 3, min: 0.5, max: 0.5}\n"
+     "      extensor: {channel: 4, min: 0.0, max: 0.5}", "sets.arm1_grasp.grasp.flexor.max: max 0.5 must be above min 0.5"),
 ])
 def test_config_errors_are_clear(tmp_path, old, new, message):
     path, line = broken(tmp_path, old, new)

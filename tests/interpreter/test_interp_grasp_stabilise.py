@@ -5,8 +5,10 @@ import pytest
 
 from interpreter.config import Channel, GraspConfig, load_config
 from interpreter.core import Interpreter
-from interpreter.grasp import RULES, GraspController, fuzzy_position, mav2, normalise, rms
+from interpreter.grasp import RULES, GraspController, fuzzy_position, grasp_channels, normalise, rms
 from interpreter.stabilise import Stabiliser
+from protocol.emg_levels import levels as recording_levels
+from protocol.emg_levels import mav2
 from protocol.messages import EmgBlock
 from tests.interpreter.interp_stream import T0, commands
 
@@ -18,6 +20,18 @@ def test_mav2_rms_and_normalisation_by_hand():
     assert rms(np.array([3.0, 4.0])) == pytest.approx(np.sqrt(12.5))
     assert normalise(0.25, 0.0, 0.5) == pytest.approx(5.0)      # eq. 24 onto 0..10
     assert normalise(0.1, 0.1, 0.3) == 0.0 and normalise(0.9, 0.1, 0.3) == 10.0
+
+
+def test_calibration_levels_are_the_median_mav2_of_offset_removed_windows():
+    fs = 1000.0  # 200 ms windows of 200 samples
+    a = np.zeros((600, 2))
+    a[:, 0] = np.tile([1.0, -1.0], 300)          # |x| = 1 after the (zero) offset: MAV2 = weights' mean
+    a[:, 1] = 5.0                                 # a pure offset carries no force
+    a[400:, 0] *= 3.0                             # the third window is louder: the median ignores it
+    w = mav2(np.ones(200))
+    assert recording_levels([a, a[:150]], fs) == pytest.approx([w, 0.0])  # the 150-sample one adds none
+    with pytest.raises(ValueError, match="no recording of at least one 200 ms window"):
+        recording_levels([a[:150]], fs)
 
 
 def test_fuzzy_rule_base_and_latch():
@@ -66,10 +80,44 @@ def test_grasp_onset_latch_and_release_over_emg_windows():
     assert release[-1] == 0.0 and not g.launched
 
 
-def test_hand_grasp_set_sends_finger_closures_from_emg():
+def levels(flexor=0, extensor=8, rest=0.01, high=0.5, channels=16):
+    """A sleeve calibration's emg_levels: every channel at ``rest`` but the flexor in the fist
+    and the extensor in the wrist extension."""
+    out = {g: [rest] * channels for g in ("rest", "fist", "wrist_extension")}
+    out["fist"][flexor] = high
+    out["wrist_extension"][extensor] = high
+    return out
+
+
+def test_grasp_channels_from_calibration_levels_and_what_stops_them():
+    cal = grasp_channels(levels(3, 12), "rest", "fist", "wrist_extension")
+    assert cal == {"flexor": {"channel": 3, "min": 0.01, "max": 0.5}, "extensor": {"channel": 12, "min": 0.01, "max": 0.5}}
+    with pytest.raises(ValueError, match="no wrist_extension recording"):
+        grasp_channels({"rest": [0.0], "fist": [1.0]}, "rest", "fist", "wrist_extension")
+    flat = {g: [0.1] * 4 for g in ("rest", "fist", "wrist_extension")}
+    with pytest.raises(ValueError, match="no channel rises above rest"):
+        grasp_channels(flat, "rest", "fist", "wrist_extension")
+
+
+def test_hand_grasp_set_waits_for_the_sleeve_calibration_then_sends_finger_closures():
     core = Interpreter(load_config())
     core.set_name = "hand1_grasp"
     core._enter_set()
+    def grasp_status():
+        return core.status()["grasp"]
+
+    assert core.grasp is None
+    assert grasp_status()["sets"]["hand1_grasp"] == {"waiting": "no calibration report from sleeve s1 yet"}
+    assert commands(core.step(_emg(1000.0, 50, 0.4, 0.01, T0))) == []  # no channels: no grasp command
+    core.calibrated({"model_id": "m0"})  # a report without levels is named, and changes nothing
+    assert core.grasp is None and core.counts["calibration_without_levels"] == 1
+    core.calibrated({"model_id": "m1", "emg_levels": {"rest": [0.0] * 16}})
+    assert core.grasp is None and "no fist, wrist_extension recording" in grasp_status()["sets"]["hand1_grasp"]["waiting"]
+    core.calibrated({"model_id": "m2", "emg_levels": levels(rest=0.0)})
+    status = grasp_status()
+    assert status["calibration"] == "m2" and set(status["sets"]) == {"arm1_grasp", "hand1_grasp"}
+    assert status["sets"]["hand1_grasp"] == {"flexor": {"channel": 0, "min": 0.0, "max": 0.5},
+                                             "extensor": {"channel": 8, "min": 0.0, "max": 0.5}}
     outs = []
     t = T0
     for flex in [0.01] * 4 + [0.4] * 8:

@@ -39,6 +39,12 @@ def collect_n(session, key, n, timeout=60.0):
     return got[:n]
 
 
+def pair(sample):
+    """A batch keyed by its first sample's time."""
+    m = decode(sample.payload.to_bytes(), EmgBlock)
+    return m.t_ns, m
+
+
 def status(session, kind, aid):
     replies = list(session.get(K.status(kind, aid), timeout=5.0))
     return json.loads(replies[0].ok.payload.to_bytes())
@@ -76,6 +82,17 @@ def test_publishes_decisions_imu_and_batched_emg(sim_agent):
     emg = [decode(b, EmgBlock) for b in collect_n(session, K.sleeve_emg("s1"), 10)]
     assert emg[0].samples.shape == (25, 16)  # five 5 ms blocks per message, none dropped
     assert all(np.diff([m.t_ns for m in emg]) == 25_000_000)  # back to back on the sample clock
+    # the same samples through the sleeve's filter, batch for batch (what seed 001's grasp reads)
+    raw, filt = {}, {}
+    raw_sub = session.declare_subscriber(K.sleeve_emg("s1"), lambda s: raw.setdefault(*pair(s)))
+    filt_sub = session.declare_subscriber(K.sleeve_emg_filtered("s1"), lambda s: filt.setdefault(*pair(s)))
+    wait_for(lambda: len(set(raw) & set(filt)) >= 40, timeout=60, what="raw and filtered batches")
+    raw_sub.undeclare()
+    filt_sub.undeclare()
+    both = sorted(set(raw) & set(filt))
+    x, y = (np.concatenate([d[t].samples for t in both]) for d in (raw, filt))
+    assert x.shape == y.shape and not np.allclose(x, y)
+    assert abs(y.mean()) < 0.1 * np.abs(x.mean(axis=0)).max() + 1e-3  # the high-pass takes the offset out
     st = status(session, "sleeve", "s1")
     assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
     assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()
@@ -102,9 +119,20 @@ def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     for g in ("rest", "fist"):
         assert ask(action="record", gesture=g, seconds=1.5)["ok"]
         wait_for(lambda: not ask(action="status")["recording"], timeout=10, what=f"recording {g}")
+    reports = []
+    sub = session.declare_subscriber(K.sleeve_calibration_report("s1"), lambda s: reports.append(json.loads(s.payload.to_bytes())))
     rep = ask(action="train")
     assert rep["ok"] and rep["report"]["classes"] == ["rest", "fist"]
     assert rep["report"]["cv_accuracy"] > 0.9
+    # each gesture's EMG levels per channel (protocol.emg_levels): the grasp's calibration
+    levels = rep["report"]["emg_levels"]
+    assert set(levels) == {"rest", "fist"} and len(levels["fist"]) == 16
+    assert max(levels["fist"]) > 2 * max(levels["rest"])
+    # put on the report key for whoever listens, and asked for by one who comes later
+    wait_for(lambda: reports, timeout=30, what="the calibration report")
+    sub.undeclare()
+    assert reports[-1]["model_id"] == rep["model_id"] and reports[-1]["emg_levels"] == levels
+    assert ask(action="report")["report"]["model_id"] == rep["model_id"]
     assert status(session, "sleeve", "s1")["calibration"] == "operator"
     # drive the simulated operator live: the new two-class model sees the fist
     assert ask(action="perform", gesture="fist", seconds=2.0)["ok"]
