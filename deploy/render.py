@@ -17,8 +17,8 @@ at the station, allowed the e-stop). For each host it writes:
 
 With TLS, each agent's certificate common name is its id, and the router's
 access control (deploy/acl/roles.yaml) lets each identity put only the keys of
-its role: only interpreters put on <ns>/robot/*/cmd, only interpreters and
-operators on <ns>/estop. Configs are JSON, which Zenoh reads as JSON5.
+its role: only interpreters and the camera trackers (hand-tracking, skeleton) put
+on <ns>/robot/*/cmd, only interpreters and operators on <ns>/estop. Configs are JSON, which Zenoh reads as JSON5.
 """
 
 import argparse
@@ -35,14 +35,16 @@ from msgspec import Meta
 from protocol.keys import check_id
 from protocol.schema import Int, ListOf, Name, OneOf
 from protocol.yamlfile import Where, convert, load
+from sleevelink.manifest import SERVICE_KINDS
+from sleevelink.manifest import ManifestError as LaunchError
+from sleevelink.manifest import load_manifest as load_launch
 
 HERE = Path(__file__).resolve().parent
 ROLES_FILE = HERE / "acl" / "roles.yaml"
 UNIT_TEMPLATE = HERE / "systemd" / "sleevelink@.service.in"
 ROUTER_KINDS = ("embedded", "zenohd")
-# service -> the agent kind in key expressions (protocol.keys.AGENT_KINDS)
-SERVICE_KIND = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot", "hand-tracking": "camera",
-                "record": "recorder", "replay": "replay", "router": "router"}
+# service -> the agent kind of its liveliness key <ns>/alive/<kind>/<id>: the launcher's one table
+SERVICE_KIND = SERVICE_KINDS
 # What every identity may do under the namespace besides its role's puts.
 COMMON_INGRESS = ["declare_subscriber", "declare_queryable", "query", "reply",
                   "liveliness_query", "declare_liveliness_subscriber"]
@@ -99,9 +101,6 @@ class HostsDoc(msgspec.Struct):
 
 def load_manifest(path: str | Path) -> dict:
     """The launcher checks the agent list (sleevelink.manifest); this adds the host sections."""
-    from sleevelink.manifest import ManifestError as LaunchError
-    from sleevelink.manifest import load_manifest as load_launch
-
     try:
         launch = load_launch(path)
     except LaunchError as e:
@@ -117,9 +116,7 @@ def load_manifest(path: str | Path) -> dict:
     if doc.router.host not in doc.hosts:
         raise where.error(["router", "host"], f"must name one of hosts ({', '.join(doc.hosts)})")
     seen: set[str] = set()
-    for i, a in enumerate(launch.agents):
-        if a.service not in SERVICE_KIND and not a.command:
-            raise where.error(["agents", i, "service"], f"{a.service!r} is not one of {', '.join(SERVICE_KIND)}")
+    for i, a in enumerate(launch.agents):  # each a service of SERVICE_KIND, or "custom" with a command
         if a.id in seen:
             raise where.error(["agents", i, "id"], f"{a.id!r} appears twice")
         seen.add(a.id)

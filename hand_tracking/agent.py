@@ -15,6 +15,7 @@ import sys
 import time
 
 from protocol.messages import RobotCommand
+from runtime.mediapipe_video import model_and_camera
 from runtime.service import open_agent, service_parser
 
 from .landmarks import HandPose, LandmarkError, MediaPipeHands, SimHand, read_landmarks
@@ -37,8 +38,7 @@ def open_source(spec: str, fps: float):
     if kind == "sim":
         return SimHand(SIM_SCRIPT, fps=fps, dropout=0.02).frames()
     if kind == "mediapipe" and arg:
-        model, _, camera = arg.partition("@")
-        return MediaPipeHands(model, int(camera) if camera.isdigit() else (camera or 0)).frames()
+        return MediaPipeHands(*model_and_camera(arg)).frames()
     raise LandmarkError(f"--source {spec!r}: expected file:PATH, sim or mediapipe:MODEL[@CAMERA]")
 
 

@@ -5,7 +5,8 @@ imports (each failure one line, raised as the caller's ``error``), builds the la
 with ``make(vision, BaseOptions(model_asset_path=...))`` and opens the camera (an index or a
 video file). ``frames(parse)`` yields ``(seconds since the first frame, parse(result))``
 per frame: the capture's own timestamp when it has one, else the tick clock. The model
-file is the user's: this machine downloads no models.
+file is the user's: this machine downloads no models. ``model_and_camera`` reads the
+``MODEL[@CAMERA]`` of both trackers' ``--source mediapipe:MODEL[@CAMERA]``.
 """
 
 from __future__ import annotations
@@ -13,6 +14,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
+
+
+def model_and_camera(arg: str) -> tuple[str, int | str]:
+    """``MODEL[@CAMERA]`` -> (model path, camera): a number is a camera index, anything else
+    a video file or device path, nothing camera 0 (split at the first ``@``)."""
+    model, _, camera = arg.partition("@")
+    return model, int(camera) if camera.isdigit() else (camera or 0)
 
 
 class MediaPipeVideo:

@@ -18,6 +18,7 @@ import time
 
 from protocol.frames import HUMAN_ARM_ANGLES
 from protocol.messages import RobotCommand
+from runtime.mediapipe_video import model_and_camera
 from runtime.service import open_agent, service_parser
 
 from .angles import Desired, JointMimic
@@ -26,16 +27,11 @@ from .sources import MediaPipePose, SimArm, SkeletonError, read_skeleton
 TTL_MS = 500
 
 
-def _mediapipe(arg: str):
-    model, _, camera = arg.partition("@")
-    return MediaPipePose(model, int(camera) if camera.isdigit() else (camera or 0)).frames()
-
-
 # source kind -> (takes an argument after ':', frames from (argument, fps))
 SOURCES = {
     "file": (True, lambda path, _fps: read_skeleton(path)),
     "sim": (False, lambda _arg, fps: SimArm(fps=fps).frames()),
-    "mediapipe": (True, lambda arg, _fps: _mediapipe(arg)),
+    "mediapipe": (True, lambda arg, _fps: MediaPipePose(*model_and_camera(arg)).frames()),
 }
 
 

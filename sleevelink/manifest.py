@@ -36,7 +36,14 @@ from protocol.schema import Int, ListOf, Name, OneOf, Str
 from protocol.yamlfile import Where, convert, read
 from runtime.session import MODES, SessionError, check_endpoint
 
-SERVICES = ("sleeve", "interpreter", "robot", "hand-tracking", "record", "router", "replay", "viz")
+# The one list of services a manifest may start: each a `sleevelink` subcommand (sleevelink/cli.py)
+# that runs one agent, with the agent kind it opens (runtime.service.open_agent(kind)), which names
+# its status key <ns>/<kind>/<id>/status and its liveliness token <ns>/alive/<kind>/<id>.
+# deploy/render.py gives each one's identity its liveliness key under access control, and
+# deploy/acl/roles.yaml has one role per service (tests/multihost/test_render.py checks both).
+SERVICE_KINDS = {"sleeve": "sleeve", "interpreter": "interpreter", "robot": "robot", "hand-tracking": "camera",
+                 "skeleton": "skeleton", "record": "recorder", "router": "router", "replay": "replay", "viz": "viz"}
+SERVICES = tuple(SERVICE_KINDS)
 RESTART = ("never", "on-failure")
 Scalar = Union[Str(4096), int, float, bool]
 Endpoints = ListOf(Str(512), 64)

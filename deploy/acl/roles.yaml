@@ -1,4 +1,5 @@
-# Which keys each service may PUT into the router (access control, ingress).
+# Which keys each service may PUT into the router (access control, ingress): one role
+# per service of sleevelink/manifest.py's SERVICE_KINDS, plus `operator` for people.
 # `{ns}` is the deployment's key prefix, `{id}` the agent's id, which is also
 # the common name of its TLS certificate. Every identity may also subscribe,
 # query, answer queries and declare liveliness under {ns}/** (rule "common"
@@ -18,15 +19,19 @@ interpreter:
   - "{ns}/sleeve/*/feedback"
   - "{ns}/interpreter/{id}/state"
   - "{ns}/estop"
-# The camera hand tracker (seed 004) commands the arm it drives, as an interpreter does.
+# The camera trackers command the arm they drive, as an interpreter does: hand landmarks
+# (seed 004, agent kind camera) and a person's arm joints (seed 001, agent kind skeleton).
 hand-tracking:
+  - "{ns}/robot/*/cmd"
+skeleton:
   - "{ns}/robot/*/cmd"
 robot:
   - "{ns}/robot/{id}/state"
   - "{ns}/robot/{id}/event"
   - "{ns}/robot/{id}/perception"
-# The recorder only listens.
+# The recorder only listens, and so does the live visualiser (`viz --live`).
 record: []
+viz: []
 # Replay republishes recorded sensor streams (never commands).
 replay:
   - "{ns}/sleeve/*/emg"

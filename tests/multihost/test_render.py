@@ -60,6 +60,34 @@ def test_access_control_gives_robot_commands_to_interpreters_only():
     assert {"id": "rover1", "cert_common_names": ["rover1"]} in acl["subjects"]
 
 
+def test_every_service_has_a_role():
+    from sleevelink.manifest import SERVICE_KINDS
+
+    assert set(render.load_roles()) == {*SERVICE_KINDS, "operator"}
+
+
+def test_the_camera_trackers_command_robots_under_their_own_agent_kind(tmp_path):
+    """hand-tracking (kind camera) and skeleton (kind skeleton) may put robot commands, as
+    hand-tracking's role says, and each its own liveliness token; nothing else."""
+    m = yaml.safe_load(MANIFEST.read_text())
+    m["agents"] += [{"service": "hand-tracking", "id": "cam1", "host": "station", "args": ["--robot", "arm1"]},
+                    {"service": "skeleton", "id": "skel1", "host": "station", "args": ["--robot", "arm1"]}]
+    f = tmp_path / "trackers.yaml"
+    f.write_text(yaml.safe_dump(m))
+    m = render.load_manifest(f)
+    acl = render.access_control(m)
+    assert _puts(acl, "skel1") == _puts(acl, "cam1") == ["sleevelink/robot/*/cmd"]
+    rules = {r["id"]: r for r in acl["rules"]}
+    assert rules["alive-cam1"]["key_exprs"] == ["sleevelink/alive/camera/cam1"]
+    assert rules["alive-skel1"]["key_exprs"] == ["sleevelink/alive/skeleton/skel1"]
+    written = {p.relative_to(tmp_path / "out").as_posix() for p in render.render(m, tmp_path / "out")}
+    assert "station/systemd/sleevelink-skel1.service" in written
+    unit = (tmp_path / "out/station/systemd/sleevelink-skel1.service").read_text()
+    assert "/opt/sleevelink/.venv/bin/sleevelink skeleton --robot arm1 --id skel1" in unit
+    station = yaml.safe_load((tmp_path / "out/station/manifest.yaml").read_text())
+    assert [a["service"] for a in station["agents"] if a["id"] in ("cam1", "skel1")] == ["hand-tracking", "skeleton"]
+
+
 def test_leases_limit_which_robots_a_certificate_may_command():
     m = render.load_manifest(MANIFEST)
     m["leases"] = {"interp-1": ["rover1", "arm1"]}
