@@ -62,42 +62,54 @@ def start_metadata(agent: Agent, args, keys: list[str]) -> list[tuple[str, dict[
 
 
 class ModelWatch:
-    """Attach each sleeve's model id and calibration summary whenever it changes.
+    """Attach the calibration report of every model a sleeve uses, even one put before we came up.
 
-    A sleeve answers calibration on a queryable, which no subscriber sees, so
-    the recorder asks every sleeve's status every ``period_s`` (a non-blocking
-    get; replies are handled on the receive thread) and attaches
-    ``calibration/<sleeve>/<model_id>.json`` for each model it has not seen.
+    A sleeve puts its report on ``<ns>/sleeve/<id>/calibration`` when it starts using a model,
+    and the recorder attaches each one it receives. One put before the recorder was listening
+    is found here: every ``period_s`` the recorder asks every sleeve's status (a non-blocking
+    get; replies are handled on the receive thread) and, for a model whose report it has not
+    attached, asks that sleeve's calibration queryable for the report.
     """
-
-    FIELDS = ("model_id", "calibration", "cv_accuracy", "settings", "source", "fs", "channels")
 
     def __init__(self, agent: Agent, period_s: float = 2.0):
         self.agent = agent
         self.period_s = period_s
-        self.seen: dict[str, str] = {}
+        self.asked: set[tuple[str, str]] = set()
         self.replies: queue.SimpleQueue = queue.SimpleQueue()
         self.next_s = 0.0
 
-    def _on_reply(self, reply) -> None:
+    def _on_status(self, reply) -> None:
         if reply.ok is not None:
-            self.replies.put(reply.ok.payload.to_string())
+            self.replies.put(("status", "", reply.ok.payload.to_bytes()))
+
+    def _on_report(self, sid: str):
+        def on_reply(reply) -> None:
+            if reply.ok is not None:
+                self.replies.put(("report", sid, reply.ok.payload.to_bytes()))
+        return on_reply
 
     def poll(self, rec: Recorder, now_s: float) -> None:
+        keys = self.agent.keys
         if now_s >= self.next_s:
             self.next_s = now_s + self.period_s
-            self.agent.session.get(self.agent.keys.status("sleeve", "*"), self._on_reply, timeout=1.0)
+            self.agent.session.get(keys.status("sleeve", "*"), self._on_status, timeout=1.0)
         while not self.replies.empty():
+            what, sid, data = self.replies.get_nowait()
             try:
-                st = json.loads(self.replies.get_nowait())
+                msg = json.loads(data)
             except ValueError:
                 continue
-            sid, model = st.get("id", ""), st.get("model_id", "")
-            if sid and model and self.seen.get(sid) != model:
-                self.seen[sid] = model
-                report = {k: st[k] for k in self.FIELDS if k in st}
-                rec.attach(f"calibration/{sid}/{model}.json", "application/json",
-                           json.dumps(report).encode(), time.time_ns())
+            if not isinstance(msg, dict):
+                continue
+            if what == "report":
+                if isinstance(msg.get("report"), dict) and msg["report"].get("model_id"):
+                    rec.attach_calibration(sid, json.dumps(msg["report"]).encode(), time.time_ns())
+                continue
+            sid, model = str(msg.get("id", "")), str(msg.get("model_id", ""))
+            if sid and model and (sid, model) not in rec.calibrations and (sid, model) not in self.asked:
+                self.asked.add((sid, model))
+                self.agent.session.get(keys.sleeve_calibration(sid), self._on_report(sid),
+                                       payload=json.dumps({"action": "report"}), timeout=5.0)
 
 
 def drain(subs: list, rec: Recorder, limit: int) -> int:

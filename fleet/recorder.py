@@ -70,6 +70,7 @@ class Recorder:
         self.flushed = 0                         # messages in finished chunks on disk
         self.flushed_by_key: dict[str, int] = defaultdict(int)
         self.attachments = 0
+        self.calibrations: set[tuple[str, str]] = set()  # (sleeve, model id) whose report is attached
         self.missed: dict[str, int] = defaultdict(int)  # publisher -> samples lost before they came
         self.files: list[str] = []
         self.file: McapFile | None = None
@@ -189,13 +190,22 @@ class Recorder:
         self.attachments += 1
 
     def _attach_calibration(self, key: str, sid: str, data: bytes, recv_ns: int) -> None:
+        if not self.attach_calibration(sid, data, recv_ns):
+            self.log.warning("calibration report on %s is not JSON; recorded as a message only", key)
+
+    def attach_calibration(self, sid: str, data: bytes, recv_ns: int) -> bool:
+        """A sleeve's calibration report as ``calibration/<sleeve>/<model_id>.json``, once per model;
+        False when it is not JSON."""
         try:
             report = json.loads(data)
         except (ValueError, UnicodeDecodeError):
-            self.log.warning("calibration report on %s is not JSON; recorded as a message only", key)
-            return
-        model = report.get("model_id", "") if isinstance(report, dict) else ""
+            return False
+        model = str(report.get("model_id", "")) if isinstance(report, dict) else ""
+        if model and (sid, model) in self.calibrations:
+            return True
+        self.calibrations.add((sid, model))
         self.attach(f"calibration/{sid}/{model or recv_ns}.json", "application/json", data, recv_ns)
+        return True
 
     # -- writer thread ------------------------------------------------------
     def _write_loop(self) -> None:

@@ -218,8 +218,10 @@ class SleeveShell:
         self.agent.session.put(self.agent.keys.sleeve_calibration_report(self.agent.id), json.dumps(self.report()))
 
     def report(self) -> dict:
+        """The model in use: its id, how it came, its settings and stream, and its calibration report."""
         m = self.core.model if self.core else None
-        return {"model_id": m.model_id, "calibration": self.calibration, **m.report} if m else {}
+        return {"model_id": m.model_id, "calibration": self.calibration, "settings": m.settings.to_dict(),
+                "source": self.args.source, "fs": m.fs, "channels": m.n_channels, **m.report} if m else {}
 
     # -- streaming ---------------------------------------------------------
     def run(self) -> None:

@@ -84,7 +84,11 @@ def test_recording_holds_the_run(short_run):
     for key in ("sleevelink/sleeve/s1/gesture", "sleevelink/robot/rover1/cmd", "sleevelink/robot/hand1/state",
                 "sleevelink/robot/arm1/perception", "sleevelink/interpreter/i1/state"):
         assert key in topics
-    assert all(c.message_encoding == "msgpack" for c in summary.channels.values())
+    calibration = "sleevelink/sleeve/s1/calibration"  # the sleeve's report, JSON, kept as an attachment too
+    assert {c.topic for c in summary.channels.values() if c.message_encoding != "msgpack"} == {calibration}
+    with open(report["mcap"][0], "rb") as f:
+        reports = [json.loads(a.data) for a in make_reader(f).iter_attachments() if a.name.startswith("calibration/s1/")]
+    assert reports and "fist" in reports[-1]["emg_levels"]  # the grasp's calibration travels with the run
     assert report["rrd"] and report["rrd"].endswith(".rrd")
 
 

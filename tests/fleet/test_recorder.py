@@ -197,12 +197,17 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
     probe = test_agent()
     ready(probe)
     sleeve = Agent("sleeve", "s7", ZenohSettings(connect=[net["ep"]]).validate(), namespace=net["ns"]).open()
-    model = {"model_id": "s7-m1", "calibration": "from script", "cv_accuracy": 0.91}
-    sleeve.status_extra = lambda: dict(model)
+    # a model taken before the recorder listened: found by its status, its report asked for
+    model = {"model_id": "s7-m1", "calibration": "from script", "cv_accuracy": 0.91, "emg_levels": {"rest": [0.1]}}
+    sleeve.status_extra = lambda: {"model_id": model["model_id"]}
+    sleeve.queryable(sleeve.keys.sleeve_calibration("s7"), lambda q: q.reply(q.key_expr, json.dumps(
+        {"ok": True, "report": dict(model)})))
     try:
         wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 1)
-        model.update(model_id="s7-m2", calibration="operator")  # the operator recalibrated
+        model.update(model_id="s7-m2", calibration="operator")  # the operator recalibrated: the report is put
+        sleeve.session.put(sleeve.keys.sleeve_calibration_report("s7"), json.dumps(model))
         wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 2)
+        time.sleep(3 * 2.0)  # a status poll or two more: the put report is not asked for again
     finally:
         sleeve.close()
     rec.signal(signal.SIGTERM)
@@ -210,7 +215,10 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
     [path] = mcap_files(tmp_path / "rec")
     with Recording(path) as r:
         atts = {a.name: json.loads(a.data) for a in r.attachments()}
-    assert set(atts) == {"calibration/s7/s7-m1.json", "calibration/s7/s7-m2.json"}
+    with Recording(path) as r:
+        names = [a.name for a in r.attachments()]
+    assert sorted(names) == ["calibration/s7/s7-m1.json", "calibration/s7/s7-m2.json"]  # once each
+    assert atts["calibration/s7/s7-m1.json"]["emg_levels"] == {"rest": [0.1]}  # the whole report
     assert atts["calibration/s7/s7-m2.json"]["calibration"] == "operator"
     assert rerun_mcap("check", path).returncode == 0
 
