@@ -18,7 +18,7 @@ from sleeve_edge.sources.sim import EXTENSOR_GESTURE, Nuisances, SimSleeve
 FS = 1000.0
 FIST, REST = 1, 0
 NAMES = load_vocabulary("biosleeve16").names  # the simulated sleeve's 16 gestures, in its order
-NUISANCES = Nuisances.like_real()  # as hard as the real recordings (see the last test)
+NUISANCES = Nuisances()  # the defaults: as hard as the real recordings (see the last test)
 
 
 def seg(gesture, seconds, force=0.7):
@@ -99,13 +99,12 @@ def test_arm_follows_while_emg_grasps():
 
 
 @pytest.mark.slow
-def test_like_real_nuisances_score_about_the_real_recordings():
-    """The default pipeline gets 96 % held out on the real myo-readings; the sleeve with
-    Nuisances.like_real() must land within 2 points of it (seeded, so deterministic)."""
+@pytest.mark.parametrize("anatomy", [False, True])
+def test_the_default_simulated_sleeve_scores_about_the_real_recordings(anatomy):
+    """The default pipeline gets 96 % held out on the real myo-readings; the simulated sleeve
+    with its default nuisances must land within 2 points of it (seeded, so deterministic)."""
     from sleeve_edge.settings import Settings
     from sleeve_edge.sim_eval import held_out_accuracy
 
-
-    accs = [held_out_accuracy(tuple(range(16)), Settings(), seed=s, nuisances=Nuisances.like_real(), anatomy=True)
-            for s in range(3)]
+    accs = [held_out_accuracy(tuple(range(16)), Settings(), seed=s, anatomy=anatomy) for s in range(3)]
     assert abs(100 * np.mean(accs) - 96.0) <= 2.0

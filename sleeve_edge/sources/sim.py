@@ -42,17 +42,13 @@ class Nuisances:
     motion_rate_hz: float = 0.1     # artefact events per second
     motion_amplitude: float = 0.6
     fatigue_per_min: float = 0.08   # amplitude gain drift per minute of use
-    electrode_shift: float = 0.3    # channels: the sleeve slowly slips around the forearm (10 min period)
-    wander: float = 0.18            # slow per-channel log-amplitude wander (std)
-    force_jitter: float = 0.12      # per-hold force tremor (fraction)
+    # the three amplitude nuisances are calibrated together against real recordings: with them
+    # the default pipeline's held-out accuracy on 16 gestures (seeds 0-2) is 96.3 % (96.9 % with
+    # anatomy), against its 96 % on the real myo-readings (docs/sleeve_edge.md; a slow test holds it)
+    electrode_shift: float = 0.45   # channels: the sleeve slowly slips around the forearm (10 min period)
+    wander: float = 0.27            # slow per-channel log-amplitude wander (std)
+    force_jitter: float = 0.18      # per-hold force tremor (fraction)
     yaw_drift_deg_s: float = 0.05
-
-    @classmethod
-    def like_real(cls) -> Nuisances:
-        """Amplitude wander, force tremor and electrode slip 1.5 times the defaults: the default
-        pipeline's held-out accuracy on 16 gestures (with anatomy, seeds 0-2) is then 96.9 %,
-        against its 96 % on the real myo-readings (docs/sleeve_edge.md)."""
-        return cls(wander=0.27, force_jitter=0.18, electrode_shift=0.45)
 
     @classmethod
     def off(cls) -> Nuisances:
