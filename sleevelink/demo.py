@@ -200,18 +200,23 @@ def confusion(records: list[Record], t_from_ns: int, names: dict[int, str]) -> d
 
 def deadman_stops(records: list[Record], scenario: Scenario, t0_ns: int, window_ms: float) -> list[dict[str, Any]]:
     """Every deadman stop, and whether it was false: the operator held commanding (non-rest)
-    gestures over the whole deadman time plus one window before it, and the interpreter's
+    gestures over the whole deadman time plus one window before it, the sleeve read every
+    window of that time as what was held (``misread_windows`` 0), and the interpreter's
     continuous commands to that robot did not end there (one was sent while the deadman ran
     out, or within one window after it): decisions kept asking for motion, so only a late
     control path can have let the deadman expire. A stop after the operator let go, or
-    switched to a gesture that sends no continuous command, is not false."""
+    switched to a gesture that sends no continuous command, or while the classifier misread
+    the held gesture (the deadman doing its job on a misread), is not false."""
     held = [(a, b) for a, b, g in scenario.gesture_spans() if g != "rest"]
     lookback_s = (DEADMAN_MS + window_ms) / 1e3
     sent: dict[str, list[int]] = defaultdict(list)  # continuous commands' stamps per robot
+    misread: list[int] = []  # stamps of decisions that named another gesture than the one performed
     for r in records:
         m = r.msg
         if isinstance(m, RobotCommand) and m.ctype in CONTINUOUS and m.name != "stop":
             sent[parse_key(r.key).id].append(m.t_ns)
+        elif isinstance(m, GestureDecision) and m.label >= 0 and (m.rejected or m.class_index != m.label):
+            misread.append(m.t_ns)
     out = []
     for r in records:
         m = r.msg
@@ -220,8 +225,9 @@ def deadman_stops(records: list[Record], scenario: Scenario, t0_ns: int, window_
         robot, t = parse_key(r.key).id, (m.t_ns - t0_ns) / 1e9
         lapse_ns = m.t_ns - int(float(m.data.get("age_ms", DEADMAN_MS)) * 1e6)
         went_on = any(lapse_ns < c <= m.t_ns + window_ms * 1e6 for c in sent[robot])
-        out.append({"robot": robot, "t_s": round(t, 3), "age_ms": m.data.get("age_ms"),
-                    "false": went_on and _covered(held, t - lookback_s, t)})
+        wrong = sum(lapse_ns - window_ms * 1e6 <= d <= m.t_ns for d in misread)
+        out.append({"robot": robot, "t_s": round(t, 3), "age_ms": m.data.get("age_ms"), "misread_windows": wrong,
+                    "false": went_on and wrong == 0 and _covered(held, t - lookback_s, t)})
     return out
 
 

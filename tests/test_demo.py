@@ -134,3 +134,33 @@ def test_the_field_day_ends_with_a_closed_loop_step():
     assert step["ok"] and step["check"] == "closed_loop" and "simulated operator" in step["name"], step
     assert trial["operator"] == "simulated operator" and "not over Zenoh" in trial["execution"]
     assert trial["placement_error_m"] < 0.05 and trial["decision_error_rate"] > 0, trial
+
+
+def test_a_deadman_stop_is_false_only_when_the_held_gesture_was_read_right():
+    """A stop while the operator held a commanding gesture and the commands went on after it is
+    the control path's fault only if every decision of that time named the held gesture; a
+    misread window in it means the classifier stopped the commands and the deadman did its job."""
+    from protocol.keys import Keys
+    from protocol.messages import GestureDecision, RobotCommand, RobotEvent
+    from sleevelink.demo import deadman_stops
+    from sleevelink.demo_checks import Record
+
+    scenario = load_scenario(ROOT / "deploy" / "scenarios" / "field-day.yaml", set(CHECKS))
+    a, b, gesture = next(s for s in scenario.gesture_spans() if s[2] != "rest" and s[1] - s[0] > 3.0)
+    k, ms = Keys(), 1_000_000
+    t_stop = int((a + 2.0) * 1e9)  # the deadman runs out 2 s into the held gesture
+
+    def records(misread: bool) -> list:
+        fist, wrong = 1, 2
+        out = [Record(0, k.sleeve_gesture("s1"), GestureDecision(
+            t_ns=t, class_index=wrong if misread and t == t_stop - 100 * ms else fist, label=fist))
+            for t in range(t_stop - 600 * ms, t_stop + 25 * ms, 25 * ms)]
+        out.append(Record(0, k.robot_cmd("arm1"), RobotCommand(t_ns=t_stop - 700 * ms, ctype="MM", name="ee")))
+        out.append(Record(0, k.robot_event("arm1"), RobotEvent(t_ns=t_stop, event="deadman", data={"age_ms": 650.0})))
+        out.append(Record(0, k.robot_cmd("arm1"), RobotCommand(t_ns=t_stop + 10 * ms, ctype="MM", name="ee")))
+        return out
+
+    [read_right] = deadman_stops(records(False), scenario, 0, 240.0)
+    [misread] = deadman_stops(records(True), scenario, 0, 240.0)
+    assert read_right["false"] and read_right["misread_windows"] == 0, gesture
+    assert not misread["false"] and misread["misread_windows"] == 1
