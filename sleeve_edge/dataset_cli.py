@@ -22,7 +22,17 @@ from runtime.json_file import json_out, write_json
 
 from . import model_store
 from .adaptation import METHODS as ADAPT_METHODS
-from .evaluation import PROTOCOLS, adapt_splits, compute_ms_per_window, evaluate_adapted, evaluate_split, score, splits, training_folds
+from .evaluation import (
+    PROTOCOLS,
+    adapt_splits,
+    compute_ms_per_window,
+    evaluate_adapted,
+    evaluate_split,
+    participant,
+    score,
+    splits,
+    training_folds,
+)
 from .settings import DEFAULTS, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders
@@ -82,6 +92,14 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--candidates", default="std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,"
                    "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda,logcorr,log_wl:svm,logcorr,log_wl:lda",
                    help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
+    c.add_argument("--windows", type=parse_windows, metavar="W/S[,W/S]",
+                   help="window/step pairs in ms to try with every candidate, e.g. 200/25,240/25 "
+                        "(default: --window-ms / --step-ms, else the defaults')")
+    c.add_argument("--max-delay-ms", type=float, default=125.0,
+                   help="leave out settings whose controller delay (window/2 + vote) exceeds this")
+    c.add_argument("--leave-participants-out", action="store_true",
+                   help="nested: for each participant, choose the candidate on the other participants' "
+                        "training splits alone, then test it on this participant's test parts")
     c.add_argument("--json", type=json_out, metavar="OUT")
     m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
     m.add_argument("--seeds", type=int, default=3, help="independent simulated sessions")
@@ -184,10 +202,33 @@ def parse_candidates(text: str) -> list[tuple[str, str]]:
     return out
 
 
+def parse_windows(text: str) -> list[tuple[float, float]]:
+    """'200/25,240/25' -> [(200.0, 25.0), (240.0, 25.0)]."""
+    out = []
+    for tok in text.split(","):
+        w, sep, st = tok.partition("/")
+        try:
+            out.append((float(w), float(st)))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{tok!r}: expected WINDOW_MS/STEP_MS, e.g. 240/25") from None
+        if not sep or min(out[-1]) <= 0:
+            raise argparse.ArgumentTypeError(f"{tok!r}: expected positive WINDOW_MS/STEP_MS, e.g. 240/25")
+    return out
+
+
+def candidate_name(s: Settings) -> str:
+    return f"{','.join(s.features)}:{s.classifier} {s.window_ms:g}/{s.step_ms:g}"
+
+
 def cv_main(args: argparse.Namespace) -> int:
     try:
-        cands = [DEFAULTS.with_(window_ms=args.window_ms, step_ms=args.step_ms, features=f, classifier=c)
-                 for f, c in parse_candidates(args.candidates)]
+        windows = args.windows or [(args.window_ms or DEFAULTS.window_ms, args.step_ms or DEFAULTS.step_ms)]
+        cands = [DEFAULTS.with_(window_ms=w, step_ms=st, features=f, classifier=c)
+                 for f, c in parse_candidates(args.candidates) for w, st in windows]
+        too_slow = [candidate_name(s) for s in cands if s.delay_ms() > args.max_delay_ms]
+        cands = [s for s in cands if s.delay_ms() <= args.max_delay_ms]
+        if not cands:
+            raise ValueError(f"no candidate within --max-delay-ms {args.max_delay_ms:g} ({', '.join(too_slow)})")
         train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
         warnings: list[str] = []
         sessions = load_sessions(args.path, args.format, warnings)
@@ -197,21 +238,95 @@ def cv_main(args: argparse.Namespace) -> int:
     fmt = "reps" if args.format == "reps" else "myo"
     rows = []
     for s in cands:
-        name = f"{','.join(s.features)}:{s.classifier}"
-        accs = []
+        name = candidate_name(s)
+        per_session = {}
         for sess, tr, _te in tqdm(list(splits(sessions, "within-session", s, fmt, train_reps)), desc=name,
                                   unit="session", file=sys.stderr):
             correct = total = 0
-            for ftr, fte in training_folds(tr):
-                c, t = score(train(ftr, sess.fs, sess.n_channels, sess.class_names, s), fte)
-                correct, total = correct + c, total + t
-            accs.append(correct / total)
+            try:
+                for ftr, fte in training_folds(tr):
+                    c, t = score(train(ftr, sess.fs, sess.n_channels, sess.class_names, s), fte)
+                    correct, total = correct + c, total + t
+            except ValueError as e:
+                total, why = 0, str(e)
+            else:
+                why = "no validation window"
+            if total == 0:
+                warnings.append(f"session {sess.id} not cross-validated ({name}): {why}")
+                continue
+            per_session[sess.id] = correct / total
+        if not per_session:
+            print(f"sleevelink dataset cv: no session could be cross-validated ({warnings[-1]})", file=sys.stderr)
+            return 2
         rows.append({"features": list(s.features), "classifier": s.classifier, "window_ms": s.window_ms,
-                     "step_ms": s.step_ms, "cv_mean_accuracy": statistics.fmean(accs)})
-        print(f"{name:<40} cv mean {rows[-1]['cv_mean_accuracy'] * 100:6.2f}%", flush=True)
+                     "step_ms": s.step_ms, "controller_delay_ms": s.delay_ms(),
+                     "cv_mean_accuracy": statistics.fmean(per_session.values()), "cv_per_session": per_session})
+        print(f"{name:<48} cv mean {rows[-1]['cv_mean_accuracy'] * 100:6.2f}%", flush=True)
+    out: dict[str, Any] = {"candidates": rows, "left_out_for_delay": too_slow, "warnings": warnings}
+    if args.leave_participants_out:
+        scored = set.intersection(*(set(r["cv_per_session"]) for r in rows))
+        try:
+            out["leave_participants_out"] = leave_participants_out([x for x in sessions if x.id in scored], cands, rows,
+                                                                   fmt, train_reps)
+        except LoadError as e:
+            print(f"sleevelink dataset cv: {e}", file=sys.stderr)
+            return 2
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
     if args.json:
-        write_json(args.json, rows)
+        write_json(args.json, out)
     return 0
+
+
+def leave_participants_out(sessions: list[Session], cands: list[Settings], rows: list[dict], fmt: str,
+                           train_reps: tuple[int, ...]) -> dict[str, Any]:
+    """Nested selection across people: each participant's sessions are tested with the candidate
+    whose cross-validation inside the *other* participants' training splits is best, so neither
+    these people nor any test part chose it. Beside it, on the same test parts: the defaults, and
+    the candidate chosen on every participant's training splits (the usual, non-nested choice)."""
+    people = sorted({participant(sess.id) for sess in sessions})
+    if len(people) < 2:
+        raise LoadError("--leave-participants-out needs sessions of at least two participants")
+    tested: dict[tuple[int, str], float] = {}
+
+    def test(i: int, sess: Session, s: Settings) -> float:
+        if (i, sess.id) not in tested:
+            _s, tr, te = next(x for x in splits([sess], "within-session", s, fmt, train_reps))
+            tested[(i, sess.id)] = evaluate_split(sess, tr, te, s)[0].accuracy
+        return tested[(i, sess.id)]
+
+    def best(ids: set[str]) -> int:
+        return max(range(len(rows)), key=lambda i: statistics.fmean(rows[i]["cv_per_session"][k] for k in ids))
+
+    all_ids = {sess.id for sess in sessions}
+    usual = best(all_ids)
+    cands = cands if DEFAULTS in cands else [*cands, DEFAULTS]  # the defaults are tested, never chosen, if not a candidate
+    default = cands.index(DEFAULTS)
+    folds, per_session, chosen_ever = [], {}, set()
+    for person in tqdm(people, desc="leave participants out", unit="participant", file=sys.stderr):
+        mine = [sess for sess in sessions if participant(sess.id) == person]
+        chosen = best(all_ids - {sess.id for sess in mine})
+        chosen_ever.add(chosen)
+        accs = {sess.id: test(chosen, sess, cands[chosen]) for sess in mine}
+        per_session.update(accs)
+        folds.append({"participant": person, "chosen": candidate_name(cands[chosen]),
+                      "test_accuracy": statistics.fmean(accs.values())})
+        print(f"participant {person:<8} chose {candidate_name(cands[chosen]):<44} "
+              f"test {folds[-1]['test_accuracy'] * 100:6.2f}%", flush=True)
+
+    def figure(i: int) -> dict[str, Any]:
+        accs = [test(i, sess, cands[i]) for sess in sessions]
+        return {"settings": candidate_name(cands[i]), "controller_delay_ms": cands[i].delay_ms(),
+                "mean_accuracy": statistics.fmean(accs), "min_accuracy": min(accs)}
+
+    result = {"folds": folds, "mean_accuracy": statistics.fmean(per_session.values()),
+              "min_accuracy": min(per_session.values()), "per_session": per_session,
+              "max_controller_delay_ms": max(cands[i].delay_ms() for i in chosen_ever),
+              "chosen_on_everyone": figure(usual), "defaults": figure(default)}
+    for label, r in (("leave participants out", result), ("chosen on everyone", result["chosen_on_everyone"]),
+                     ("defaults", result["defaults"])):
+        print(f"{label:<24} test mean {r['mean_accuracy'] * 100:6.2f}%  min {r['min_accuracy'] * 100:6.2f}%", flush=True)
+    return result
 
 
 def sim_main(args: argparse.Namespace) -> int:

@@ -88,3 +88,34 @@ def test_mcap_source_errors(tmp_path):
     bad.write_bytes(b"not an mcap file")
     with pytest.raises(LoadError, match="no sleeve emg messages .*not a valid MCAP"):
         McapSource(str(bad))
+
+
+def test_cv_leave_participants_out_chooses_on_the_others_alone(tmp_path, capsys):
+    """Nested selection across people on the sample: one session copied under a second
+    participant's id, so each participant's choice is made on the other's training split."""
+    import json
+    import shutil
+
+    root = tmp_path / "data" / "_readings_right_hand"
+    for sid in ("12345-1", "54321-1"):
+        shutil.copytree(SAMPLE / "_readings_right_hand" / "12345-1", root / sid)
+    shutil.copytree(SAMPLE / "_readings_right_hand" / "19999-2", root / "19999-2")  # cannot be cross-validated
+    out = tmp_path / "cv.json"
+    args = ["cv", str(tmp_path / "data"), "--candidates", "std:svm,logcorr,log_wl:svm", "--windows", "200/50,300/25",
+            "--leave-participants-out", "--json", str(out)]
+    assert dataset_main(args) == 0
+    r = json.loads(out.read_text())
+    assert r["left_out_for_delay"] == ["std:svm 300/25", "logcorr,log_wl:svm 300/25"]  # 150 ms > 125 ms
+    assert any("19999-2 not cross-validated" in w for w in r["warnings"])
+    cands = {f"{','.join(c['features'])}:{c['classifier']} {c['window_ms']:g}/{c['step_ms']:g}": c
+             for c in r["candidates"]}
+    lpo = r["leave_participants_out"]
+    assert [f["participant"] for f in lpo["folds"]] == ["12345", "54321"]
+    for fold, other in zip(lpo["folds"], ("54321-1", "12345-1")):
+        assert fold["chosen"] == max(cands, key=lambda n: cands[n]["cv_per_session"][other])
+    assert lpo["mean_accuracy"] == pytest.approx(sum(lpo["per_session"].values()) / 2)
+    assert lpo["max_controller_delay_ms"] == 100.0
+    assert lpo["defaults"]["settings"] == "logcorr,log_wl:svm 240/25" and lpo["defaults"]["mean_accuracy"] > 0.9
+    assert "leave participants out" in capsys.readouterr().out
+    bad = ["cv", str(tmp_path / "data"), "--windows", "400/25"]
+    assert dataset_main(bad) == 2 and "no candidate within --max-delay-ms 125" in capsys.readouterr().err
