@@ -92,9 +92,14 @@ def grasp_channels(emg_levels: dict[str, list[float]], rest: str, flexion: str, 
     missing = [g for g in (rest, flexion, extension) if g not in emg_levels]
     if missing:
         raise ValueError(f"grasp calibration: the sleeve's calibration has no {', '.join(missing)} recording")
-    m_rest, m_flex, m_ext = (np.asarray(emg_levels[g], float) for g in (rest, flexion, extension))
-    if not m_rest.shape == m_flex.shape == m_ext.shape:
-        raise ValueError("grasp calibration: the gestures' levels have different channel counts")
+    try:
+        m_rest, m_flex, m_ext = (np.asarray(emg_levels[g], float) for g in (rest, flexion, extension))
+    except (TypeError, ValueError):
+        raise ValueError("grasp calibration: emg_levels must be lists of numbers") from None
+    if not m_rest.shape == m_flex.shape == m_ext.shape or m_rest.ndim != 1 or not len(m_rest):
+        raise ValueError("grasp calibration: the gestures' levels are not one number per channel, alike")
+    if not all(np.isfinite(m).all() for m in (m_rest, m_flex, m_ext)):
+        raise ValueError("grasp calibration: a level is not finite")
     flexor = int(np.argmax(m_flex - m_ext))
     extensor = int(np.argmax(m_ext - m_flex))
     if m_flex[flexor] <= m_rest[flexor] or m_ext[extensor] <= m_rest[extensor]:

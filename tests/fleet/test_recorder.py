@@ -207,7 +207,7 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
         model.update(model_id="s7-m2", calibration="operator")  # the operator recalibrated: the report is put
         sleeve.session.put(sleeve.keys.sleeve_calibration_report("s7"), json.dumps(model))
         wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 2)
-        time.sleep(3 * 2.0)  # a status poll or two more: the put report is not asked for again
+        time.sleep(2.5)  # one status poll more (every 2 s): the put report is not asked for again
     finally:
         sleeve.close()
     rec.signal(signal.SIGTERM)

@@ -97,6 +97,10 @@ def test_grasp_channels_from_calibration_levels_and_what_stops_them():
     flat = {g: [0.1] * 4 for g in ("rest", "fist", "wrist_extension")}
     with pytest.raises(ValueError, match="no channel rises above rest"):
         grasp_channels(flat, "rest", "fist", "wrist_extension")
+    for bad, why in (({**flat, "fist": ["loud"] * 4}, "lists of numbers"), ({**flat, "fist": [0.1] * 3}, "one number per"),
+                     ({**flat, "fist": [float("nan")] * 4}, "not finite"), ({**flat, "fist": {"a": 1}}, "lists of numbers")):
+        with pytest.raises(ValueError, match=why):
+            grasp_channels(bad, "rest", "fist", "wrist_extension")
 
 
 def test_hand_grasp_set_waits_for_the_sleeve_calibration_then_sends_finger_closures():
