@@ -22,6 +22,7 @@ from runtime.json_file import json_out, write_json
 
 from . import model_store
 from .adaptation import METHODS as ADAPT_METHODS
+from .calibration import emg_levels
 from .evaluation import (
     PROTOCOLS,
     adapt_splits,
@@ -372,7 +373,8 @@ def train_main(args: argparse.Namespace) -> int:
         return 2
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
-    report = {"sessions": ids, "part": "training part" if args.session else "all", "dataset": str(args.path)}
+    report = {"sessions": ids, "part": "training part" if args.session else "all", "dataset": str(args.path),
+              "emg_levels": emg_levels(parts, first.fs, names)}  # the fuzzy grasp's calibration, as a sleeve's
     if test:
         correct, total = score(model, test)
         report.update(test_accuracy=correct / total if total else None, n_test_windows=total)

@@ -69,6 +69,10 @@ def test_lsl_real_session_matches_offline_and_reports_loss(procs, tmp_path):
     out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "train", str(SESSION),
                           "--session", "12345-1", "--out", str(model)], cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+    # it carries the fuzzy grasp's calibration, as a sleeve's own does (protocol/emg_levels.py)
+    levels = json.loads(model.read_text())["report"]["emg_levels"]
+    assert {"rest", "fist"} <= set(levels) and all(len(v) == 8 for v in levels.values())  # the sample's gestures
+    assert max(levels["fist"]) > max(levels["rest"])
     ev = tmp_path / "eval.json"
     out = subprocess.run([sys.executable, "-m", "sleevelink.cli", "dataset", "eval", str(SESSION), "--json", str(ev)],
                          cwd=ROOT, capture_output=True, text=True)
