@@ -16,7 +16,8 @@ import time
 
 from protocol.messages import RobotCommand
 from runtime.mediapipe_video import model_and_camera
-from runtime.service import open_agent, service_parser
+from runtime.service import open_agent
+from runtime.tracker import paced, tracker_parser
 
 from .landmarks import HandPose, LandmarkError, MediaPipeHands, SimHand, read_landmarks
 from .servo import ServoMapper
@@ -43,12 +44,9 @@ def open_source(spec: str, fps: float):
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = service_parser("sleevelink hand-tracking",
-                       "Hand landmarks -> seed 004's six servo angles -> MM joints for an arm.", default_id="cam1")
-    p.add_argument("--source", default="sim", help="file:PATH (long or wide CSV), sim, or mediapipe:MODEL[@CAMERA]")
-    p.add_argument("--robot", default="arm1", help="the arm to command")
-    p.add_argument("--fps", type=float, default=30.0, help="frame rate of a file or the simulated hand")
-    p.add_argument("--speed", type=float, default=1.0, help="1 = real time; 0 = as fast as possible")
+    p = tracker_parser("sleevelink hand-tracking", "Hand landmarks -> seed 004's six servo angles -> MM joints for an arm.",
+                       "cam1", "file:PATH (long or wide CSV), sim, or mediapipe:MODEL[@CAMERA]",
+                       "frame rate of a file or the simulated hand")
     args = p.parse_args(argv)
     try:
         frames = open_source(args.source, args.fps)
@@ -66,12 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                 "gripper": "closed" if mapper.closed else "open", "commands": mapper.sent}
 
     agent.status_extra = status
-    t_wall0 = time.monotonic()
-    for t, lm in frames:
-        if agent.stopping:
-            break
-        if args.speed > 0:
-            agent.wait(max(0.0, t / args.speed - (time.monotonic() - t_wall0)))
+    for t, lm in paced(agent, frames, args.speed):
         state["frames"] += 1
         state["hand_frames"] += lm is not None
         state["tracking"] = "hand" if lm is not None else "lost"

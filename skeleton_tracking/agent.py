@@ -19,7 +19,8 @@ import time
 from protocol.frames import HUMAN_ARM_ANGLES
 from protocol.messages import RobotCommand
 from runtime.mediapipe_video import model_and_camera
-from runtime.service import open_agent, service_parser
+from runtime.service import open_agent
+from runtime.tracker import paced, tracker_parser
 
 from .angles import Desired, JointMimic
 from .sources import MediaPipePose, SimArm, SkeletonError, read_skeleton
@@ -53,12 +54,8 @@ def human_arm_command(d: Desired, seq: int, now_ns: int, source: str) -> RobotCo
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = service_parser("sleevelink skeleton",
-                       "A person's arm joints -> seed 001's angles -> MM human_arm for an arm.", default_id="skel1")
-    p.add_argument("--source", default="sim", help="file:PATH (skeleton CSV), sim, or mediapipe:MODEL[@CAMERA]")
-    p.add_argument("--robot", default="arm1", help="the arm to command")
-    p.add_argument("--fps", type=float, default=30.0, help="frame rate of the simulated arm")
-    p.add_argument("--speed", type=float, default=1.0, help="1 = real time; 0 = as fast as possible")
+    p = tracker_parser("sleevelink skeleton", "A person's arm joints -> seed 001's angles -> MM human_arm for an arm.",
+                       "skel1", "file:PATH (skeleton CSV), sim, or mediapipe:MODEL[@CAMERA]", "frame rate of the simulated arm")
     args = p.parse_args(argv)
     try:
         frames = open_source(args.source, args.fps)
@@ -77,13 +74,7 @@ def main(argv: list[str] | None = None) -> int:
                 "angles_deg": {} if last is None else {n: round(math.degrees(v), 1) for n, v in zip(HUMAN_ARM_ANGLES, last.q)}}
 
     agent.status_extra = status
-    t_wall0, t_frame0 = time.monotonic(), None
-    for t, joints in frames:
-        if agent.stopping:
-            break
-        t_frame0 = t if t_frame0 is None else t_frame0
-        if args.speed > 0:
-            agent.wait(max(0.0, (t - t_frame0) / args.speed - (time.monotonic() - t_wall0)))
+    for t, joints in paced(agent, frames, args.speed):
         state["frames"] += 1
         state["tracking"] = "arm" if joints is not None else "lost"
         try:
