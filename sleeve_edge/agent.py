@@ -286,7 +286,7 @@ class SleeveShell:
                     # back after a loss: the filters and the window start afresh on the new samples
                     self.filter.reset()
                     if self.core:
-                        self.core = EdgeCore(self.core.model, self.args.pitch_bins)
+                        self.core = EdgeCore(self.core.model, self.args.pitch_bins, pitch_edges=self.args.pitch_edges)
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()
 
