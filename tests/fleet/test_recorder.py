@@ -176,7 +176,8 @@ def test_disk_full_stops_cleanly_and_keeps_what_it_wrote(procs, net, test_agent,
             pe.put(encode(EmgBlock(seq=i, t_ns=t0 + i, samples=rng.normal(size=(50, 16)).astype(np.float32))))
         time.sleep(0.05)
         assert i < 20_000, "the disk never filled"
-    st = query_status(probe, "recorder", "rec")
+    # the run loop turns the error into its state on its next turn: wait for that turn, not a race
+    st = wait_status(probe, "recorder", "rec", lambda s: s["state"] != "recording")
     assert st["error"].startswith("disk full") and st["state"].startswith("stopped: disk full")
     assert 0 < st["flushed"] < i
     pe.put(encode(EmgBlock(seq=i + 1, t_ns=t0, samples=np.zeros((1, 16), np.float32))))
