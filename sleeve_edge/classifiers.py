@@ -54,6 +54,14 @@ class RbfSvm(Classifier):
     coefficients and intercepts; the decision function is evaluated here:
     f_ij(x) = sum_s alpha_s exp(-gamma ||x - sv_s||^2) + b_ij over the
     support vectors of classes i and j, and each f_ij > 0 is a vote for i.
+
+    Confidence is the winner's closest call: its smallest one-vs-one decision
+    value m = min_j f_wj (signed for the winner), through the logistic
+    1 / (1 + exp(-2 m)), Platt's sigmoid (Platt 1999) with the slope of margins
+    scaled to +-1 at the support vectors. It is 0.5 where the winner only just
+    beats its nearest rival and below it when the winner lost a pair. The share
+    of pairs won says far less: it is 1.0 on most misread windows of a held-out
+    stream (docs/interpreter.md, "Intent safety").
     """
 
     name = "svm"
@@ -104,10 +112,14 @@ class RbfSvm(Classifier):
         return K @ self._W + self.intercept
 
     def _scores_conf(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        dec = self._decision(self.std(X)) > 0  # f_ij > 0 is a vote for i, else for j
-        votes = dec @ self._win_i + (~dec) @ self._win_j
+        f = self._decision(self.std(X))
+        won = f > 0  # f_ij > 0 is a vote for i, else for j
+        votes = won @ self._win_i + (~won) @ self._win_j
         # as libsvm: most votes wins, a tie goes to the lower class index (argmax takes the first)
-        return votes, votes.max(axis=1) / max(len(self.classes) - 1, 1)
+        winner = votes.argmax(axis=1)
+        side = (self._win_i - self._win_j)[:, winner].T  # per row and pair: +1 winner is i, -1 is j, 0 not in it
+        margin = np.where(side != 0, f * side, np.inf).min(axis=1)
+        return votes, 1.0 / (1.0 + np.exp(-2.0 * margin))
 
     def to_arrays(self):
         arrays = {"mean": self.std.mean, "scale": self.std.scale, "classes": self.classes,

@@ -30,6 +30,23 @@ def test_svm_binary_predicts_like_libsvm():
     np.testing.assert_array_equal(m.predict(Xt)[0], ref.predict(m.std(Xt)))
 
 
+def test_svm_confidence_is_the_winners_closest_call():
+    """logistic(2 m), m the winner's smallest one-vs-one decision value, from libsvm's own values."""
+    X, y = blobs(sep=1.0)
+    m = RbfSvm(C=1.0).fit(X, y)
+    ref = SVC(C=1.0, gamma="scale", decision_function_shape="ovo").fit(m.std(X), y)
+    Xt, _ = blobs(seed=5, sep=1.0)
+    f = ref.decision_function(m.std(Xt))
+    pairs = [(i, j) for i in range(4) for j in range(i + 1, 4)]
+    pred, conf = m.predict(Xt)
+    for row, w, c in zip(f, pred, conf):
+        closest = min(v if i == w else -v for v, (i, j) in zip(row, pairs) if w in (i, j))
+        assert c == pytest.approx(1 / (1 + np.exp(-2 * closest)), abs=1e-9)
+    lost_a_pair = [min(v if i == w else -v for v, (i, j) in zip(row, pairs) if w in (i, j)) < 0
+                   for row, w in zip(f, pred)]
+    assert any(lost_a_pair) and all((conf < 0.5) == np.array(lost_a_pair))  # a non-unanimous winner is unsure
+
+
 @pytest.mark.parametrize("name", ["svm", "lda", "l1"])
 def test_each_classifier_separates_blobs(name):
     X, y = blobs()
