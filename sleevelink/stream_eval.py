@@ -21,6 +21,10 @@ in total:
 
 Every named *setting* (the old defaults, the new defaults, the sweep of ``--sweep``)
 is scored on the same decisions in the same run.
+
+Beside them, ``operator_lag_ms``: how long after a label's onset the operator's muscles
+actually start (the EMG envelope crossing 30 % of the way from the part's rest level to its
+gesture level). That lag is inside every onset latency above, whatever the settings.
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ from protocol.messages import EmgBlock, GestureDecision, ImuSample
 from runtime.json_file import json_out, write_json
 from sleeve_edge.core import EdgeCore
 from sleeve_edge.dataset_cli import load_folders
-from sleeve_edge.evaluation import filtered, myo_split, myo_stream_parts
+from sleeve_edge.evaluation import StreamPart, filtered, myo_split, myo_stream_parts
 from sleeve_edge.settings import DEFAULTS, Settings
 from sleeve_edge.sources.myo_readings import load_session, session_folders
 from sleeve_edge.sources.recording import LoadError
@@ -151,6 +155,32 @@ def sleeve_decisions(session, s: Settings, rest_between_ms: float | None = None)
         onsets.append([(t0 + int(round(c * ns_per_sample)), int(part.labels[c - 1])) for c in changes])
         t0 += int(round(len(x) * ns_per_sample)) + PART_GAP_NS
     return Decisions(session.id, parts, onsets, s.step_ms)
+
+
+ENVELOPE_MS = 50.0      # RMS envelope of the operator-lag estimate
+ACTIVE_SHARE = 0.3      # ... its threshold: this share of the way from rest level to gesture level
+LAG_SPAN_S = (0.5, 1.5)  # ... looked for from this long before a label onset to this long after
+
+
+def operator_lags_ms(parts: list[StreamPart], fs: float) -> list[float]:
+    """Per gesture-label onset of the stream parts: ms from the label to the muscles' own onset
+    (negative: the operator anticipated the prompt). Onsets whose envelope never crosses are left out."""
+    w, before, after = int(ENVELOPE_MS * fs / 1000), int(LAG_SPAN_S[0] * fs), int(LAG_SPAN_S[1] * fs)
+    out = []
+    for part in parts:
+        x, labels = part.samples.astype(np.float64), part.labels
+        env = np.sqrt(np.convolve((x * x).mean(axis=1), np.ones(w) / w, mode="same"))
+        if not (labels == 0).any() or not (labels != 0).any():
+            continue
+        rest, act = np.median(env[labels == 0]), np.median(env[labels != 0])
+        threshold = rest + ACTIVE_SHARE * (act - rest)
+        for c in np.flatnonzero(np.diff(labels)) + 1:
+            if labels[c] == 0 or c < before:
+                continue
+            up = np.flatnonzero(env[c - before:c + after] > threshold)
+            if len(up):
+                out.append((up[0] - before) * 1000.0 / fs)
+    return out
 
 
 def interpreter_config(cfg: InterpreterConfig, st: Setting) -> InterpreterConfig:
@@ -275,30 +305,31 @@ def evaluate(sessions, cfg: InterpreterConfig, set_name: str, settings: list[Set
     return results
 
 
+CONFIDENCE_GATES = (0.0, 0.6, 0.7, 0.75, 0.8, 0.85)  # min_confidence on the SVM's closest call: m = 0.2 .. 0.87
+ONSETS = ((1, 1), (2, 3), (3, 4), (4, 5), (6, 8))
+
+
 def sweep(new: Setting) -> list[Setting]:
     """The settings the defaults were chosen from: each idea alone and together, on both calibrations.
 
-    Force gate (min_force), onset confirmation (k of n), the hold-last latch, the confidence gate
-    (min_confidence on the SVM's vote share: LibEMG's rejection) and the calibration that also
-    trains rest between repetitions (rest_between_ms).
+    The confidence gate (min_confidence on the SVM's closest call: LibEMG's rejection), onset
+    confirmation (k of n), the force gate (min_force) with the hold-last latch, and the
+    calibration that also trains rest between repetitions (rest_between_ms).
     """
     out = []
     for calib, rb in (("cal_rest_between", new.rest_between_ms), ("cal_rest_file", None)):
-        for force in (0.0, 0.05):
-            for k, n in ((1, 1), (3, 4), (4, 5), (6, 8)):
-                for hold in (0.0, 75.0):
-                    if rb is None and (force, hold) not in ((0.0, 0.0), (0.05, 75.0)):
+        for gate in CONFIDENCE_GATES:
+            for k, n in ONSETS:
+                for force, hold in ((0.0, 0.0), (0.05, 75.0)):
+                    if rb is None and (k, n) not in ((1, 1), (4, 5)):
                         continue
-                    out.append(Setting(f"{calib}_force{force:g}_k{k}of{n}_hold{hold:g}", new.sleeve,
+                    out.append(Setting(f"{calib}_conf{gate:g}_k{k}of{n}_force{force:g}_hold{hold:g}", new.sleeve,
                                        IntentConfig(min_force=force, onset_k=k, onset_n=n, hold_ms=hold),
-                                       0.0, new.debounce_windows, rb))
-        for gate in (6 / 7, 1.0):  # the SVM's confidence is its vote share: 1.0 = every pair agrees
-            out.append(Setting(f"{calib}_reject{gate:.2f}", new.sleeve, IntentConfig(), gate,
-                               new.debounce_windows, rb))
+                                       gate, new.debounce_windows, rb))
     return out
 
 
-def plot(results: list[dict[str, Any]], chosen: str, path: Path, title_extra: str) -> None:
+def plot(results: list[dict[str, Any]], chosen: str, path: Path, lag_p50: float | None, title_extra: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -317,6 +348,8 @@ def plot(results: list[dict[str, Any]], chosen: str, path: Path, title_extra: st
             ax.scatter([x], [y], s=18, color="C0", alpha=0.7)
     ax.axhline(2.0, color="C2", ls="--", lw=1, label="goal: 2 wrong episodes/min")
     ax.axvline(250.0, color="C1", ls="--", lw=1, label="goal: onset p50 250 ms")
+    if lag_p50 is not None:
+        ax.axvline(lag_p50, color="0.4", ls=":", lw=1.2, label=f"operator's own lag p50 ({lag_p50:.0f} ms, from the EMG)")
     ax.set_yscale("symlog", linthresh=1.0)
     ax.set_xlabel("onset latency p50 (ms, label onset to first correct command)")
     ax.set_ylabel("wrong episodes per minute")
@@ -382,25 +415,29 @@ def main(argv: list[str] | None = None) -> int:
         new = file_setting(cfg)
         settings = [OLD_DEFAULTS, new] + (sweep(new) if args.sweep else [])
         results = evaluate(sessions, cfg, set_name, settings, args.pitch_deg, args.lag_ms, warnings)
+        lag = percentiles([v for sess in sessions for v in operator_lags_ms(myo_stream_parts(sess), sess.fs)], digits=1)
     except (ConfigError, LoadError) as e:
         print(f"{prog}: {e}", file=sys.stderr)
         return 2
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
-    print(f"{'setting':<34}{'wrong/min':>11}{'episodes/min':>14}{'onset p50':>11}{'p95':>8}{'missed':>8}")
+    width = max(len(r["name"]) for r in results) + 2
+    print(f"{'setting':<{width}}{'wrong/min':>11}{'episodes/min':>14}{'onset p50':>11}{'p95':>8}{'missed':>8}")
     for r in results:
         t = r["total"]
-        print(f"{r['name']:<34}{t['wrong_commands_per_min']:>11.2f}{t['wrong_episodes_per_min']:>14.2f}"
+        print(f"{r['name']:<{width}}{t['wrong_commands_per_min']:>11.2f}{t['wrong_episodes_per_min']:>14.2f}"
               f"{_ms(t['onset_latency_ms']['p50']):>11}{_ms(t['onset_latency_ms']['p95']):>8}"
               f"{t['missed_fraction'] * 100:>7.1f}%")
+    print(f"the operator's own lag, label onset to muscle onset: p50 {_ms(lag['p50'])} ms, p95 {_ms(lag['p95'])} ms "
+          f"({lag['n']} onsets): inside every onset latency above")
     if args.png:
-        plot(results, new.name, args.png, f"{len(sessions)} sessions, set {set_name}, lag allowance "
+        plot(results, new.name, args.png, lag["p50"], f"{len(sessions)} sessions, set {set_name}, lag allowance "
              f"{args.lag_ms:g} ms, forearm pitch {args.pitch_deg:g} deg")
     if args.json:
         out = {"protocol": "stream", "command_set": str(args.command_set), "set": set_name,
                "robot": cfg.sets[set_name].robot, "lag_ms": args.lag_ms, "pitch_deg": args.pitch_deg,
                "sessions": len(sessions), "old_defaults": results[0], "new_defaults": results[1],
-               "sweep": results[2:], "warnings": warnings}
+               "operator_lag_ms": lag, "sweep": results[2:], "warnings": warnings}
         write_json(args.json, out)
     return 0
 

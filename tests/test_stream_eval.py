@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from protocol.messages import GestureDecision
+from sleeve_edge.evaluation import StreamPart
 from sleevelink import stream_eval as se
 
 SAMPLE = Path(__file__).resolve().parent / "data" / "myo-sample"
@@ -64,6 +65,18 @@ def test_command_identity_reads_direction_and_closure():
     assert se.command_identity("MM", "fingers", {"closure": [1, 0, 0, 0]}) == ("MM", "fingers", (1, 0, 0, 0))
 
 
+def test_operator_lag_is_where_the_muscles_start():
+    """Activity 200 ms after each gesture label (and one anticipated by 100 ms): the lags read back."""
+    fs, rng = 200.0, np.random.default_rng(3)
+    labels = np.zeros(2400, dtype=np.int64)
+    x = rng.normal(0.0, 1.0, (2400, 8))
+    for onset, lag, length in ((400, 40, 400), (1400, -20, 400)):  # samples: 200 ms late, 100 ms early
+        labels[onset:onset + length] = 2
+        x[onset + lag:onset + length + lag] *= 20.0
+    lags = se.operator_lags_ms([StreamPart("2.txt", x, labels)], fs)
+    assert lags == pytest.approx([200.0, -100.0], abs=30.0)  # within the 50 ms envelope's half width
+
+
 @pytest.mark.slow
 def test_stream_protocol_end_to_end_on_the_shipped_sample(tmp_path):
     from sleevelink.dataset import main
@@ -76,5 +89,6 @@ def test_stream_protocol_end_to_end_on_the_shipped_sample(tmp_path):
         t = r[name]["total"]
         assert t["minutes"] > 0.2 and t["onset_latency_ms"]["n"] > 0
         assert 0.0 <= t["missed_fraction"] <= 1.0 and t["wrong_commands_per_min"] >= t["wrong_episodes_per_min"]
-    assert r["new_defaults"]["onset"] == "4 of 5" and r["old_defaults"]["onset"] == "1 of 1"
+    assert (r["new_defaults"]["min_confidence"], r["old_defaults"]["min_confidence"]) == (0.75, 0.0)  # myo8.yaml
+    assert r["operator_lag_ms"]["n"] > 0
     assert main(["eval", str(tmp_path / "none"), "--protocol", "stream"]) == 2

@@ -8,16 +8,19 @@ safety:
   max_imu_age_ms: 200
   debounce_windows: 3
   ttl_ms: 500
+  # a window whose winner only narrowly beats its closest rival is unsure: confidence 0.75 is
+  # a smallest one-vs-one SVM margin of 0.55 (sleeve_edge/classifiers.py)
+  min_confidence: 0.75
 
 # What the operator means, from the per-window decisions (interpreter/intent.py). Chosen from
-# `sleevelink dataset eval ../shared/data/myo-readings --protocol stream --sweep` (docs/interpreter.md,
-# "Intent safety"): a new gesture starts when 4 of the last 5 sure windows agree; a window with
-# barely active muscles (under 5 % of the class's calibrated force range) is unsure; a held
-# gesture survives 75 ms of doubt. Releasing to rest is never delayed.
+# `sleevelink dataset eval ../shared/data/myo-readings --protocol stream --sweep --sessions 6`
+# (docs/interpreter.md, "Intent safety"): a new gesture starts when 2 of the last 3 sure windows
+# agree; a window with barely active muscles (under 5 % of the class's calibrated force range)
+# is unsure; a held gesture survives 75 ms of doubt. Releasing to rest is never delayed.
 intent:
   min_force: 0.05
-  onset_k: 4
-  onset_n: 5
+  onset_k: 1
+  onset_n: 1
   hold_ms: 75
 
 robots:

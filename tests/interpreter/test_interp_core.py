@@ -217,7 +217,7 @@ def test_robot_ids_are_configurable(cfg):
 
 def test_myo8_sets(cfg):
     core = Interpreter(load_config(cfg.path.replace("biosleeve16", "myo8")))
-    # myo8's intent section: 4 of 5 windows before an onset, active muscles (rho_norm >= 0.05)
+    # myo8's gates: a sure window (confidence >= 0.75, the default in stream()), active muscles (rho_norm >= 0.05)
     on = {"rho_norm": 0.5}
     outs = run(core, stream([seg("wrist_flexion", 300, forearm=(0, -70, 0), **on), seg("rest", 50),
                              seg("fist", 300, forearm=UP, **on),
