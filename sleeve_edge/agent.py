@@ -290,12 +290,18 @@ class SleeveShell:
                 self._guard(self.on_block, block, t_first)
                 self._note_source_warnings()
 
+    @property
+    def rest_name(self) -> str:
+        """The rest class: the model's once there is one, else the vocabulary's."""
+        m = self.core.model if self.core else None
+        return m.class_names[self.core.rest_index] if m else ("rest" if "rest" in self.names else self.names[0])
+
     def _announce_lost(self, now: int) -> None:
         if now - self.last_announce_ns < ANNOUNCE_S * 1e9:
             return
         self.last_announce_ns = now
         m = self.core.model if self.core else None
-        rest = m.class_names[self.core.rest_index] if m else ("rest" if "rest" in self.names else self.names[0])
+        rest = self.rest_name
         d = GestureDecision(t_ns=now, class_name=rest, class_index=self.names.index(rest) if rest in self.names else 0,
                             confidence=0.0, rejected=True, reason="stream_lost",
                             window_ms=m.settings.window_ms if m else DEFAULTS.window_ms,
@@ -396,7 +402,7 @@ class SleeveShell:
         action = req.get("action", "status")
         if action == "start":
             self.recorded, self.recording = [], None
-            return {"ok": True, "gestures": list(self.names)}
+            return {"ok": True, "gestures": list(self.names), "rest": self.rest_name, "reaction_s": REACTION_S}
         if action == "record":
             name, secs = str(req["gesture"]), float(req.get("seconds", 6.0))
             if name not in self.names:

@@ -5,6 +5,12 @@ Talks to a running sleeve agent over its calibration queryable
 seed 000; --one-shot: one 2 s example, seed 003), then train. The report: the
 cross-validated accuracy, the confusion matrix (also saved as a PNG), each
 class's rho range and the training time.
+
+The countdown before each gesture is recorded as rest too (not with --one-shot),
+without the operator's reaction at its start and REST_LEAD_S before the prompt: the
+rests between gestures, as the stream evaluation's calibration trains them
+(docs/interpreter.md, "Intent safety"). A classifier that only saw a separate rest
+recording calls a relaxing forearm a gesture.
 """
 
 from __future__ import annotations
@@ -26,6 +32,9 @@ from .calibration import report_text
 from .figures import confusion_figure
 
 
+REST_LEAD_S = 0.3  # the rest between gestures ends this long before the next prompt (people lead it)
+
+
 class CalibrationError(RuntimeError):
     pass
 
@@ -38,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--adapt", action="store_true",
                    help="a returning user: one recording a gesture, adapted with the sleeve's earlier calibrations")
     p.add_argument("--gestures", help="comma-separated gesture names (default: the sleeve's vocabulary)")
-    p.add_argument("--countdown", type=int, default=3, help="seconds counted down before each gesture (0: none)")
+    p.add_argument("--countdown", type=int, default=3,
+                   help="seconds counted down before each gesture, recorded as rest (0: none)")
     p.add_argument("--classifier", choices=("svm", "lda", "l1"),
                    help="default: the sleeve's default (svm; lda for --one-shot)")
     p.add_argument("--png", type=Path, default=Path("confusion.png"), help="where to save the confusion matrix")
@@ -61,6 +71,19 @@ def ask(session, key: str, timeout: float = 60.0, **req) -> dict:
     return doc
 
 
+def wait_recorded(session, key: str, gesture: str | None) -> None:
+    """Until the sleeve has the recording it is making; a progress bar for a prompted gesture."""
+    with tqdm(total=100, desc=f"hold {gesture}", unit="%", file=sys.stderr, leave=False,
+              disable=gesture is None) as bar:
+        while True:
+            st = ask(session, key, action="status")
+            bar.n = int(100 * st["progress"])
+            bar.refresh()
+            if not st["recording"]:
+                return
+            time.sleep(0.1)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     setup_logging(args.log_level)
@@ -72,20 +95,17 @@ def main(argv: list[str] | None = None) -> int:
         gestures = [g.strip() for g in args.gestures.split(",")] if args.gestures else start["gestures"]
         for i, g in enumerate(gestures, 1):
             print(f"[{i}/{len(gestures)}] get ready: {g}", file=sys.stderr)
+            rest_s = args.countdown - start.get("reaction_s", 0.0) - REST_LEAD_S
+            if not args.one_shot and "rest" in start and rest_s > 0:
+                ask(session, key, action="record", gesture=start["rest"], seconds=rest_s)
             for n in range(args.countdown, 0, -1):
                 print(f"  {n} ...", file=sys.stderr, flush=True)
                 time.sleep(1.0)
+            wait_recorded(session, key, None)
             print(f"  now: {g}", file=sys.stderr, flush=True)
             rec = ask(session, key, action="record", gesture=g, seconds=seconds)
             time.sleep(rec.get("reaction_s", 0.0))
-            with tqdm(total=100, desc=f"hold {g}", unit="%", file=sys.stderr, leave=False) as bar:
-                while True:
-                    st = ask(session, key, action="status")
-                    bar.n = int(100 * st["progress"])
-                    bar.refresh()
-                    if not st["recording"]:
-                        break
-                    time.sleep(0.1)
+            wait_recorded(session, key, g)
         print("training on the sleeve ...", file=sys.stderr)
         req = {"action": "train", "one_shot": args.one_shot, "adapt": args.adapt}
         if args.classifier:

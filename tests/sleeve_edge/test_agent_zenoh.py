@@ -208,6 +208,10 @@ def test_calibrate_cli_against_the_running_sleeve(sim_agent, procs, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     rep = json.loads((tmp_path / "rep.json").read_text())["report"]
     assert rep["classes"] == ["rest", "fist", "point"] and len(rep["confusion"]) == 3
+    # each 3 s countdown was recorded as rest too: the rests between gestures
+    [reply] = session.get(K.sleeve_calibration("s1"), payload=json.dumps({"action": "status"}), timeout=10.0)
+    recorded = json.loads(reply.ok.payload.to_bytes())["recorded"]
+    assert recorded == ["rest", "rest", "rest", "fist", "rest", "point"], recorded
     bad = procs.sleevelink("calibrate", "--sleeve", "s1", "--connect", endpoint(port), "--gestures", "wave")
     out, _ = bad.communicate(timeout=30)
     assert bad.returncode == 2 and "not one of" in out
