@@ -335,6 +335,7 @@ def plot(results: list[dict[str, Any]], chosen: str, path: Path, lag_p50: float 
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 5.5))
+    seen: set[bool] = set()
     for r in results:
         t = r["total"]
         x, y = t["onset_latency_ms"]["p50"], t["wrong_episodes_per_min"]
@@ -345,12 +346,18 @@ def plot(results: list[dict[str, Any]], chosen: str, path: Path, lag_p50: float 
         elif r["name"] == OLD_DEFAULTS.name:
             ax.scatter([x], [y], s=90, marker="s", color="k", zorder=3, label="old defaults")
         else:
-            ax.scatter([x], [y], s=18, color="C0", alpha=0.7)
+            between = r["rest_between_ms"] is not None
+            ax.scatter([x], [y], s=18, color="C0" if between else "C7", alpha=0.7,
+                       label=("sweep, rest trained between repetitions" if between else
+                              "sweep, rest from the rest file only") if between not in seen else None)
+            seen.add(between)
     ax.axhline(2.0, color="C2", ls="--", lw=1, label="goal: 2 wrong episodes/min")
     ax.axvline(250.0, color="C1", ls="--", lw=1, label="goal: onset p50 250 ms")
     if lag_p50 is not None:
         ax.axvline(lag_p50, color="0.4", ls=":", lw=1.2, label=f"operator's own lag p50 ({lag_p50:.0f} ms, from the EMG)")
     ax.set_yscale("symlog", linthresh=1.0)
+    top = max((r["total"]["wrong_episodes_per_min"] or 0.0) for r in results)
+    ax.set_ylim(0.0, max(top, 2.0) * 1.5)
     ax.set_xlabel("onset latency p50 (ms, label onset to first correct command)")
     ax.set_ylabel("wrong episodes per minute")
     best = next(r for r in results if r["name"] == chosen)["total"]
