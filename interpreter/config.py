@@ -117,6 +117,9 @@ class RuleDoc(_RuleCondition, forbid_unknown_fields=True, frozen=True, kw_only=T
     # a constrained number and a fixed-length tuple.
     closure: Float(0.0, 1.0) | ListOf(Float(0.0, 1.0), 4, 4) | None = None
     args: Map | None = None
+    # windows the gesture is held before the rule first sends (default: 1 for a continuous
+    # command, safety.debounce_windows for the others)
+    onset_windows: Int(1, 100) | None = None
     note: Note = ""
 
 
@@ -128,7 +131,12 @@ class Rule(_RuleCondition, frozen=True, kw_only=True):
     sends: tuple = ("STOP", "stop")       # the (ctype, name) it sends, in the robot's capabilities
     continuous: bool = False              # sent every window while held (the capability says so)
     pitch_bin: int | None = None          # the sleeve's pitch bin (seed 000 §III), an index into pitch_bins
+    onset_windows: int | None = None      # windows held before it first sends (None: the default)
     line: int = 0
+
+    def onset(self, debounce_windows: int) -> int:
+        """Windows the gesture must be held before this rule first sends."""
+        return self.onset_windows or (1 if self.continuous else debounce_windows)
 
     def matches(self, gesture: str, pitch: float | None, pitch_bin: int = -1) -> bool:
         return (gesture == self.gesture and (self.pitch_bin is None or pitch_bin == self.pitch_bin)
@@ -438,7 +446,7 @@ def _rule_body(d: RuleDoc, vocab: Vocabulary, robot: RobotConfig, where: Where) 
     except ValueError as e:
         raise where.error(["type"], str(e)) from None
     rule = {"gesture": gesture, "ctype": d.ctype, "pitch_above": d.pitch_above,
-            "pitch_at_or_below": d.pitch_at_or_below, "line": where.line([]) or 0}
+            "pitch_at_or_below": d.pitch_at_or_below, "onset_windows": d.onset_windows, "line": where.line([]) or 0}
     return RULE_KINDS.get(d.ctype, _fixed_rule)(d, rule, robot, where)
 
 

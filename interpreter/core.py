@@ -223,9 +223,10 @@ class Interpreter:
         stream = MM_EE if follow else (rule.sends if rule is not None and rule.continuous else None)
         if self.continuous and self.continuous != stream:
             self._end_continuous(d, out)
-        # a continuous command goes out every window it is held; any other once per onset,
-        # after the debounce
-        if rule is not None and (rule.continuous or count == s.debounce_windows):
+        # a continuous command goes out every window it is held from its onset on; any other
+        # once, at its onset (the debounce)
+        if rule is not None and (count >= rule.onset(s.debounce_windows) if rule.continuous
+                                 else count == rule.onset(s.debounce_windows)):
             SENDERS.get(rule.sends, Interpreter._fixed)(self, rule, d, angles, out)
             if rule.continuous and rule.sends != MM_EE:
                 self.continuous = rule.sends

@@ -63,8 +63,8 @@ sets:
     rules:
       - {gesture: radial_deviation, type: PG}
       - {gesture: wrist_flexion, type: MM, command: ee}
-      - {gesture: fist, type: MM, command: gripper, closure: 1.0}
-      - {gesture: wrist_extension, type: MM, command: gripper, closure: 0.0}
+      - {gesture: fist, type: MM, command: gripper, closure: 1.0, onset_windows: 3}   # a state change: not from one misread window
+      - {gesture: wrist_extension, type: MM, command: gripper, closure: 0.0, onset_windows: 3}
       - {gesture: ulnar_deviation, type: SP, command: scan}
       - {gesture: pronation, type: SP, command: put_down}
       - {gesture: supination, type: SP, command: home}

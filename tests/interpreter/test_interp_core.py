@@ -226,6 +226,21 @@ def test_myo8_sets(cfg):
     assert feedback(outs)[-1].text.startswith("no object")  # the arm perceives nothing yet
 
 
+def test_a_rules_onset_windows_holds_its_first_command_back(cfg):
+    """myo8's arm gripper rules: continuous, but only after 3 windows of the gesture (a misread
+    window inside a held wrist flexion must not close the gripper)."""
+    from dataclasses import replace
+
+    core = Interpreter(replace(load_config(cfg.path.replace("biosleeve16", "myo8")), initial_set="arm1"))
+    on = {"rho_norm": 0.5}
+    outs = run(core, stream([seg("rest", 100), seg("fist", 2 * 50, **on), seg("rest", 100)]))
+    assert not [c for c in commands(outs) if c[2] == "gripper"]  # two windows: nothing
+    outs = run(core, stream([seg("fist", 5 * 50, **on)], t0=T0 + 10**9))
+    grips = [c for c in commands(outs) if c[2] == "gripper"]
+    assert len(grips) == 3 and grips[0][3]["closure"] == 1.0  # windows 3, 4 and 5
+    assert core.cfg.sets["arm1"].rules[2].onset(3) == 3 and core.cfg.sets["arm1"].rules[1].onset(3) == 1
+
+
 # -- bad input: a clear message and the core keeps going ---------------------
 
 def test_unknown_gesture_is_counted_and_named(cfg):
