@@ -93,6 +93,24 @@ def open_client(port: int, timeout: float = 60.0):  # a hang guard: agents start
     return wait_for(attempt, timeout=timeout, interval=0.2, what=f"zenoh on port {port}")
 
 
+ARM_HOME = (0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785)  # the arm agent's default world, table.yaml
+
+
+def start_arm_agent(procs: Procs):
+    """An arm agent ``arm1`` listening on a free port, a client session to it, and its states as
+    they arrive: (port, process, session, states, subscriber). Returns once the first state is in."""
+    from protocol.keys import Keys
+    from protocol.messages import decode
+
+    port = free_port()
+    arm = procs.sleevelink("robot", "arm", "--id", "arm1", "--listen", endpoint(port))
+    session = open_client(port, timeout=120)  # startup only: generous for a loaded machine
+    states: list = []
+    sub = session.declare_subscriber(Keys().robot_state("arm1"), lambda s: states.append(decode(s.payload.to_bytes())))
+    wait_for(lambda: arm.poll() is not None or states, timeout=120, what="arm state")
+    return port, arm, session, states, sub
+
+
 def unless_starved(report) -> None:
     """Every step and no false deadman are asserted whenever the host kept the head of the control
     path on time. A sleeve further behind its sample clock than the deadman cannot keep a held

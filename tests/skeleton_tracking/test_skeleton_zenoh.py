@@ -7,14 +7,12 @@ import subprocess
 import numpy as np
 
 from protocol.keys import Keys
-from protocol.messages import RobotState, decode
 from robot_agents.arm import human_arm_targets
 from skeleton_tracking.angles import arm_angles
 from skeleton_tracking.sources import SimArm, write_skeleton
-from tests.conftest import ROOT, SLEEVELINK, endpoint, free_port, open_client, wait_for
+from tests.conftest import ARM_HOME, ROOT, SLEEVELINK, endpoint, start_arm_agent, wait_for
 
 K = Keys()
-HOME = (0.0, -0.6, 0.0, -2.4, 0.0, 1.8, 0.785)  # table.yaml
 MAPPED, UNMAPPED = [0, 1, 3, 5], [2, 4, 6]
 
 
@@ -31,14 +29,9 @@ def test_a_skeleton_file_drives_the_arm_agent(procs, tmp_path):
     path = tmp_path / "skeleton.csv"
     write_skeleton(path, frames)
     # flexion 0.3, abduction 0.32, elbow bend 0.7, the hand in line: targets inside the joint limits
-    want = human_arm_targets(arm_angles(still["shoulder"], still["elbow"], still["wrist"], still["hand"]), HOME)
+    want = human_arm_targets(arm_angles(still["shoulder"], still["elbow"], still["wrist"], still["hand"]), ARM_HOME)
 
-    port = free_port()
-    arm = procs.sleevelink("robot", "arm", "--id", "arm1", "--listen", endpoint(port))
-    session = open_client(port, timeout=120)  # startup only: generous for a loaded machine
-    states: list[RobotState] = []
-    sub = session.declare_subscriber(K.robot_state("arm1"), lambda s: states.append(decode(s.payload.to_bytes())))
-    wait_for(lambda: arm.poll() is not None or states, timeout=120, what="arm state")
+    port, arm, session, states, sub = start_arm_agent(procs)
     skel = procs.sleevelink("skeleton", "--id", "skel1", "--source", f"file:{path}", "--robot", "arm1",
                             "--connect", endpoint(port))
 
@@ -50,7 +43,7 @@ def test_a_skeleton_file_drives_the_arm_agent(procs, tmp_path):
     assert arm.poll() is None and skel.poll() is None
     joints = np.array([s.joints[:7] for s in states])
     assert np.ptp(joints[:, 0]) > 0.2 and np.ptp(joints[:, 1]) > 0.2  # it followed the swing first
-    assert np.abs(joints[:, UNMAPPED] - np.array(HOME)[UNMAPPED]).max() < 0.02  # the others stayed home
+    assert np.abs(joints[:, UNMAPPED] - np.array(ARM_HOME)[UNMAPPED]).max() < 0.02  # the others stayed home
     sub.undeclare()
 
     def ended():
