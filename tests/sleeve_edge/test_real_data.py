@@ -44,3 +44,15 @@ def test_one_shot(tmp_path):
 def test_cross_session_is_reported(tmp_path):
     r = evaluate(tmp_path, "cross-session")
     assert 0.5 < r["mean_accuracy"] <= 1.0 and r["min_accuracy"] <= r["mean_accuracy"]
+
+
+@pytest.mark.slow  # 2 minutes: 30 sessions through both cores, twice
+def test_stream_intent_defaults_hold_the_wrong_episode_goal(tmp_path):
+    """Issue 17's bar on all 30 sessions' continuous streams: myo8.yaml's defaults give at most
+    2 wrong episodes a minute, from the old defaults' tens; the operator's own lag is reported."""
+    r = evaluate(tmp_path, "stream")
+    old, new = r["old_defaults"]["total"], r["new_defaults"]["total"]
+    assert len(r["new_defaults"]["sessions"]) >= 29 and new["minutes"] > 45
+    assert new["wrong_episodes_per_min"] <= 2.0 and old["wrong_episodes_per_min"] > 20, (old, new)
+    assert new["wrong_commands_per_min"] < old["wrong_commands_per_min"] / 10
+    assert 100 < r["operator_lag_ms"]["p50"] < 400 and r["operator_lag_ms"]["n"] >= 200
