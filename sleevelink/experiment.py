@@ -223,7 +223,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                      R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL,
                      grasp=grasp, goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
         op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), goals, plan, seed=seed)
-        track, collisions, released, any_held = Track([]), 0, None, False
+        track, collisions, table_contacts, refused, released, any_held = Track([]), 0, 0, 0, None, False
         was_closure, let_go_R = 0.0, None
         t = arm.now_ns
         while not op.log.done and (t - T0_NS) / 1e9 < timeout_s:
@@ -247,6 +247,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                 op.step(e, "arm1")
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
+                table_contacts += e.event == "guard_tripped" and f"with {arm.world.table}" in e.detail
             closure = st.extra.get("gripper_closure", 0.0)
             if closure < GRIP_SEEN <= was_closure:                     # the fingers open: a let-go
                 let_go_R = orientation(st.pose[3:6])
@@ -257,6 +258,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
             any_held = any_held or arm.held is not None
             for e in _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu):
                 op.step(e, "arm1")
+                refused += e.event == "cmd_rejected" and e.detail.startswith("posture")
         arm.run(1.0)
         st = arm.state()
         rest = arm.sim.object_position(target)
@@ -275,6 +277,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                 "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
                 "placement_error_m": round(err, 4), **turned, "translational_path_m": round(track.trans_m, 4),
                 "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
+                "table_contacts": int(table_contacts), "posture_refusals": int(refused),
                 "corrections": list(op.log.corrections), "failures": failures,
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
                 "trajectory_xy": track.xy[::4], "object_xy": [float(rest[0]), float(rest[1])]}
@@ -480,11 +483,6 @@ def fsm_task_name(task_no: int) -> str:
     return f"task {task_no} ({ee}, {view} camera)"
 
 
-def fsm_experiment(trials: int, emg: str, seed: int, only=()) -> list[partial]:
-    return [partial(fsm_trial, m, seed + i, emg, k) for k in FSM_TASKS for m in FSM_METHOD_NAMES
-            if not only or m in only for i in range(trials)]
-
-
 def anova(trials: list[dict], field: str = "time_s") -> list[dict]:
     """One-way ANOVA across methods, per task (seed 002 Table 1's F and p)."""
     from scipy.stats import f_oneway
@@ -626,10 +624,11 @@ def skipped(methods: tuple, emg: str, only: tuple = ()) -> dict[str, str]:
 
 def per_method(methods: tuple, trial, tasks: tuple = ()):
     """The trials (calls, run by ``run``) of each method (of ``only``) and seed, on each of
-    ``tasks`` (trial's 4th argument) or on the experiment's one task."""
-    def trials_of(trials: int, emg: str, seed: int, only=()) -> list[partial]:
+    ``tasks`` (of ``only_tasks``; trial's 4th argument) or on the experiment's one task."""
+    def trials_of(trials: int, emg: str, seed: int, only=(), only_tasks=()) -> list[partial]:
         runs = [m for m in methods if (not only or m in only) and m not in skipped(methods, emg, only)]
-        return [partial(trial, m, seed + i, emg, *task) for task in ([(k,) for k in tasks] or [()])
+        picked = [(k,) for k in tasks if not only_tasks or k in only_tasks]
+        return [partial(trial, m, seed + i, emg, *task) for task in (picked or [()])
                 for m in runs for i in range(trials)]
     return trials_of
 
@@ -638,16 +637,17 @@ def per_method(methods: tuple, trial, tasks: tuple = ()):
 TRIALS = {"pick-place": (tuple(PICK_PLANS), pick_place_trial),
           "path": (tuple(PATH_METHODS), path_trial),
           "field": (tuple(FIELD_METHODS), field_trial)}
-TASKS = {"field": tuple(FIELD_TASKS)}   # experiments of several tasks (the trial's 4th argument)
+TASKS = {"field": tuple(FIELD_TASKS), "fsm-frames": tuple(FSM_TASKS)}   # experiments of several tasks (the trial's 4th argument)
 EXPERIMENTS = {**{name: per_method(*t, TASKS.get(name, ())) for name, t in TRIALS.items()},
-               "fsm-frames": fsm_experiment}
+               "fsm-frames": per_method(FSM_METHOD_NAMES, fsm_trial, TASKS["fsm-frames"])}
 
 
-def report(name: str, trials: int, emg: str, seed: int, results: list[dict], only: tuple = ()) -> dict[str, Any]:
+def report(name: str, trials: int, emg: str, seed: int, results: list[dict], only: tuple = (),
+           only_tasks: tuple = ()) -> dict[str, Any]:
     summary = summarise(results)
     tests = anova(results) + anova(results, "translational_path_m") + anova(results, "rotational_path_rad")
     return {"experiment": name, "operator": LABEL, "emg": emg, "n_trials": trials, "seed": seed,
-            "execution": EXECUTION,
+            "execution": EXECUTION, "tasks": list(only_tasks or TASKS.get(name, ())),
             "skipped": skipped(TRIALS[name][0], emg, only) if name in TRIALS else {},
             "methods": summary, "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
             "anova": tests, **({"table1": table1(summary, tests)} if name == "fsm-frames" else {}),
@@ -655,11 +655,12 @@ def report(name: str, trials: int, emg: str, seed: int, results: list[dict], onl
 
 
 def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=lambda r, done: None,
-        jobs: int = 1) -> dict:
-    """All trials, in order; ``on_trial(result, results so far)`` after each (progress, partial
-    JSON). ``jobs`` > 1 runs them in that many processes: each trial is seeded and owns its
-    physics, so the results are the same, only sooner on a machine with the cores."""
-    calls = EXPERIMENTS[name](trials, emg, seed, only)
+        jobs: int = 1, only_tasks: tuple = ()) -> dict:
+    """All trials (of ``only`` methods and ``only_tasks``, when given), in order; ``on_trial(result,
+    results so far)`` after each (progress, partial JSON). ``jobs`` > 1 runs them in that many
+    processes: each trial is seeded and owns its physics, so the results are the same, only
+    sooner on a machine with the cores."""
+    calls = EXPERIMENTS[name](trials, emg, seed, only, only_tasks)
     results: list[dict] = []
     with ExitStack() as stack:
         if jobs > 1:
@@ -670,7 +671,7 @@ def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=
         for r in done:
             results.append(r)
             on_trial(r, results)
-    return report(name, trials, emg, seed, results, only)
+    return report(name, trials, emg, seed, results, only, only_tasks)
 
 
 def _call(trial: partial) -> dict[str, Any]:
@@ -692,6 +693,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "gesture decided exactly: the keyboard-like baseline)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--methods", default="", help="comma-separated subset of the experiment's methods")
+    p.add_argument("--tasks", default="", help="comma-separated subset of the experiment's tasks "
+                   "(fsm-frames: 1-4; field: obstacle course, bridge)")
     p.add_argument("--jobs", type=positive_int, default=1, help="trials run in this many processes at once (default 1)")
     p.add_argument("--json", type=json_out)
     p.add_argument("--plot", type=Path)
@@ -705,14 +708,20 @@ def main(argv: list[str] | None = None) -> int:
     known = TRIALS[a.name][0] if a.name in TRIALS else FSM_METHOD_NAMES
     if unknown := [m for m in only if m not in known]:
         parser.error(f"argument --methods: {', '.join(unknown)}: not a method of {a.name} ({', '.join(known)})")
+    tasks = {str(k): k for k in TASKS.get(a.name, ())}
+    asked = [t.strip() for t in a.tasks.split(",") if t.strip()]
+    if unknown := [t for t in asked if t not in tasks]:
+        parser.error(f"argument --tasks: {', '.join(unknown)}: not a task of {a.name} "
+                     f"({', '.join(tasks) or 'it has one task'})")
+    only_tasks = tuple(k for t, k in tasks.items() if t in asked)
 
     def progress(r: dict, done: list[dict]) -> None:
         print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "
               f"time {r['time_s']:.1f} s attempts {r['attempts']}", flush=True)
         if a.json:  # a partial report survives an interrupted run
-            write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done, only), indent=1)
+            write_json(a.json, report(a.name, a.trials, a.emg, a.seed, done, only, only_tasks), indent=1)
 
-    rep = run(a.name, a.trials, a.emg, a.seed, only, progress, a.jobs)
+    rep = run(a.name, a.trials, a.emg, a.seed, only, progress, a.jobs, only_tasks)
     for e in rep["methods"]:
         cells = "  ".join(f"{f} {e[f]['mean']:.3g} ({e[f]['sd']:.2g})" for f in FIELDS if f in e)
         print(f"{e['task']:<11} {e['method']:<6} n={e['n_trials']}  {cells}")

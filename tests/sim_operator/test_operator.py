@@ -208,3 +208,15 @@ def test_an_unknown_method_is_named(capsys):
         main(["fsm-frames", "--methods", "Hybrid_All,Joystick"])
     assert stop.value.code == 2
     assert "--methods: Joystick: not a method of fsm-frames (Hybrid_All, Hybrid_Discrete" in capsys.readouterr().err
+
+
+def test_tasks_pick_a_subset_and_an_unknown_one_is_named(capsys):
+    from sleevelink.experiment import EXPERIMENTS, main, report
+    calls = EXPERIMENTS["fsm-frames"](2, "perfect", 0, ("Base",), (3, 4))
+    assert [c.args for c in calls] == [("Base", s, "perfect", k) for k in (3, 4) for s in (0, 1)]
+    assert report("fsm-frames", 2, "perfect", 0, [], ("Base",), (3, 4))["tasks"] == [3, 4]
+    assert report("fsm-frames", 2, "perfect", 0, [])["tasks"] == [1, 2, 3, 4]
+    with pytest.raises(SystemExit) as stop:
+        main(["fsm-frames", "--tasks", "3,5"])
+    assert stop.value.code == 2
+    assert "--tasks: 5: not a task of fsm-frames (1, 2, 3, 4)" in capsys.readouterr().err
