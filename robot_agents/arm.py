@@ -220,21 +220,16 @@ class ArmCore(RobotCore):
 
     def _fsm_delta(self, dp: np.ndarray, drot: np.ndarray) -> list[RobotEvent]:
         """Seed 002 §2.2.3: q_B <- q_B + dp_B and R_TB <- exp(drot_B) R_TB, from the last target
-        (not the measured pose, so small steps do not drift with the tracking error), or from
-        the nearest point of the workspace box (a halted tool may rest a little outside it, and
-        must be able to come back in)."""
+        (not the measured pose, so small steps do not drift with the tracking error)."""
         base = self.ee_target if self.ee_target is not None else self.sim.ee_pose()[0]
-        target = self._checked_target(np.clip(base, *self._box()) + dp)
+        target = self._checked_target(base + dp)
         turned = Rotation.from_rotvec(drot) * Rotation.from_quat(self._orientation())
         events = self._mm_ee(target, turned)
         self.mode = "fsm"
         return events
 
-    def _box(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self.world.workspace_min), np.array(self.world.workspace_max)
-
     def _checked_target(self, target: np.ndarray) -> np.ndarray:
-        lo, hi = self._box()
+        lo, hi = np.array(self.world.workspace_min), np.array(self.world.workspace_max)
         if np.any(target < lo) or np.any(target > hi):
             raise Rejected(f"workspace: target {np.round(target, 3).tolist()} is outside the box "
                            f"{list(self.world.workspace_min)} .. {list(self.world.workspace_max)}")
