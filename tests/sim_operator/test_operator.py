@@ -104,7 +104,10 @@ def test_the_operator_presses_again_when_the_robot_does_not_react(pg_trial):
     again = [c for c in r["corrections"] if "did nothing; again" in c]
     assert len(again) == 2 and "scan" in again[0] and "pick" in again[1], r["corrections"]
     assert r["success"] and r["attempts"] == 1, r
-    assert pg_trial["time_s"] < r["time_s"] < pg_trial["time_s"] + 10, (r["time_s"], pg_trial["time_s"])
+    # no detour: within the two presses' cost of the undisturbed trial. Not necessarily slower than
+    # it: the later scan and pick start the arm from other states, and this one trial's grasp can
+    # go quicker than the undisturbed one's (27.65 against 28.05 s on myo8.yaml's 2026-12-20 defaults)
+    assert abs(r["time_s"] - pg_trial["time_s"]) < 10, (r["time_s"], pg_trial["time_s"])
 
 
 def test_the_operator_opens_a_misread_closed_gripper_before_going_down():
