@@ -46,6 +46,7 @@ MAX_JOINT_ACC = 6.0  # rad/s^2
 IK_PERIOD_STEPS = 12  # 20 Hz re-solves while a Cartesian move runs
 FOLLOW_S = 0.1  # s: a followed goal moves on for at most this long after its sample (3 frames at 30 fps)
 IK_ROUNDS = 3  # solves from each retried seed, each from the last one's answer
+ESCAPE_M = 0.001  # an arm already nearer the table than POSTURE_GAP_M may only move off it, this much at least
 IK_TOL = (0.005, 0.05)  # m, rad: a retried posture must put the tool this near its pose
 ELBOW_UP = np.array([0.0, -0.3, 0.0, -0.6, 0.0, 0.3, 0.0])  # shoulder back, elbow bent, wrist up: the elbow higher
 
@@ -165,7 +166,8 @@ class ArmSim:
     # -- commanding ------------------------------------------------------------
     def ik(self, position, orientation) -> np.ndarray:
         """Joint angles putting the tool frame at ``position`` with quaternion ``orientation``, no
-        arm link nearer the table than POSTURE_GAP_M (arm_twin.py), or than it is now: the plain
+        arm link nearer the table than POSTURE_GAP_M (arm_twin.py), or than ESCAPE_M farther off
+        it than it is now: the plain
         solution (from the current joints, the null space pulled toward home, as near the pose
         as it gets) when it keeps clear; else, of the solutions from the seeds and rest poses of
         ``_retries`` that keep clear and put the tool within IK_TOL of the pose, the one nearest
@@ -175,8 +177,8 @@ class ArmSim:
         home = np.array([*self.world.home, *here[7:]])
         plain = self.twin.solve(position, orientation, here, home)
         gap, link, body = self.twin.gap(plain)
-        allowed = POSTURE_GAP_M if gap >= POSTURE_GAP_M else min(POSTURE_GAP_M, self.twin.gap(here)[0])
-        if gap >= allowed:   # clear, or no nearer than the arm is now: moving off the table is always allowed
+        allowed = POSTURE_GAP_M if gap >= POSTURE_GAP_M else min(POSTURE_GAP_M, self.twin.gap(here)[0] + ESCAPE_M)
+        if gap >= allowed:   # clear, or off the table from where the arm is now
             return plain[:7]
         options = []
         for seed, rest in self._retries(here, home, plain):
