@@ -168,14 +168,12 @@ class Operator:
         elif isinstance(msg, RobotEvent):
             self.events.append((msg.t_ns, msg))
 
-    def event_seen(self, names: tuple[str, ...], since_ns: int, procedure: str = "",
-                   detail: str = "") -> RobotEvent | None:
+    def event_seen(self, names: tuple[str, ...], since_ns: int, procedure: str = "") -> RobotEvent | None:
         """The first event of those names seen since then; with ``procedure``, only that procedure's
-        (a misread gesture may start another one: its end is not the answer awaited); with
-        ``detail``, only one whose detail starts so."""
+        (a misread gesture may start another one: its end is not the answer awaited)."""
         due = self.now_ns - int(self.p.perception_delay_s * 1e9)
         for t, e in self.events:
-            if since_ns <= t <= due and e.event in names and e.detail.startswith(detail) and (
+            if since_ns <= t <= due and e.event in names and (
                     not procedure or e.data.get("procedure", e.data.get("name", procedure)) == procedure):
                 return e
         return None
@@ -497,8 +495,6 @@ FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
 STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
 WRONG_MODE = (0.02, 0.1)  # moved (m) or turned (rad) this much in a stall: the other motion mode is on
-POSTURE_REFUSED = "posture:"   # how the arm's refusal of a pose it reaches only on the table (or not at all) begins
-BACK_OUT_M = 0.08       # the arm refuses every way on: the tool is lifted this far, and the motion goes on
 TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
@@ -530,36 +526,24 @@ def tool_rotation(op: Operator) -> Rotation | None:
     return None if rpy is None else orientation(rpy)
 
 
-def fine_moves(op: Operator, k: int, goal, backing: bool = False) -> Plan:
+def fine_moves(op: Operator, k: int, goal) -> Plan:
     """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
     ``goal``): the axis with the largest error, its gesture held until that axis is done, then
     the next, until every axis is within tolerance. A gesture that moves nothing is let go and
     looked at again; one that turns the tool instead of moving it (or the reverse) means the
-    motion mode is not the one intended: switch it (G10). One the arm refuses for its posture
-    (it says so) is given up for the other axes first; when the arm refuses every one, the
-    operator backs the tool out upward (``back_out``) and goes on from there. ``backing``: this
-    motion is that backing out, given up at its first stall."""
+    motion mode is not the one intended: switch it (G10)."""
     roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
     errors = (lambda: fsm_errors(op, to=goal)) if k == 0 else (lambda: fsm_errors(op, turn_to=goal))
-    refused: set[int] = set()   # axes whose motion the arm refused from here
     while True:
         e = errors()
         err, mental = e[k], e[2][k]
-        if np.abs(err).max() < tol:
+        axis = int(np.argmax(np.abs(err)))
+        if abs(err[axis]) < tol:
             return
-        ways = [a for a in range(3) if abs(err[a]) >= tol and a not in refused]
-        if not ways:
-            if backing:
-                return
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the arm refuses every way on from here; back out")
-            yield from back_out(op, k)
-            refused.clear()
-            continue
-        axis = max(ways, key=lambda a: abs(err[a]))
         yield from op.rest(op.p.reaction_s * (1.0 + mental / (math.pi / 2)))   # mental rotation
         sign = 1 if err[axis] > 0 else -1
         gesture = op.scheme.gestures[roles[(axis, sign)]]
-        best, best_t, since = abs(errors()[k][axis]), op.now_ns, op.now_ns
+        best, best_t = abs(errors()[k][axis]), op.now_ns
         pos0, R0 = op.look(f"robot:{op.task.robot}"), tool_rotation(op)
         while (now := errors()[k][axis] * sign) >= tol / 2:
             if now < best - tol / 4:
@@ -568,34 +552,15 @@ def fine_moves(op: Operator, k: int, goal, backing: bool = False) -> Plan:
                 break
             yield Intent(gesture, *REST_ARM)
         yield from op.rest(op.p.transition_s)
-        if op.now_ns - best_t <= STALL_S * 1e9:
-            refused.clear()   # that axis is done: the arm is somewhere else now
-            continue
-        if backing:
-            return
-        moved = float(np.linalg.norm(op.look(f"robot:{op.task.robot}") - pos0))
-        turned = (tool_rotation(op) * R0.inv()).magnitude()
-        if op.event_seen(("cmd_rejected",), since, detail=POSTURE_REFUSED) is not None:
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the arm refused {gesture} (its posture); "
-                                      "another way first")
-            refused.add(axis)
-        elif (k == 0 and turned > WRONG_MODE[1]) or (k == 1 and moved > WRONG_MODE[0]):
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {'turned' if k == 0 else 'moved'} "
-                                      "instead; switch the motion mode")
-            yield from fsm_mode(op)
-        else:
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {gesture} moved nothing; look again")
-
-
-def back_out(op: Operator, k: int) -> Plan:
-    """The arm refuses every way on (k 0: moving, 1: turning): as a person seeing it lean on the
-    table or stretch out would, lift the tool BACK_OUT_M clear (switching to translation for it
-    and back), then go on."""
-    if k == 1:
-        yield from fsm_mode(op)
-    yield from fine_moves(op, 0, op.look(f"robot:{op.task.robot}") + (0.0, 0.0, BACK_OUT_M), backing=True)
-    if k == 1:
-        yield from fsm_mode(op)
+        if op.now_ns - best_t > STALL_S * 1e9:
+            moved = float(np.linalg.norm(op.look(f"robot:{op.task.robot}") - pos0))
+            turned = (tool_rotation(op) * R0.inv()).magnitude()
+            if (k == 0 and turned > WRONG_MODE[1]) or (k == 1 and moved > WRONG_MODE[0]):
+                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {'turned' if k == 0 else 'moved'} "
+                                          "instead; switch the motion mode")
+                yield from fsm_mode(op)
+            else:
+                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {gesture} moved nothing; look again")
 
 
 def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
