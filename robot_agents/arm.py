@@ -21,9 +21,7 @@ The end effector is the world's: the Panda's gripper (table.yaml) or the
 five-fingered hand on its flange (table_hand.yaml), which the FSM teleoperates
 and opens / closes but which has no grasp procedures (pick, put_down, grasp_a/b).
 
-Guards: the workspace box and the table top (targets refused with cmd_rejected), the
-arm's posture (an IK target whose every solution would put a link on the table: refused
-with cmd_rejected, arm_sim.py ArmSim.ik),
+Guards: the workspace box and the table top (targets refused with cmd_rejected),
 joint limits (IK solutions clamped), joint speed (rate-limited targets, and a
 halt if a joint runs faster than its limit allows), and a halt on any
 unexpected contact (an arm link touching anything; a finger touching the table,
@@ -50,7 +48,7 @@ from .arm_control import CONTROLLERS
 from .arm_motion import Motion, ProcedureFailed, gripper, move_ee, move_joints
 from .arm_perception import TableCamera
 from .arm_pick import TOUCH_N, Grasp, choose_yaw, pick, put_down
-from .arm_sim import ARM_JOINTS, ArmSim, Unreachable, down_orientation
+from .arm_sim import ARM_JOINTS, ArmSim, down_orientation
 from .arm_world import ArmWorld, arm_world
 from .base import Rejected, RobotCore, command
 from .params import RobotParams, param
@@ -200,11 +198,9 @@ class ArmCore(RobotCore):
     def _yaw(self) -> float:
         return GRASP_YAW[self.grasp_type]
 
-    def _orientation(self, turned: Rotation | None = None) -> tuple[float, ...]:
-        """The tool frame's commanded orientation (quaternion x, y, z, w): ``turned``, else the
-        FSM-turned one, else pointing down at the grasp yaw."""
-        turned = turned if turned is not None else self.ee_orn
-        return tuple(turned.as_quat()) if turned is not None else down_orientation(self._yaw())
+    def _orientation(self) -> tuple[float, ...]:
+        """The tool frame's commanded orientation (quaternion x, y, z, w)."""
+        return tuple(self.ee_orn.as_quat()) if self.ee_orn is not None else down_orientation(self._yaw())
 
     def _servos(self, servo_deg) -> list[RobotEvent]:
         """Seed 004's joint-level mapping: each servo angle moves its joint from home."""
@@ -244,15 +240,11 @@ class ArmCore(RobotCore):
 
     def _mm_ee(self, target: np.ndarray, orientation: Rotation | None = None) -> list[RobotEvent]:
         target = self._checked_target(target)
-        try:   # refused before anything changes: the next step starts from the last target reached
-            q = self.sim.ik(target, self._orientation(orientation))
-        except Unreachable as e:
-            raise Rejected(str(e)) from None
         events = self._preempt("MM")
         self.ee_target = target
         if orientation is not None:
             self.ee_orn = orientation
-        self.sim.set_goal(q)
+        self.sim.set_goal(self.sim.ik(target, self._orientation()))
         self.mode = "mm"
         return events
 

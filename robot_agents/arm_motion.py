@@ -13,7 +13,7 @@ from collections.abc import Generator
 
 import numpy as np
 
-from .arm_sim import DT, IK_PERIOD_STEPS, ArmSim, Unreachable, down_orientation
+from .arm_sim import DT, IK_PERIOD_STEPS, ArmSim, down_orientation
 
 Motion = Generator[None, None, object]
 EE_TOL = 0.004  # m: a Cartesian move is done within this of its target
@@ -46,10 +46,7 @@ def move_ee(sim: ArmSim, target, yaw: float, speed: float = 0.3, timeout_s: floa
     for k in range(steps(timeout_s)):
         frac = min(1.0, (k + 1) / n_line)
         if k % IK_PERIOD_STEPS == 0 or k + 1 == n_line:
-            try:
-                sim.set_goal(sim.ik(start + frac * (target - start), down_orientation(yaw)))
-            except Unreachable as e:
-                raise ProcedureFailed(str(e)) from None
+            sim.set_goal(sim.ik(start + frac * (target - start), down_orientation(yaw)))
         yield
         if frac >= 1.0 and _settled(sim, target, yaw):
             return

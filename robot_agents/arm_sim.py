@@ -28,7 +28,6 @@ import pybullet as p
 
 from .arm_control import JointDrive
 from .arm_hand_urdf import FINGER_WRAP_RAD, HAND_PREFIX, TOOL_LINK, hand_on_arm
-from .arm_twin import POSTURE_GAP_M, KinematicTwin
 from .arm_world import DEXTEROUS_HAND, ArmWorld
 
 DT = 1.0 / 240.0
@@ -45,14 +44,6 @@ FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
 MAX_JOINT_ACC = 6.0  # rad/s^2
 IK_PERIOD_STEPS = 12  # 20 Hz re-solves while a Cartesian move runs
 FOLLOW_S = 0.1  # s: a followed goal moves on for at most this long after its sample (3 frames at 30 fps)
-IK_ROUNDS = 3  # solves from each retried seed, each from the last one's answer
-ESCAPE_M = 0.001  # an arm already nearer the table than POSTURE_GAP_M may only move off it, this much at least
-IK_TOL = (0.005, 0.05)  # m, rad: a retried posture must put the tool this near its pose
-ELBOW_UP = np.array([0.0, -0.3, 0.0, -0.6, 0.0, 0.3, 0.0])  # shoulder back, elbow bent, wrist up: the elbow higher
-
-
-class Unreachable(Exception):
-    """No posture puts the tool at the pose, clear of the table; the message (one line) says why."""
 
 
 def down_orientation(yaw: float) -> tuple[float, ...]:
@@ -91,7 +82,8 @@ class ArmSim:
         if self.movable[:7] != ARM_JOINTS:
             raise ValueError(f"{world.urdf}: robot.urdf: the arm's joints must be its first seven movable joints "
                              f"(0-6); its movable joints are {list(self.movable)}")
-        self.twin = KinematicTwin(world, urdf, self.ee_link, self.finger_joints)
+        self.dof_lo = [i[8] for i in joint_info if i[2] != p.JOINT_FIXED]
+        self.dof_hi = [i[9] for i in joint_info if i[2] != p.JOINT_FIXED]
         for f in self.finger_joints:
             p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
                              physicsClientId=self.client)
@@ -165,41 +157,15 @@ class ArmSim:
 
     # -- commanding ------------------------------------------------------------
     def ik(self, position, orientation) -> np.ndarray:
-        """Joint angles putting the tool frame at ``position`` with quaternion ``orientation``, no
-        arm link nearer the table than POSTURE_GAP_M (arm_twin.py), or than ESCAPE_M farther off
-        it than it is now: the plain
-        solution (from the current joints, the null space pulled toward home, as near the pose
-        as it gets) when it keeps clear; else, of the solutions from the seeds and rest poses of
-        ``_retries`` that keep clear and put the tool within IK_TOL of the pose, the one nearest
-        the current joints. :class:`Unreachable`, saying why, when there is none: a real arm's
-        controller refuses a pose it reaches only on the table rather than lean on it."""
-        here = np.array([s[0] for s in p.getJointStates(self.robot, self.movable, physicsClientId=self.client)])
-        home = np.array([*self.world.home, *here[7:]])
-        plain = self.twin.solve(position, orientation, here, home)
-        gap, link, body = self.twin.gap(plain)
-        allowed = POSTURE_GAP_M if gap >= POSTURE_GAP_M else min(POSTURE_GAP_M, self.twin.gap(here)[0] + ESCAPE_M)
-        if gap >= allowed:   # clear, or off the table from where the arm is now
-            return plain[:7]
-        options = []
-        for seed, rest in self._retries(here, home, plain):
-            q = self.twin.solve(position, orientation, seed, rest, IK_ROUNDS)
-            miss_m, miss_rad = self.twin.miss(q, position, orientation)
-            if miss_m <= IK_TOL[0] and miss_rad <= IK_TOL[1] and self.twin.gap(q)[0] >= allowed:
-                options.append(q[:7])
-        if not options:
-            where = f"into the {body}" if gap <= 0 else f"{gap * 1000:.0f} mm from the {body}"
-            raise Unreachable(f"posture: the tool at {np.round(np.asarray(position), 3).tolist()} would put {link} "
-                              f"{where}, and no posture clear of it reaches there")
-        return min(options, key=lambda q: float(np.abs(q - here[:7]).max()))
-
-    @staticmethod
-    def _retries(here: np.ndarray, home: np.ndarray, plain: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(seed, rest pose) pairs to try when the plain IK solution will not do: on from it; from
-        here and from home, the null space pulled toward here (stay as near as may be), toward
-        home, and toward an elbow raised from here."""
-        raised = here + np.r_[ELBOW_UP, np.zeros(len(here) - 7)]
-        return [(plain, home)] + [(seed, rest) for seed in (here, home) for rest in (here, home, raised)
-                                  if seed is not here or rest is not home]
+        """Joint angles putting the tool frame at ``position`` with quaternion ``orientation``."""
+        fingers = [s[0] for s in p.getJointStates(self.robot, self.movable[7:], physicsClientId=self.client)]
+        sol = p.calculateInverseKinematics(
+            self.robot, self.ee_link, list(position), list(orientation),
+            lowerLimits=self.dof_lo, upperLimits=self.dof_hi,
+            jointRanges=[hi - lo for lo, hi in zip(self.dof_lo, self.dof_hi)],
+            restPoses=[*self.world.home, *fingers],
+            maxNumIterations=60, residualThreshold=1e-5, physicsClientId=self.client)
+        return np.clip(np.array(sol[:7]), self.q_lo, self.q_hi)
 
     def set_goal(self, q: np.ndarray) -> None:
         self._fixed_goal(np.clip(np.asarray(q, float), self.q_lo, self.q_hi))
@@ -267,5 +233,4 @@ class ArmSim:
                                     forces=[force] * len(self.finger_joints), physicsClientId=self.client)
 
     def close(self) -> None:
-        self.twin.close()
         self.world.world.close()
