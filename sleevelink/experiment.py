@@ -223,7 +223,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                      R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL,
                      grasp=grasp, goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
         op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), goals, plan, seed=seed)
-        track, collisions, table_contacts, refused, released, any_held = Track([]), 0, 0, 0, None, False
+        track, collisions, table_contacts, released, any_held = Track([]), 0, 0, None, False
         was_closure, let_go_R = 0.0, None
         t = arm.now_ns
         while not op.log.done and (t - T0_NS) / 1e9 < timeout_s:
@@ -258,7 +258,6 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
             any_held = any_held or arm.held is not None
             for e in _operate(sleeve, interp, arm, "arm1", intent.gesture, t, imu):
                 op.step(e, "arm1")
-                refused += e.event == "cmd_rejected" and e.detail.startswith("posture")
         arm.run(1.0)
         st = arm.state()
         rest = arm.sim.object_position(target)
@@ -277,7 +276,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                 "time_s": round(op.elapsed_s, 3), "attempts": op.log.attempts,
                 "placement_error_m": round(err, 4), **turned, "translational_path_m": round(track.trans_m, 4),
                 "rotational_path_rad": round(track.rot_rad, 4), "collisions": int(collisions),
-                "table_contacts": int(table_contacts), "posture_refusals": int(refused),
+                "table_contacts": int(table_contacts),
                 "corrections": list(op.log.corrections), "failures": failures,
                 "decision_error_rate": round(sleeve.errors / max(sleeve.windows, 1), 4),
                 "trajectory_xy": track.xy[::4], "object_xy": [float(rest[0]), float(rest[1])]}
