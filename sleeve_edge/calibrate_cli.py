@@ -31,7 +31,6 @@ from runtime.session import ZenohSettings, add_zenoh_args
 from .calibration import report_text
 from .figures import confusion_figure
 
-
 REST_LEAD_S = 0.3  # the rest between gestures ends this long before the next prompt (people lead it)
 
 
