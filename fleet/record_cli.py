@@ -13,6 +13,7 @@ import queue
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import zenoh
 
@@ -77,6 +78,10 @@ class ModelWatch:
         self.asked: set[tuple[str, str]] = set()
         self.replies: queue.SimpleQueue = queue.SimpleQueue()
         self.next_s = 0.0
+        self.statuses = 0  # sleeve status replies looked at
+
+    def status(self) -> dict[str, Any]:
+        return {"sleeve_statuses": self.statuses, "reports_asked": sorted(f"{s}/{m}" for s, m in self.asked)}
 
     def _on_status(self, reply) -> None:
         if reply.ok is not None:
@@ -105,6 +110,7 @@ class ModelWatch:
                 if isinstance(msg.get("report"), dict) and msg["report"].get("model_id"):
                     rec.attach_calibration(sid, json.dumps(msg["report"]).encode(), time.time_ns())
                 continue
+            self.statuses += 1
             sid, model = str(msg.get("id", "")), str(msg.get("model_id", ""))
             if sid and model and (sid, model) not in rec.calibrations and (sid, model) not in self.asked:
                 self.asked.add((sid, model))
@@ -126,10 +132,9 @@ def drain(subs: list, rec: Recorder, limit: int) -> int:
     return n
 
 
-def run(agent: Agent, rec: Recorder, subs: list, fifo: int) -> None:
+def run(agent: Agent, rec: Recorder, models: ModelWatch, subs: list, fifo: int) -> None:
     agent.install_signal_handlers()
     agent.state = "recording"
-    models = ModelWatch(agent)
     while not agent.stopping:
         n = drain(subs, rec, BATCH)
         rec.tick(time.time_ns())
@@ -182,14 +187,15 @@ def main(argv: list[str]) -> int:
         rotate_bytes=int(args.rotate_mb * 1e6) if args.rotate_mb else None,
         rotate_s=args.rotate_s, fsync=not args.no_fsync)
     rec = Recorder(cfg, agent.log)
-    agent.status_extra = rec.status
+    models = ModelWatch(agent)
+    agent.status_extra = lambda: {**rec.status(), "model_watch": models.status()}
     try:
         subs = [zenoh.ext.declare_advanced_subscriber(agent.session, k, zenoh.handlers.FifoChannel(args.fifo))
                 for k in keys]
         misses = [sub.sample_miss_listener(lambda m: rec.on_miss(f"{m.source.zid}/{m.source.eid}", m.nb))
                   for sub in subs]
         rec.start(start_metadata(agent, args, keys))
-        run(agent, rec, subs, args.fifo)
+        run(agent, rec, models, subs, args.fifo)
         for m in misses:
             m.undeclare()
     finally:

@@ -207,8 +207,10 @@ def test_a_sleeve_that_calibrates_gets_an_attachment_per_model(procs, net, test_
         wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 1)
         model.update(model_id="s7-m2", calibration="operator")  # the operator recalibrated: the report is put
         sleeve.session.put(sleeve.keys.sleeve_calibration_report("s7"), json.dumps(model))
-        wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 2)
-        time.sleep(2.5)  # one status poll more (every 2 s): the put report is not asked for again
+        seen = wait_status(probe, "recorder", "rec", lambda s: s["attachments"] == 2)["model_watch"]["sleeve_statuses"]
+        # two later looks at the sleeve's status, which names s7-m2: the put report is not attached again
+        st = wait_status(probe, "recorder", "rec", lambda s: s["model_watch"]["sleeve_statuses"] > seen + 1)
+        assert st["attachments"] == 2 and "s7/s7-m1" in st["model_watch"]["reports_asked"], st
     finally:
         sleeve.close()
     rec.signal(signal.SIGTERM)
