@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from scipy.special import expit
 
 
 class Classifier:
@@ -119,7 +120,7 @@ class RbfSvm(Classifier):
         winner = votes.argmax(axis=1)
         side = (self._win_i - self._win_j)[:, winner].T  # per row and pair: +1 winner is i, -1 is j, 0 not in it
         margin = np.where(side != 0, f * side, np.inf).min(axis=1)
-        return votes, 1.0 / (1.0 + np.exp(-2.0 * margin))
+        return votes, expit(2.0 * margin)  # 1 / (1 + e^-2m), without overflow far from the boundary
 
     def to_arrays(self):
         arrays = {"mean": self.std.mean, "scale": self.std.scale, "classes": self.classes,
