@@ -415,7 +415,8 @@ class ArmCore(RobotCore):
             what = ", ".join(f"link {link} with {other}" for link, other in sorted(new))
             self.halt("contact")
             self.guard = f"contact: {what}"
-            self._emit("guard_tripped", f"unexpected contact: {what}", guard="contact")
+            self._emit("guard_tripped", f"unexpected contact: {what}", guard="contact",
+                       touched=sorted({other for _link, other in new}))
         elif not unexpected and self.guard.startswith("contact"):
             self.guard = "ok"
             self._emit("guard_cleared", "no unexpected contact", guard="contact")

@@ -247,7 +247,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                 op.step(e, "arm1")
                 interp.step(e, "arm1")
                 collisions += e.event == "guard_tripped" and e.data.get("guard") == "contact"
-                table_contacts += e.event == "guard_tripped" and f"with {arm.world.table}" in e.detail
+                table_contacts += e.event == "guard_tripped" and arm.world.table in e.data.get("touched", ())
             closure = st.extra.get("gripper_closure", 0.0)
             if closure < GRIP_SEEN <= was_closure:                     # the fingers open: a let-go
                 let_go_R = orientation(st.pose[3:6])

@@ -177,6 +177,9 @@ def test_unexpected_contact_halts_the_arm():
     events = arm.run(2 * arm.dt)
     tripped = named(events, "guard_tripped")
     assert tripped and tripped[0].data["guard"] == "contact" and arm.guard.startswith("contact")
+    touched = tripped[0].data["touched"]  # what it touched, as data: a reader need not parse the text
+    assert touched and all(f"with {t}" in tripped[0].detail for t in touched), tripped[0]
+    assert arm.world.table not in touched
     assert np.array_equal(arm.sim.q_goal, arm.sim.q_cmd)
     assert client == arm.world.world.p._client
     arm.close()
