@@ -700,19 +700,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def subset(parser: argparse.ArgumentParser, flag: str, asked: str, known: tuple, name: str) -> tuple:
+    """The known items a comma-separated --methods / --tasks names, in the experiment's order; an
+    unknown one is a usage error naming it (exit 2)."""
+    by_name = {str(k): k for k in known}
+    words = [w.strip() for w in asked.split(",") if w.strip()]
+    if unknown := [w for w in words if w not in by_name]:
+        parser.error(f"argument --{flag}: {', '.join(unknown)}: not a {flag[:-1]} of {name} "
+                     f"({', '.join(by_name) or 'it has one'})")
+    return tuple(k for w, k in by_name.items() if w in words)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
-    only = tuple(m for m in a.methods.split(",") if m)
-    known = TRIALS[a.name][0] if a.name in TRIALS else FSM_METHOD_NAMES
-    if unknown := [m for m in only if m not in known]:
-        parser.error(f"argument --methods: {', '.join(unknown)}: not a method of {a.name} ({', '.join(known)})")
-    tasks = {str(k): k for k in TASKS.get(a.name, ())}
-    asked = [t.strip() for t in a.tasks.split(",") if t.strip()]
-    if unknown := [t for t in asked if t not in tasks]:
-        parser.error(f"argument --tasks: {', '.join(unknown)}: not a task of {a.name} "
-                     f"({', '.join(tasks) or 'it has one task'})")
-    only_tasks = tuple(k for t, k in tasks.items() if t in asked)
+    only = subset(parser, "methods", a.methods, TRIALS[a.name][0] if a.name in TRIALS else FSM_METHOD_NAMES, a.name)
+    only_tasks = subset(parser, "tasks", a.tasks, TASKS.get(a.name, ()), a.name)
 
     def progress(r: dict, done: list[dict]) -> None:
         print(f"trial {len(done)}: {r['task']} {r['method']} seed {r['seed']} success {r['success']} "
