@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from interpreter.config import load_config
 from protocol.messages import GestureDecision
 from sleeve_edge.evaluation import StreamPart
 from sleevelink import stream_eval as se
@@ -89,6 +90,10 @@ def test_stream_protocol_end_to_end_on_the_shipped_sample(tmp_path):
         t = r[name]["total"]
         assert t["minutes"] > 0.2 and t["onset_latency_ms"]["n"] > 0
         assert 0.0 <= t["missed_fraction"] <= 1.0 and t["wrong_commands_per_min"] >= t["wrong_episodes_per_min"]
-    assert (r["new_defaults"]["min_confidence"], r["old_defaults"]["min_confidence"]) == (0.75, 0.0)  # myo8.yaml
+    shipped = load_config(se.MYO8_FILE)
+    assert r["new_defaults"]["min_confidence"] == shipped.safety.min_confidence > 0.0 == r["old_defaults"]["min_confidence"]
+    assert r["new_defaults"]["onset"] == f"{shipped.intent.onset_k} of {shipped.intent.onset_n}"
+    old, new = r["old_defaults"]["total"], r["new_defaults"]["total"]
+    assert new["wrong_commands_per_min"] < old["wrong_commands_per_min"] / 4, (old, new)  # on the sample too
     assert r["operator_lag_ms"]["n"] > 0
     assert main(["eval", str(tmp_path / "none"), "--protocol", "stream"]) == 2
