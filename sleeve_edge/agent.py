@@ -33,7 +33,7 @@ from runtime.service import open_agent, service_parser
 
 from . import model_store
 from .calibration import calibrate, calibrate_adapted, load_recordings, save_recordings
-from .core import EdgeCore
+from .core import EdgeCore, rest_index
 from .emg_batch import EMG_EVERY, EmgBatch
 from .filters import StreamingFilter
 from .haptics import HapticOut
@@ -293,8 +293,8 @@ class SleeveShell:
     @property
     def rest_name(self) -> str:
         """The rest class: the model's once there is one, else the vocabulary's."""
-        m = self.core.model if self.core else None
-        return m.class_names[self.core.rest_index] if m else ("rest" if "rest" in self.names else self.names[0])
+        names = self.core.model.class_names if self.core else self.names
+        return names[self.core.rest_index if self.core else rest_index(names)]
 
     def _announce_lost(self, now: int) -> None:
         if now - self.last_announce_ns < ANNOUNCE_S * 1e9:

@@ -22,6 +22,11 @@ from .postprocess import MajorityVote, reject
 from .windows import Windower, to_samples
 
 
+def rest_index(class_names: tuple[str, ...], rest: str = "rest") -> int:
+    """The rest class among the names: ``rest`` when it is one of them, else the first."""
+    return class_names.index(rest) if rest in class_names else 0
+
+
 class EdgeCore:
     def __init__(self, model: EdgeModel, pitch_bins: int = 0, rest: str = "rest", pitch_edges: tuple = ()):
         self.model = model
@@ -32,7 +37,7 @@ class EdgeCore:
                                  model.n_channels)
         self.vote = MajorityVote(s.vote)
         self.pitch = PitchBins(pitch_bins, pitch_edges)
-        self.rest_index = model.class_names.index(rest) if rest in model.class_names else 0
+        self.rest_index = rest_index(model.class_names, rest)
         self.forearm_pitch: float | None = None
         self.first_t_ns: int | None = None
         # raw blocks not yet filtered: (index of first sample, t_ns, label, samples). Filtering
