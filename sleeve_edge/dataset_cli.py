@@ -21,6 +21,7 @@ from tqdm import tqdm
 from runtime.json_file import json_out, write_json
 
 from . import model_store
+from .adaptation import CLASS_SHIFT, STEPS
 from .adaptation import METHODS as ADAPT_METHODS
 from .calibration import emg_levels
 from .evaluation import (
@@ -66,8 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--adapt-reps", type=int, metavar="K",
                    help="cross-session: also train on the new session's first K repetitions (a returning user)")
     e.add_argument("--adapt", choices=ADAPT_METHODS, default=ADAPT_METHODS[0],
-                   help="with --adapt-reps: class-conditional alignment of the new session (default), "
-                        "per-session alignment alone, or plain pooling (sleeve_edge/adaptation.py)")
+                   help="with --adapt-reps: class-conditional alignment with the earlier classes moved halfway "
+                        "to the new ones (default), class-conditional alignment alone, per-session alignment "
+                        "alone, or plain pooling (sleeve_edge/adaptation.py); chosen by `dataset cv --adapt-reps`")
     e.add_argument("--window-ms", type=float)
     e.add_argument("--step-ms", type=float)
     e.add_argument("--features", help="a feature set name or comma-separated feature names")
@@ -101,6 +103,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--leave-participants-out", action="store_true",
                    help="nested: for each participant, choose the candidate on the other participants' "
                         "training splits alone, then test it on this participant's test parts")
+    c.add_argument("--adapt-reps", type=int, metavar="K",
+                   help="instead: score a returning user's adaptations (cross-session, K new repetitions) "
+                        "inside the training parts alone: repetitions 1..K are the new ones, the rest held out")
+    c.add_argument("--adapt", default=",".join(ADAPT_METHODS), metavar="METHOD[,METHOD]",
+                   help=f"with --adapt-reps: the methods to score (default: all; {', '.join(ADAPT_METHODS)})")
+    c.add_argument("--class-shifts", type=parse_floats, default=[CLASS_SHIFT], metavar="L[,L]",
+                   help=f"with --adapt-reps: class-shifted's shares of the way to try (default {CLASS_SHIFT:g})")
     c.add_argument("--json", type=json_out, metavar="OUT")
     m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
     m.add_argument("--seeds", type=int, default=3, help="independent simulated sessions")
@@ -141,7 +150,7 @@ def run(sessions: list[Session], protocol: str, s: Settings, fmt: str, train_rep
     rows, model = [], None
     if adapt:
         todo = [(sess, (lambda a=(sess, old, new, te): evaluate_adapted(*a, s, adapt[1])))
-                for sess, old, new, te in adapt_splits(sessions, s, fmt, adapt[0], train_reps)]
+                for sess, old, new, te in adapt_splits(sessions, s, fmt, adapt[0])]
     else:
         todo = [(sess, (lambda a=(sess, tr, te): evaluate_split(*a, s)))
                 for sess, tr, te in splits(sessions, protocol, s, fmt, train_reps)]
@@ -203,6 +212,17 @@ def parse_candidates(text: str) -> list[tuple[str, str]]:
     return out
 
 
+def parse_floats(text: str) -> list[float]:
+    """'0.25,0.5' -> [0.25, 0.5], each in 0..1."""
+    try:
+        out = [float(tok) for tok in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected numbers separated by commas, e.g. 0.25,0.5") from None
+    if not all(0.0 <= v <= 1.0 for v in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: each share must be in 0..1")
+    return out
+
+
 def parse_windows(text: str) -> list[tuple[float, float]]:
     """'200/25,240/25' -> [(200.0, 25.0), (240.0, 25.0)]."""
     out = []
@@ -221,7 +241,52 @@ def candidate_name(s: Settings) -> str:
     return f"{','.join(s.features)}:{s.classifier} {s.window_ms:g}/{s.step_ms:g}"
 
 
+def adapt_cv_main(args: argparse.Namespace) -> int:
+    """Each adaptation scored by the inner returning-user protocol (evaluation.returning_split)."""
+    try:
+        methods = [m.strip() for m in args.adapt.split(",") if m.strip()]
+        unknown = [m for m in methods if m not in ADAPT_METHODS]
+        if unknown or not methods:
+            raise ValueError(f"--adapt {args.adapt!r}: choose from {', '.join(ADAPT_METHODS)}")
+        cands = [(m, lam) for m in methods for lam in (args.class_shifts if "class_shift" in STEPS[m] else [None])]
+        warnings: list[str] = []
+        sessions = load_sessions(args.path, args.format, warnings)
+        todo = list(adapt_splits(sessions, DEFAULTS, "reps" if args.format == "reps" else "myo", args.adapt_reps,
+                                 inner=True))
+    except (ValueError, LoadError) as e:
+        print(f"sleevelink dataset cv: {e}", file=sys.stderr)
+        return 2
+    per = {c: {} for c in cands}
+    for sess, earlier, new, held in tqdm(todo, desc="returning user, inner", unit="session", file=sys.stderr):
+        for method, lam in cands:
+            try:
+                res, _ = evaluate_adapted(sess, earlier, new, held, DEFAULTS, method,
+                                          CLASS_SHIFT if lam is None else lam)
+            except ValueError as e:
+                warnings.append(f"session {sess.id} not scored ({method}): {e}")
+                continue
+            if res.n_test_windows:
+                per[(method, lam)][sess.id] = res.accuracy
+    rows = [{"adapt": m, "class_shift": lam, "inner_mean_accuracy": statistics.fmean(v.values()),
+             "inner_per_session": v} for (m, lam), v in per.items() if v]
+    if not rows:
+        print(f"sleevelink dataset cv: no session could be scored ({'; '.join(warnings[-3:])})", file=sys.stderr)
+        return 2
+    for r in rows:
+        name = r["adapt"] + (f" lambda {r['class_shift']:g}" if r["class_shift"] is not None else "")
+        print(f"{name:<32} inner mean {r['inner_mean_accuracy'] * 100:6.2f}% over {len(r['inner_per_session'])} "
+              f"sessions", flush=True)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.json:
+        write_json(args.json, {"adapt_reps": args.adapt_reps, "protocol": "inner returning user (training parts)",
+                               "candidates": rows, "warnings": warnings})
+    return 0
+
+
 def cv_main(args: argparse.Namespace) -> int:
+    if args.adapt_reps is not None:
+        return adapt_cv_main(args)
     try:
         windows = args.windows or [(args.window_ms or DEFAULTS.window_ms, args.step_ms or DEFAULTS.step_ms)]
         cands = [DEFAULTS.with_(window_ms=w, step_ms=st, features=f, classifier=c)

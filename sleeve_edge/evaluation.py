@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .adaptation import adapt
+from .adaptation import CLASS_SHIFT, adapt
 from .features import extract
 from .filters import StreamingFilter, filter_offline
 from .metrics import offline_metrics
@@ -141,27 +141,51 @@ def evaluate_split(session: Session, train_parts: list[Part], test_parts: list[P
 
 
 def evaluate_adapted(session: Session, earlier: list[list[Part]], new: list[Part], test_parts: list[Part],
-                     s: Settings, method: str) -> tuple[SessionResult, EdgeModel]:
-    model = adapt(earlier, new, session.fs, session.n_channels, session.class_names, s, method)
+                     s: Settings, method: str, lam: float = CLASS_SHIFT) -> tuple[SessionResult, EdgeModel]:
+    model = adapt(earlier, new, session.fs, session.n_channels, session.class_names, s, method, lam=lam)
     scored = list(decisions(model, test_parts))
     m = offline_metrics(scored, session.class_names) if scored else None
     return SessionResult(session.id, m["accuracy"] if m else float("nan"), m["n_decisions"] if m else 0,
                          model.report["n_train_windows"], m), model
 
 
-def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, train_reps: tuple[int, ...] = ()):
-    """(session, earlier sessions' training parts, the new session's first k repetitions, its test part)."""
+def returning_split(session: Session, sig: dict[str, np.ndarray], k: int) -> tuple[list[Part], list[Part]]:
+    """Inside the training part alone: (gesture repetitions 1..k and the first k/4 of the rest
+    file's training part, as a returning user's new repetitions; repetitions k+1..4 and the rest
+    of that training part, held out). Choosing an adaptation this way never sees a test part."""
+    new, held = [], []
+    for seg in session.segments:
+        x = sig[seg.source][seg.start:seg.stop]
+        if _is_rest_file(seg.source):
+            cut = int(round(len(x) * 2 / 3))
+            head = int(round(cut * k / 4))
+            new.append((x[:head], seg.label))
+            held.append((x[head:cut], seg.label))
+        elif seg.label != 0 and seg.rep <= 4:
+            (new if seg.rep <= k else held).append((x, seg.label))
+    return new, held
+
+
+def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, inner: bool = False):
+    """(session, earlier sessions' training parts, the new session's first k repetitions, its test
+    part); ``inner``: the new repetitions and the held-out part both from its training part
+    (returning_split), for choosing an adaptation."""
     if fmt == "reps":
         raise ValueError("--adapt-reps: the myo-readings format only (its repetitions are numbered per file)")
-    if not 1 <= k <= 4:
-        raise ValueError(f"--adapt-reps {k}: 1 to 4 (the training repetitions of the reference split)")
+    top = 3 if inner else 4  # inner: at least one training repetition is left to hold out
+    if not 1 <= k <= top:
+        raise ValueError(f"--adapt-reps {k}: 1 to {top} (the training repetitions of the reference split"
+                         + (", one held out)" if inner else ")"))
     sig = {sess.id: filtered(sess, s) for sess in sessions}
     for sess in sessions:
         others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]
         if not others:
             continue
-        new, _ = myo_split(sess, sig[sess.id], False, reps=k)
-        yield sess, [myo_split(o, sig[o.id], False)[0] for o in others], new, myo_split(sess, sig[sess.id], False)[1]
+        earlier = [myo_split(o, sig[o.id], False)[0] for o in others]
+        if inner:
+            yield sess, earlier, *returning_split(sess, sig[sess.id], k)
+        else:
+            yield sess, earlier, myo_split(sess, sig[sess.id], False, reps=k)[0], myo_split(sess, sig[sess.id], False)[1]
 
 
 def participant(session_id: str) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sleeve_edge import classifiers
-from sleeve_edge.adaptation import adapt, class_map, fold_alignment, session_stats
+from sleeve_edge.adaptation import adapt, class_map, class_shift, fold_alignment, session_stats
 from sleeve_edge.evaluation import score
 from sleeve_edge.settings import DEFAULTS
 from tests.conftest import ROOT
@@ -88,3 +88,47 @@ def test_class_aligned_holds_where_the_new_mix_is_mostly_rest():
                                                 DEFAULTS, m), test))
            for m in ("class-aligned", "aligned")}
     assert acc["class-aligned"] > 0.98 and acc["aligned"] < 0.8, acc
+
+
+def test_class_shift_moves_each_class_mean_by_lambda():
+    Z = np.array([[0.0, 0.0], [2.0, 2.0], [10.0, 0.0], [12.0, 0.0], [5.0, 5.0]])
+    y = np.array([0, 0, 1, 1, 2])
+    Zn = np.array([[4.0, 1.0], [4.0, 3.0], [11.0, 8.0]])
+    yn = np.array([0, 0, 1])                                   # class 2 not in the new session
+    out = class_shift(Z, y, Zn, yn, 0.5)
+    # class 0: mean (1, 1) -> halfway to (4, 2) = (2.5, 1.5); class 1: (11, 0) -> (11, 4); class 2 unmoved
+    assert out[y == 0].mean(axis=0) == pytest.approx([2.5, 1.5])
+    assert out[y == 1].mean(axis=0) == pytest.approx([11.0, 4.0])
+    assert (out[y == 2] == Z[y == 2]).all()
+    assert out[1] - out[0] == pytest.approx(Z[1] - Z[0])       # the spread is kept
+    assert (class_shift(Z, y, Zn, yn, 0.0) == Z).all() and (Z[0] == 0).all()  # lambda 0, and Z untouched
+
+
+def jittered_session(seed, patterns, reps, n=300, jitter=0.3):
+    """Per class, `reps` repetitions of 8-channel noise scaled by the class's channel pattern,
+    each repetition's pattern off by its own random gain per channel (a gesture is never held
+    the same way twice)."""
+    rng = np.random.default_rng(seed)
+    return [(rng.normal(0, 1, (n, 8)) * np.asarray(p) * np.exp(rng.normal(0, jitter, 8)), c)
+            for c, p in enumerate(patterns) for _ in range(reps)]
+
+
+def test_class_shifted_follows_a_gesture_performed_differently():
+    """One gesture moved to other channels in the new session (an electrode over another muscle
+    for it alone), which no per-feature map undoes. Its one new repetition is a tight cluster
+    where the held-out repetitions scatter; the earlier repetitions' spread, moved halfway to the
+    new mean, covers them better."""
+    rest, a, b, c = [1.0] * 8, [3, 3, 3, 3, 1, 1, 1, 1], [1, 1, 1, 1, 3, 3, 3, 3], [1, 1, 3, 3, 3, 3, 1, 1]
+    b_new = [3, 3, 1, 1, 2, 2, 1, 1]
+    names = ("rest", "a", "b", "c")
+    acc = {m: [] for m in ("class-shifted", "class-aligned")}
+    for seed in range(3):
+        earlier = [jittered_session(10 * seed + i, (rest, a, b, c), 4) for i in (1, 2)]
+        new = jittered_session(10 * seed + 3, (rest, a, b_new, c), 1)
+        test = jittered_session(10 * seed + 4, (rest, a, b_new, c), 4)
+        for m in acc:
+            model = adapt(earlier, new, 200.0, 8, names, DEFAULTS, m)
+            assert model.report["adaptation"] == m and model.report.get("class_shift") == (0.5 if m == "class-shifted"
+                                                                                          else None)
+            acc[m].append((lambda k, n: k / n)(*score(model, test)))
+    assert np.mean(acc["class-shifted"]) > np.mean(acc["class-aligned"]) + 0.01, acc

@@ -5,7 +5,7 @@ import pytest
 
 from sleeve_edge.dataset_cli import main as dataset_main
 from sleeve_edge.dataset_cli import parse_candidates
-from sleeve_edge.evaluation import myo_split, reps_split, splits, training_folds
+from sleeve_edge.evaluation import myo_split, reps_split, returning_split, splits, training_folds
 from sleeve_edge.settings import DEFAULTS
 from sleeve_edge.sources.recording import Session
 
@@ -103,3 +103,31 @@ def test_onset_detection_drops_the_quiet_start_of_an_example():
     X_on, y_on = featurise([(rest, 0), (gesture, 1)], 1000.0, s)
     X_off, y_off = featurise([(rest, 0), (gesture, 1)], 1000.0, DEFAULTS)
     assert (y_off == 1).sum() - (y_on == 1).sum() == first and (y_on == 0).sum() == (y_off == 0).sum()
+
+
+def test_returning_split_stays_inside_the_training_part():
+    s = fake_myo_session()
+    tr, te = myo_split(s, s.signals, False)
+    new, held = returning_split(s, s.signals, 1)
+    assert sorted(lab for _, lab in new) == [0, 1, 2] and sorted(lab for _, lab in held) == [0] + [1] * 3 + [2] * 3
+    rest = s.signals["/x/0.txt"]
+    cut = round(len(rest) * 2 / 3)
+    assert [len(x) for x, lab in new if lab == 0] == [round(cut / 4)]
+    assert [len(x) for x, lab in held if lab == 0] == [cut - round(cut / 4)]
+    assert not any(np.shares_memory(x, t) for x, _ in new + held for t, _ in te)  # none of the test part
+    assert sum(len(x) for x, _ in new + held) == sum(len(x) for x, _ in tr)
+
+
+def test_cv_scores_the_adaptations_on_training_parts(tmp_path, monkeypatch, capsys):
+    ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2)]
+    monkeypatch.setattr("sleeve_edge.dataset_cli.load_sessions", lambda path, fmt, warnings: ss)
+    out = tmp_path / "cv.json"
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "class-shifted,pooled",
+                         "--class-shifts", "0.25,0.5", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["candidates"]
+    assert [(r["adapt"], r["class_shift"]) for r in rows] == [("class-shifted", 0.25), ("class-shifted", 0.5),
+                                                            ("pooled", None)]
+    assert all(set(r["inner_per_session"]) == {"p1-1", "p1-2"} and 0 <= r["inner_mean_accuracy"] <= 1 for r in rows)
+    assert "class-shifted lambda 0.25" in capsys.readouterr().out
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "4"]) == 2
+    assert "--adapt-reps 4: 1 to 3" in capsys.readouterr().err

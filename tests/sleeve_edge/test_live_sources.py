@@ -255,8 +255,8 @@ def test_calibrate_adapt_uses_the_earlier_calibration(procs, tmp_path):
     assert calibrate().returncode == 0
     again = calibrate("--adapt")
     assert again.returncode == 0, again.stderr
-    assert "adapted (class-aligned) from 1 earlier calibration(s)" in again.stdout
+    assert "adapted (class-shifted) from 1 earlier calibration(s)" in again.stdout
     report = json.loads((tmp_path / "r.json").read_text())["report"]
-    assert report["adaptation"] == "class-aligned" and report["accuracy_on_new_recordings"] > 0.9
+    assert report["adaptation"] == "class-shifted" and report["accuracy_on_new_recordings"] > 0.9
     assert len(list((tmp_path / "models" / "s8.sessions").glob("*.npz"))) == 2
     session.close()
