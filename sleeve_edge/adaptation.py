@@ -23,13 +23,14 @@ field's answers, each measured on myo-readings (docs/sleeve_edge.md):
 - ``class-shifted`` (the default): ``class-aligned``, then the earlier
   sessions' rows of each class are moved a share ``CLASS_SHIFT`` of the way
   from their pooled class mean to the new session's mean of that class, every
-  row alike, so the class's spread is kept. This is adaptive LDA's mean update (Vidovic et al. 2016, IEEE TNSRE 24(9),
-  "covariate shift adaptation": each class mean a convex combination
-  (1 - lambda) mu_old + lambda mu_new) applied to the training rows, so any
-  classifier gets it: what is left after the per-feature map (one gesture
-  performed differently, an electrode that moved over another muscle for that
-  gesture alone) is class-specific, and K repetitions are too few to learn a
-  class's spread from but enough for its mean.
+  row alike, so the class's spread is kept. This is adaptive LDA's mean update
+  (Vidovic et al. 2016, IEEE TNSRE 24(9), "covariate shift adaptation": each
+  class mean a convex combination (1 - lambda) mu_old + lambda mu_new) applied
+  to the training rows, so any classifier gets it. What is left after the
+  per-feature map (one gesture performed differently, an electrode that moved
+  over another muscle for that gesture alone) is class-specific, and K
+  repetitions are too few to learn a class's spread from but enough for its
+  mean.
 
 ``class-shifted`` and its lambda of 0.5 were chosen by validation on training
 parts only (``sleevelink dataset cv PATH --adapt-reps K``, docs/sleeve_edge.md).
