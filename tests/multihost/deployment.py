@@ -70,6 +70,7 @@ class Deployment:
         self.m = render.load_manifest(self.manifest_file)
         self.out = workdir / "rendered"
         self.procs: dict[str, Proc] = {}
+        self.last_cli: subprocess.CompletedProcess | None = None  # the last status get (statuses)
         for host, addr in self.m["hosts"].items():
             net.add_host(host, addr)
         if self.m.get("tls"):
@@ -133,7 +134,16 @@ class Deployment:
         host = host or self.m["router"]["host"]
         identity = identity or self.m["operators"][0]
         r = self.zenoh_cli(host, identity, "get", "-s", f"{self.m['namespace']}/**/status", "--decoder", "json")
+        self.last_cli = r
         return parse_cli_statuses(r.stdout)
+
+    def last_look(self) -> str:
+        """The last zenoh-cli status get, in one line: its exit code, who answered, its stderr's end."""
+        r = self.last_cli
+        if r is None:
+            return "no status get yet"
+        return (f"zenoh-cli exit {r.returncode}, answered: {sorted(parse_cli_statuses(r.stdout))}, "
+                f"stderr: {r.stderr.strip()[-300:]!r}")
 
     def status_of(self, aid: str) -> dict | None:
         return self.statuses().get(aid)

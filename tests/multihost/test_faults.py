@@ -29,7 +29,10 @@ def started_rover(net, tmp_path, robots=("rover-1",), router_kind="embedded") ->
     d = Deployment(net, fleet_manifest(tmp_path, list(robots), router_kind=router_kind), tmp_path)
     d.start_all()
     for r in robots:
-        wait_for(f"{r} driven", lambda r=r: applied(d.status_of(r)) > 20, 30)
+        try:
+            wait_for(f"{r} driven", lambda r=r: applied(d.status_of(r)) > 20, 30)
+        except AssertionError as e:  # say whether the robot was silent or not driven
+            raise AssertionError(f"{e}; the last look: {d.last_look()}") from None
     return d
 
 
