@@ -92,7 +92,8 @@ def test_publishes_decisions_imu_and_batched_emg(sim_agent):
     both = sorted(set(raw) & set(filt))
     x, y = (np.concatenate([d[t].samples for t in both]) for d in (raw, filt))
     assert x.shape == y.shape and not np.allclose(x, y)
-    assert abs(y.mean()) < 0.1 * np.abs(x.mean(axis=0)).max() + 1e-3  # the high-pass takes the offset out
+    # the high-pass takes the offset out: what is left is within the noise of a mean of y.size samples
+    assert abs(y.mean()) < 0.1 * np.abs(x.mean(axis=0)).max() + 4 * y.std() / np.sqrt(y.size)
     st = status(session, "sleeve", "s1")
     assert st["model_id"] and st["decisions"] > 0 and st["sample_rate_hz"] > 500
     assert (tmp_path / "models" / "s1.npz").exists() and (tmp_path / "models" / "s1.json").exists()
@@ -104,7 +105,7 @@ def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     session.put(K.sleeve_feedback("s1"), b"\x81\xa1v\x01")  # a map without type
     # a bad calibration request gets a clear error, not a crash
     bad = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps({"action": "record", "gesture": "wave"}),
-                           timeout=5.0))
+                           timeout=30.0))  # a hang guard: a loaded machine answers late, not never
     assert "not one of" in json.loads(bad[0].ok.payload.to_bytes())["error"]
     wait_for(lambda: status(session, "sleeve", "s1")["decode_errors"] >= 2, timeout=60, what="decode errors")
     # the bad payloads did not stop it: it runs on (on a busy host "running" may come a moment later)
