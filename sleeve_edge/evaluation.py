@@ -49,6 +49,13 @@ def _is_rest_file(source: str) -> bool:
     return source.replace("\\", "/").rsplit("/", 1)[-1] == "0.txt"
 
 
+def rest_file_training(n: int, reps: int) -> tuple[int, int]:
+    """The rest file of n samples: (the end of the share its first ``reps`` of the four training
+    repetitions get, the end of its training part, the first two thirds)."""
+    cut = int(round(n * 2 / 3))
+    return int(round(cut * reps / 4)), cut
+
+
 def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
               rest_between_ms: float | None = None, reps: int = 4) -> tuple[list[Part], list[Part]]:
     """SOURCE.md's split. ``rest_between_ms`` (the stream calibration): also train rest on the
@@ -66,8 +73,8 @@ def myo_split(session: Session, sig: dict[str, np.ndarray], one_shot: bool,
                 train_parts.append((x[trim:len(x) - trim], 0))
             continue
         if _is_rest_file(seg.source):
-            cut = int(round(len(x) * 2 / 3))
-            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:int(round(cut * min(reps, 4) / 4))]
+            head_n, cut = rest_file_training(len(x), min(reps, 4))
+            head = x[:int(ONE_SHOT_S * session.fs)] if one_shot else x[:head_n]
             train_parts.append((head, seg.label))
             test_parts.append((x[cut:], seg.label))
         elif seg.label != 0:
@@ -157,8 +164,7 @@ def returning_split(session: Session, sig: dict[str, np.ndarray], k: int) -> tup
     for seg in session.segments:
         x = sig[seg.source][seg.start:seg.stop]
         if _is_rest_file(seg.source):
-            cut = int(round(len(x) * 2 / 3))
-            head = int(round(cut * k / 4))
+            head, cut = rest_file_training(len(x), k)
             new.append((x[:head], seg.label))
             held.append((x[head:cut], seg.label))
         elif seg.label != 0 and seg.rep <= 4:
