@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sleeve_edge import classifiers
-from sleeve_edge.adaptation import adapt, class_map, class_shift, fold_alignment, session_stats
+from sleeve_edge.adaptation import CLASS_SHIFT, adapt, class_map, class_shift, fold_alignment, session_stats
 from sleeve_edge.evaluation import score
 from sleeve_edge.settings import DEFAULTS
 from tests.conftest import ROOT
@@ -128,7 +128,7 @@ def test_class_shifted_follows_a_gesture_performed_differently():
         test = jittered_session(10 * seed + 4, (rest, a, b_new, c), 4)
         for m in acc:
             model = adapt(earlier, new, 200.0, 8, names, DEFAULTS, m)
-            assert model.report["adaptation"] == m and model.report.get("class_shift") == (0.5 if m == "class-shifted"
-                                                                                          else None)
+            shift = CLASS_SHIFT if m == "class-shifted" else None
+            assert model.report["adaptation"] == m and model.report.get("class_shift") == shift
             acc[m].append((lambda k, n: k / n)(*score(model, test)))
     assert np.mean(acc["class-shifted"]) > np.mean(acc["class-aligned"]) + 0.01, acc
