@@ -54,6 +54,10 @@ PEERS = {
 }
 
 
+CV_CANDIDATES = ("std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,logcov:svm,logcov:lda,"
+                 "logcov,log_wl:svm,logcov,log_wl:lda,logcorr,log_wl:svm,logcorr,log_wl:lda")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sleevelink dataset", description="offline evaluation on recorded EMG datasets")
     sub = p.add_subparsers(dest="action", required=True)
@@ -92,8 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--train-reps", default="1,2,3")
     c.add_argument("--window-ms", type=float)
     c.add_argument("--step-ms", type=float)
-    c.add_argument("--candidates", default="std:svm,hudgins:lda,logtd:svm,logtd:lda,log_rms,log_wl:svm,"
-                   "logcov:svm,logcov:lda,logcov,log_wl:svm,logcov,log_wl:lda,logcorr,log_wl:svm,logcorr,log_wl:lda",
+    c.add_argument("--candidates", default=CV_CANDIDATES,
                    help="FEATURES:CLASSIFIER entries separated by commas (features may hold commas)")
     c.add_argument("--windows", type=parse_windows, metavar="W/S[,W/S]",
                    help="window/step pairs in ms to try with every candidate, e.g. 200/25,240/25 "
@@ -241,9 +244,16 @@ def candidate_name(s: Settings) -> str:
     return f"{','.join(s.features)}:{s.classifier} {s.window_ms:g}/{s.step_ms:g}"
 
 
+# what `cv` tries across pipelines; with --adapt-reps it scores adaptations of the defaults instead
+PIPELINE_CHOICES = ("candidates", "windows", "window_ms", "step_ms", "leave_participants_out")
+
+
 def adapt_cv_main(args: argparse.Namespace) -> int:
     """Each adaptation scored by the inner returning-user protocol (evaluation.returning_split)."""
     try:
+        if given := [k for k in PIPELINE_CHOICES if getattr(args, k) not in (None, False, CV_CANDIDATES)]:
+            raise ValueError(f"--adapt-reps scores adaptations of the default pipeline; "
+                             f"{', '.join('--' + k.replace('_', '-') for k in given)} does not apply")
         methods = [m.strip() for m in args.adapt.split(",") if m.strip()]
         unknown = [m for m in methods if m not in ADAPT_METHODS]
         if unknown or not methods:

@@ -131,3 +131,7 @@ def test_cv_scores_the_adaptations_on_training_parts(tmp_path, monkeypatch, caps
     assert "class-shifted lambda 0.25" in capsys.readouterr().out
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "4"]) == 2
     assert "--adapt-reps 4: 1 to 3" in capsys.readouterr().err
+    # what chooses among pipelines has no meaning here: refused by name, not ignored
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--windows", "200/25",
+                         "--leave-participants-out"]) == 2
+    assert "--windows, --leave-participants-out does not apply" in capsys.readouterr().err
