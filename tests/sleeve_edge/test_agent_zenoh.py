@@ -9,6 +9,8 @@ import pytest
 from protocol.keys import Keys
 from protocol.messages import EmgBlock, GestureDecision, ImuSample, decode, encode
 from protocol.vocabulary import load_vocabulary
+from sleeve_edge.filters import StreamingFilter
+from sleeve_edge.settings import DEFAULTS
 from tests.conftest import endpoint, free_port, open_client, wait_for
 
 SCRIPT = """
@@ -86,12 +88,18 @@ def test_publishes_decisions_imu_and_batched_emg(sim_agent):
     raw, filt = {}, {}
     raw_sub = session.declare_subscriber(K.sleeve_emg("s1"), lambda s: raw.setdefault(*pair(s)))
     filt_sub = session.declare_subscriber(K.sleeve_emg_filtered("s1"), lambda s: filt.setdefault(*pair(s)))
-    wait_for(lambda: len(set(raw) & set(filt)) >= 40, timeout=60, what="raw and filtered batches")
+    wait_for(lambda: len(set(raw) & set(filt)) >= 80, timeout=60, what="raw and filtered batches")
     raw_sub.undeclare()
     filt_sub.undeclare()
     both = sorted(set(raw) & set(filt))
+    assert all(np.diff(both) == 25_000_000)  # none lost: one run of the stream
     x, y = (np.concatenate([d[t].samples for t in both]) for d in (raw, filt))
     assert x.shape == y.shape and not np.allclose(x, y)
+    # it is the sleeve's filter: the raw run filtered here from silence agrees once the filter has
+    # forgotten where it started (the 50 Hz notch, Q 30, decays in about 0.2 s; compare the second second)
+    ours = StreamingFilter(1000.0, x.shape[1], DEFAULTS.filter)(x)
+    late = slice(len(x) // 2, None)
+    assert np.abs(ours[late] - y[late]).max() < 0.02 * y[late].std()
     # the high-pass takes the offset out: what is left is within the noise of a mean of y.size samples
     assert abs(y.mean()) < 0.1 * np.abs(x.mean(axis=0)).max() + 4 * y.std() / np.sqrt(y.size)
     st = status(session, "sleeve", "s1")
