@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import sysconfig
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -21,6 +25,8 @@ SLEEVELINK = [sys.executable, "-m", "sleevelink.cli"]
 # inherit the environment): liblsl reads this file when it first loads, before any outlet.
 LSL_CONFIG = ROOT / "tests" / "data" / "lsl_api.cfg"
 os.environ["LSLAPICFG"] = str(LSL_CONFIG)
+# what a fresh clone does not have: a build from a copy without them cannot pick up stale files
+NOT_SOURCE = (".git", ".venv", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache", ".hypothesis")
 
 
 class Procs:
@@ -122,3 +128,51 @@ def unless_starved(report) -> None:
         pytest.xfail(f"the host starved the sleeve: {behind:.0f} ms behind its sample clock (> the {DEADMAN_MS} ms "
                      f"deadman); load {report['load_average']}, yardstick {report['yardstick_pybullet_steps_per_s']}"
                      f" PyBullet steps/s; steps failed: {[s['name'] for s in report['steps'] if not s['ok']]}")
+
+
+@dataclass(frozen=True)
+class Installed:
+    """sleevelink installed by `pip install .` (not editable) into a venv of its own."""
+
+    venv: Path
+    site: Path        # the venv's site-packages, where the installed copy must come from
+    elsewhere: Path   # a directory that knows nothing of the checkout, to run it from
+    env: dict         # the environment to run it with (no PYTHONPATH into the checkout)
+
+    def run(self, *argv, timeout: float) -> subprocess.CompletedProcess:
+        return subprocess.run([str(a) for a in argv], cwd=self.elsewhere, env=self.env, capture_output=True,
+                              text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="session")
+def installed(tmp_path_factory) -> Installed:
+    """The new venv reads its dependencies from this environment's site-packages through one
+    ``.pth`` line (the packages are the same; only sleevelink itself is built and installed),
+    so it takes seconds to install instead of minutes. A ``.pth`` line adds a folder to the path
+    without running the ``.pth`` files inside it, so this environment's editable install of the
+    checkout does not leak in (tests/test_installed.py checks where every package comes from)."""
+    tmp = tmp_path_factory.mktemp("installed")
+    venv, elsewhere, src = tmp / "venv", tmp / "elsewhere", tmp / "src"
+    elsewhere.mkdir()
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*NOT_SOURCE))
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    [site] = (venv / "lib").glob("python*/site-packages")
+    (site / "zz_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = Installed(venv, site, elsewhere, env)
+    pip = done.run(venv / "bin" / "python", "-m", "pip", "install", "-q", "--no-deps", src, timeout=600)
+    assert pip.returncode == 0, pip.stderr[-3000:]
+    return done
+
+
+@pytest.fixture(scope="session")
+def short_run(installed, tmp_path_factory):
+    """The shortened field day, run once by the installed copy from the unrelated directory, as
+    (completed process, report, out folder): real processes, real Zenoh, real physics. One run
+    serves both test_demo.py (every step) and test_installed.py (it works installed)."""
+    out = tmp_path_factory.mktemp("demo")
+    done = installed.run(installed.venv / "bin" / "sleevelink", "demo", "--scenario", "field-day-short",
+                         "--out", out, "--json", out / "report.json", timeout=600)
+    report_file = out / "report.json"
+    assert report_file.exists(), f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
+    return done, json.loads(report_file.read_text()), out

@@ -1,4 +1,4 @@
-"""The shortened field day end to end: real processes, real Zenoh, real physics, every step asserted."""
+"""The shortened field day end to end, every step asserted (conftest's ``short_run``: the installed copy's run)."""
 
 import json
 import subprocess
@@ -13,16 +13,6 @@ from sleevelink.scenario import load_scenario
 from tests.conftest import ROOT, SLEEVELINK, unless_starved
 
 SHORT = ROOT / "deploy" / "scenarios" / "field-day-short.yaml"
-
-
-@pytest.fixture(scope="module")
-def short_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demo")
-    done = subprocess.run([*SLEEVELINK, "demo", "--scenario", str(SHORT), "--out", str(out),
-                           "--json", str(out / "report.json")],
-                          cwd=ROOT, capture_output=True, text=True, timeout=420)
-    report = json.loads((out / "report.json").read_text())
-    return done, report, out
 
 
 def test_every_step_is_judged_and_no_agent_crashes(short_run):
