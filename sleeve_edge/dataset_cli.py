@@ -109,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--adapt-reps", type=int, metavar="K",
                    help="instead: score a returning user's adaptations (cross-session, K new repetitions) "
                         "inside the training parts alone: repetitions 1..K are the new ones, the rest held out")
+    c.add_argument("--adapt-folds", type=int, default=1, metavar="N",
+                   help="with --adapt-reps: N folds, fold f taking repetitions f..f+K-1 as the new ones; each "
+                        "candidate's inner mean is over folds and sessions (default 1: repetitions 1..K)")
     c.add_argument("--adapt", default=",".join(ADAPT_METHODS), metavar="METHOD[,METHOD]",
                    help=f"with --adapt-reps: the methods to score (default: all; {', '.join(ADAPT_METHODS)})")
     c.add_argument("--class-shifts", type=parse_floats, default=[CLASS_SHIFT], metavar="L[,L]",
@@ -261,35 +264,49 @@ def adapt_cv_main(args: argparse.Namespace) -> int:
         cands = [(m, lam) for m in methods for lam in (args.class_shifts if "class_shift" in STEPS[m] else [None])]
         warnings: list[str] = []
         sessions = load_sessions(args.path, args.format, warnings)
-        todo = list(adapt_splits(sessions, DEFAULTS, "reps" if args.format == "reps" else "myo", args.adapt_reps,
-                                 inner=True))
+        fmt = "reps" if args.format == "reps" else "myo"
+        todo = [(1, *split) for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True)]
+        if not 1 <= args.adapt_folds <= 5 - args.adapt_reps:
+            raise ValueError(f"--adapt-folds {args.adapt_folds}: 1 to {5 - args.adapt_reps} with --adapt-reps "
+                             f"{args.adapt_reps} (each fold's new repetitions among the training repetitions 1..4)")
+        folds = range(1, args.adapt_folds + 1)
+        todo += [(f, *split) for f in folds[1:]
+                 for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True, fold=f)]
     except (ValueError, LoadError) as e:
         print(f"sleevelink dataset cv: {e}", file=sys.stderr)
         return 2
-    per = {c: {} for c in cands}
-    for sess, earlier, new, held in tqdm(todo, desc="returning user, inner", unit="session", file=sys.stderr):
+    per = {c: {f: {} for f in folds} for c in cands}
+    for fold, sess, earlier, new, held in tqdm(todo, desc="returning user, inner", unit="session", file=sys.stderr):
         for method, lam in cands:
             try:
                 res, _ = evaluate_adapted(sess, earlier, new, held, DEFAULTS, method,
                                           CLASS_SHIFT if lam is None else lam)
             except ValueError as e:
-                warnings.append(f"session {sess.id} not scored ({method}): {e}")
+                warnings.append(f"session {sess.id} not scored ({method}, fold {fold}): {e}")
                 continue
             if res.n_test_windows:
-                per[(method, lam)][sess.id] = res.accuracy
-    rows = [{"adapt": m, "class_shift": lam, "inner_mean_accuracy": statistics.fmean(v.values()),
-             "inner_per_session": v} for (m, lam), v in per.items() if v]
+                per[(method, lam)][fold][sess.id] = res.accuracy
+    # a candidate's inner mean is over every (fold, session) it scored; per session, its mean over folds
+    rows = [{"adapt": m, "class_shift": lam,
+             "inner_mean_accuracy": statistics.fmean(a for v in byfold.values() for a in v.values()),
+             "inner_per_session": {sid: statistics.fmean(v[sid] for v in byfold.values() if sid in v)
+                                   for sid in dict.fromkeys(sid for v in byfold.values() for sid in v)},
+             "inner_per_fold": {str(f): statistics.fmean(v.values()) for f, v in byfold.items() if v}}
+            for (m, lam), byfold in per.items() if any(byfold.values())]
     if not rows:
         print(f"sleevelink dataset cv: no session could be scored ({'; '.join(warnings[-3:])})", file=sys.stderr)
         return 2
     for r in rows:
         name = r["adapt"] + (f" lambda {r['class_shift']:g}" if r["class_shift"] is not None else "")
+        by_fold = ("  (" + ", ".join(f"repetition {f}: {a * 100:.2f}%" for f, a in r["inner_per_fold"].items())
+                   + ")") if len(folds) > 1 else ""
         print(f"{name:<32} inner mean {r['inner_mean_accuracy'] * 100:6.2f}% over {len(r['inner_per_session'])} "
-              f"sessions", flush=True)
+              f"sessions" + (f" x {len(r['inner_per_fold'])} folds" if len(folds) > 1 else "") + by_fold, flush=True)
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.json:
-        write_json(args.json, {"adapt_reps": args.adapt_reps, "protocol": "inner returning user (training parts)",
+        write_json(args.json, {"adapt_reps": args.adapt_reps, "adapt_folds": args.adapt_folds,
+                               "protocol": "inner returning user (training parts)",
                                "candidates": rows, "warnings": warnings})
     return 0
 

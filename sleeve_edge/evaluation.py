@@ -156,32 +156,41 @@ def evaluate_adapted(session: Session, earlier: list[list[Part]], new: list[Part
                          model.report["n_train_windows"], m), model
 
 
-def returning_split(session: Session, sig: dict[str, np.ndarray], k: int) -> tuple[list[Part], list[Part]]:
-    """Inside the training part alone: (gesture repetitions 1..k and the first k/4 of the rest
-    file's training part, as a returning user's new repetitions; repetitions k+1..4 and the rest
-    of that training part, held out). Choosing an adaptation this way never sees a test part."""
+def returning_split(session: Session, sig: dict[str, np.ndarray], k: int,
+                    first: int = 1) -> tuple[list[Part], list[Part]]:
+    """Inside the training part alone: (gesture repetitions first..first+k-1 and the same k quarters
+    of the rest file's training part, as a returning user's new repetitions; the other training
+    repetitions 1..4 and the rest of that training part, held out). Choosing an adaptation this
+    way never sees a test part. ``first`` > 1 rotates which repetitions are the new ones
+    (``dataset cv --adapt-folds``)."""
+    if not (1 <= first and first + k - 1 <= 4):
+        raise ValueError(f"repetitions {first}..{first + k - 1}: the training repetitions are 1..4")
     new, held = [], []
     for seg in session.segments:
         x = sig[seg.source][seg.start:seg.stop]
         if _is_rest_file(seg.source):
-            head, cut = rest_file_training(len(x), k)
-            new.append((x[:head], seg.label))
-            held.append((x[head:cut], seg.label))
+            a, cut = rest_file_training(len(x), first - 1)
+            b = rest_file_training(len(x), first - 1 + k)[0]
+            new.append((x[a:b], seg.label))
+            held.extend((piece, seg.label) for piece in (x[:a], x[b:cut]) if len(piece))
         elif seg.label != 0 and seg.rep <= 4:
-            (new if seg.rep <= k else held).append((x, seg.label))
+            (new if first <= seg.rep < first + k else held).append((x, seg.label))
     return new, held
 
 
-def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, inner: bool = False):
+def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, inner: bool = False, fold: int = 1):
     """(session, earlier sessions' training parts, the new session's first k repetitions, its test
     part); ``inner``: the new repetitions and the held-out part both from its training part
-    (returning_split), for choosing an adaptation."""
+    (returning_split, its repetitions fold..fold+k-1 the new ones), for choosing an adaptation."""
     if fmt == "reps":
         raise ValueError("--adapt-reps: the myo-readings format only (its repetitions are numbered per file)")
     top = 3 if inner else 4  # inner: at least one training repetition is left to hold out
     if not 1 <= k <= top:
         raise ValueError(f"--adapt-reps {k}: 1 to {top} (the training repetitions of the reference split"
                          + (", one held out)" if inner else ")"))
+    if inner and not 1 <= fold <= 5 - k:
+        raise ValueError(f"fold {fold} with --adapt-reps {k}: 1 to {5 - k} (its new repetitions "
+                         f"{fold}..{fold + k - 1} among the training repetitions 1..4)")
     sig = {sess.id: filtered(sess, s) for sess in sessions}
     for sess in sessions:
         others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]
@@ -189,7 +198,7 @@ def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, inner: 
             continue
         earlier = [myo_split(o, sig[o.id], False)[0] for o in others]
         if inner:
-            yield sess, earlier, *returning_split(sess, sig[sess.id], k)
+            yield sess, earlier, *returning_split(sess, sig[sess.id], k, fold)
         else:
             yield sess, earlier, myo_split(sess, sig[sess.id], False, reps=k)[0], myo_split(sess, sig[sess.id], False)[1]
 

@@ -118,6 +118,34 @@ def test_returning_split_stays_inside_the_training_part():
     assert sum(len(x) for x, _ in new + held) == sum(len(x) for x, _ in tr)
 
 
+
+def test_returning_split_rotates_the_new_repetition():
+    s = fake_myo_session()
+    tr, te = myo_split(s, s.signals, False)
+    rest = s.signals["/x/0.txt"]
+    cut = round(len(rest) * 2 / 3)
+    assert [(len(x), lab) for x, lab in returning_split(s, s.signals, 1, 1)[0]] == \
+        [(len(x), lab) for x, lab in returning_split(s, s.signals, 1)[0]]
+    gesture_starts = {lab: [seg.start for seg in s.segments if seg.label == lab and seg.rep <= 4] for lab in (1, 2)}
+    for first in (2, 3, 4):
+        new, held = returning_split(s, s.signals, 1, first)
+        assert sorted(lab for _, lab in new) == [0, 1, 2]
+        # the new gesture parts are repetition ``first``, the held ones the three others
+        for lab in (1, 2):
+            src = s.signals[f"/x/{lab}.txt"]
+            start = gesture_starts[lab][first - 1]
+            assert np.shares_memory([x for x, c in new if c == lab][0], src[start:start + 1])
+        # rest: the first-th quarter of the rest file's training part new, the quarters before and after held
+        assert [len(x) for x, lab in new if lab == 0] == [round(cut * first / 4) - round(cut * (first - 1) / 4)]
+        assert sum(len(x) for x, lab in held if lab == 0) == cut - len([x for x, lab in new if lab == 0][0])
+        assert len([x for x, lab in held if lab == 0]) == (1 if first == 4 else 2)
+        assert not any(np.shares_memory(x, t) for x, _ in new + held for t, _ in te)
+        assert not any(np.shares_memory(x, h) for x, _ in new for h, _ in held)
+        assert sum(len(x) for x, _ in new + held) == sum(len(x) for x, _ in tr)
+    with pytest.raises(ValueError, match="training repetitions are 1..4"):
+        returning_split(s, s.signals, 2, 4)
+
+
 def test_cv_scores_the_adaptations_on_training_parts(tmp_path, monkeypatch, capsys):
     ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2)]
     monkeypatch.setattr("sleeve_edge.dataset_cli.load_sessions", lambda path, fmt, warnings: ss)
@@ -135,3 +163,22 @@ def test_cv_scores_the_adaptations_on_training_parts(tmp_path, monkeypatch, caps
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--windows", "200/25",
                          "--leave-participants-out"]) == 2
     assert "--windows, --leave-participants-out does not apply" in capsys.readouterr().err
+
+
+def test_cv_adapt_folds_averages_over_rotated_new_repetitions(tmp_path, monkeypatch, capsys):
+    ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2)]
+    monkeypatch.setattr("sleeve_edge.dataset_cli.load_sessions", lambda path, fmt, warnings: ss)
+    out = tmp_path / "cv.json"
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "pooled", "--adapt-folds", "3",
+                         "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    row = doc["candidates"][0]
+    assert doc["adapt_folds"] == 3 and set(row["inner_per_fold"]) == {"1", "2", "3"}
+    assert row["inner_mean_accuracy"] == pytest.approx(sum(row["inner_per_fold"].values()) / 3)
+    assert row["inner_mean_accuracy"] == pytest.approx(sum(row["inner_per_session"].values()) / 2)
+    assert "x 3 folds" in capsys.readouterr().out
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "pooled", "--json", str(out)]) == 0
+    assert set(json.loads(out.read_text())["candidates"][0]["inner_per_fold"]) == {"1"}
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "2", "--adapt-folds", "4"]) == 2
+    assert "--adapt-folds 4: 1 to 3 with --adapt-reps 2" in capsys.readouterr().err
+
