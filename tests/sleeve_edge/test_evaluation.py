@@ -118,7 +118,6 @@ def test_returning_split_stays_inside_the_training_part():
     assert sum(len(x) for x, _ in new + held) == sum(len(x) for x, _ in tr)
 
 
-
 def test_returning_split_rotates_the_new_repetition():
     s = fake_myo_session()
     tr, te = myo_split(s, s.signals, False)
@@ -181,4 +180,3 @@ def test_cv_adapt_folds_averages_over_rotated_new_repetitions(tmp_path, monkeypa
     assert set(json.loads(out.read_text())["candidates"][0]["inner_per_fold"]) == {"1"}
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "2", "--adapt-folds", "4"]) == 2
     assert "--adapt-folds 4: 1 to 3 with --adapt-reps 2" in capsys.readouterr().err
-
