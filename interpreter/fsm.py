@@ -33,13 +33,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from protocol import fsm_state
+from protocol.fsm_state import COARSE, DISCRETE, FINE, FINETUNE, IDLE, ROTATE, ROTATION, TRANSLATE, TRANSLATION
+
 from .config import FSM_METHODS, FsmConfig
 from .geometry import matrix_rotvec, rotvec_matrix
 
-IDLE, TRANSLATE, ROTATE, FINETUNE = "Idle", "Translate", "Rotate", "FineTune"
-DISCRETE = "Discrete"  # the one state of the comparison methods without the FSM
-TRANSLATION, ROTATION = "translation", "rotation"
-COARSE, FINE = "coarse", "fine"
 HYBRID_ALL = "Hybrid_All"  # the one method with the FSM (FSM_METHODS: all of them and their frames)
 CAMERA_FRAME, BASE_FRAME, TOOL_FRAME, HYBRID_FRAME = "C", "B", "T", "hybrid"
 
@@ -55,9 +54,8 @@ class Mode:
     control: str = FINE         # ... and fine adjustment
 
     def label(self) -> str:
-        if self.state == DISCRETE:
-            return f"{DISCRETE}/{self.motion}"
-        return f"{self.state}/{self.control}-{self.motion}"
+        """What seed 002 §2.3.3's screen shows of it (protocol/fsm_state.py)."""
+        return fsm_state.label(fsm_state.FsmState(self.state, self.motion, self.control))
 
 
 def motion_axes(motion: str) -> dict:

@@ -1,6 +1,7 @@
 """The simulated operator's pure core: what a person at a screen sees, and the gesture they make next.
 
-``step(msg, origin)`` takes what the screen shows (robot states, perceived objects, robot events);
+``step(msg, origin)`` takes what the screen shows (robot states, perceived objects, robot events,
+and the interpreter's state: seed 002 §2.3.3's display of the FSM's mode);
 ``act(t_ns)`` returns the operator's intent at that time: the gesture formed and both arm links'
 angles (an ``ImuSample``). Only message timestamps are read, so a trial repeats exactly.
 
@@ -23,8 +24,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from protocol import fsm_state
 from protocol.frames import direction, orientation
-from protocol.messages import ImuSample, Message, Perception, RobotEvent, RobotState
+from protocol.fsm_state import COARSE, FINE, IDLE, ROTATION, TRANSLATION, FsmState
+from protocol.messages import ImuSample, InterpreterState, Message, Perception, RobotEvent, RobotState
 
 from .population import OperatorParams
 
@@ -148,6 +151,8 @@ class Operator:
         self.t0_ns: int | None = None
         self.events: list[tuple[int, RobotEvent]] = []
         self.extra: list[tuple[int, dict]] = []
+        self.shown: list[tuple[int, FsmState | None]] = []   # the FSM's state as the screen showed it
+        self.fsm_set_to: tuple[str, str] | None = None        # the (motion, control) mode it last set
         self.log = Log()
         self.intent = Intent(scheme.rest, *REST_ARM)
         self.hand = rest_hand()
@@ -167,6 +172,9 @@ class Operator:
                 self.eye.observe(f"size:{o['id']}", msg.t_ns, o["size"])
         elif isinstance(msg, RobotEvent):
             self.events.append((msg.t_ns, msg))
+        elif isinstance(msg, InterpreterState):
+            self.shown.append((msg.t_ns, fsm_state.parse(msg.fsm_state)))
+            del self.shown[:-64]
 
     def event_seen(self, names: tuple[str, ...], since_ns: int, procedure: str = "") -> RobotEvent | None:
         """The first event of those names seen since then; with ``procedure``, only that procedure's
@@ -178,12 +186,20 @@ class Operator:
                 return e
         return None
 
-    def state_seen(self) -> dict:
+    def _newest(self, seen: list[tuple[int, object]], default):
+        """The newest of ``seen`` (stamped, oldest first) old enough to have reached the operator."""
         due = self.now_ns - int(self.p.perception_delay_s * 1e9)
-        for t, x in reversed(self.extra):
+        for t, x in reversed(seen):
             if t <= due:
                 return x
-        return {}
+        return default
+
+    def state_seen(self) -> dict:
+        return self._newest(self.extra, {})
+
+    def fsm_seen(self) -> FsmState | None:
+        """The FSM's state on the screen (None: none shown yet)."""
+        return self._newest(self.shown, None)
 
     # -- what the operator does --------------------------------------------------
     def act(self, t_ns: int) -> tuple[Intent, ImuSample]:
@@ -494,7 +510,7 @@ FSM_TOL_M = 0.01
 FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
 STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
-WRONG_MODE = (0.02, 0.1)  # moved (m) or turned (rad) this much in a stall: the other motion mode is on
+MOTIONS = (TRANSLATION, ROTATION)   # fine_moves' k: 0 translates, 1 turns
 TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
@@ -529,13 +545,14 @@ def tool_rotation(op: Operator) -> Rotation | None:
 def fine_moves(op: Operator, k: int, goal) -> Plan:
     """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
     ``goal``): the axis with the largest error, its gesture held until that axis is done, then
-    the next, until every axis is within tolerance. A gesture that moves nothing is let go and
-    looked at again; one that turns the tool instead of moving it (or the reverse) means the
-    motion mode is not the one intended: switch it (G10)."""
+    the next, until every axis is within tolerance. Before each, the screen's FSM state is read
+    and set (fsm_set); a hold is let go when the screen shows the mode changed under it (a
+    misread switch), and a gesture that moves nothing is let go and looked at again."""
     roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
     errors = (lambda: fsm_errors(op, to=goal)) if k == 0 else (lambda: fsm_errors(op, turn_to=goal))
-    while True:
-        e = errors()
+    while np.max(np.abs(errors()[k])) >= tol:
+        yield from fsm_set(op, MOTIONS[k], FINE)
+        e = errors()                                   # the axis chosen from what the screen shows now
         err, mental = e[k], e[2][k]
         axis = int(np.argmax(np.abs(err)))
         if abs(err[axis]) < tol:
@@ -544,8 +561,7 @@ def fine_moves(op: Operator, k: int, goal) -> Plan:
         sign = 1 if err[axis] > 0 else -1
         gesture = op.scheme.gestures[roles[(axis, sign)]]
         best, best_t = abs(errors()[k][axis]), op.now_ns
-        pos0, R0 = op.look(f"robot:{op.task.robot}"), tool_rotation(op)
-        while (now := errors()[k][axis] * sign) >= tol / 2:
+        while (now := errors()[k][axis] * sign) >= tol / 2 and fsm_shows(op, MOTIONS[k], FINE):
             if now < best - tol / 4:
                 best, best_t = now, op.now_ns
             elif op.now_ns - best_t > STALL_S * 1e9:
@@ -553,20 +569,13 @@ def fine_moves(op: Operator, k: int, goal) -> Plan:
             yield Intent(gesture, *REST_ARM)
         yield from op.rest(op.p.transition_s)
         if op.now_ns - best_t > STALL_S * 1e9:
-            moved = float(np.linalg.norm(op.look(f"robot:{op.task.robot}") - pos0))
-            turned = (tool_rotation(op) * R0.inv()).magnitude()
-            if (k == 0 and turned > WRONG_MODE[1]) or (k == 1 and moved > WRONG_MODE[0]):
-                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {'turned' if k == 0 else 'moved'} "
-                                          "instead; switch the motion mode")
-                yield from fsm_mode(op)
-            else:
-                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {gesture} moved nothing; look again")
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: {gesture} moved nothing; look again")
 
 
 def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
-    """Hybrid_All coarse mode (seed 002 §2.3.2): G11 coarse; per long axis one onset starts a
-    sustained motion; G9 stops it near the goal; G11 back to fine."""
-    yield from op.press("G11")
+    """Hybrid_All coarse mode (seed 002 §2.3.2): coarse translation set in Idle; per long axis
+    one onset starts a sustained motion; G9 stops it near the goal; back to fine."""
+    yield from fsm_set(op, TRANSLATION, COARSE)
     for axis in range(3):
         e = fsm_errors(op, to)[0]
         if abs(e[axis]) < COARSE_FROM_M:
@@ -578,34 +587,51 @@ def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
         while fsm_errors(op, to)[0][axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
             yield Intent(op.scheme.rest, *REST_ARM)
         yield from op.press("G9")
-    yield from op.press("G11")
+    yield from fsm_set(op, TRANSLATION, FINE)
 
 
 def fsm_go(op: Operator, to: np.ndarray) -> Plan:
     """Translate the tool to the point ``to`` in the method's translation frame. Hybrid_All
-    (seed 002 §2.3.2): from Idle (G9), coarse along the long axes, then fine; the discrete
-    methods: fine only, one axis at a time while the gesture is held."""
+    (seed 002 §2.3.2): coarse along the long axes, then fine; the discrete methods: fine only,
+    one axis at a time while the gesture is held."""
     if op.task.fsm_states:
-        yield from op.press("G9")
         e = fsm_errors(op, to)
         if e is not None and np.max(np.abs(e[0])) >= COARSE_FROM_M:
             yield from coarse_moves(op, to)
     yield from fine_moves(op, 0, to)
 
 
-def fsm_mode(op: Operator) -> Plan:
-    """Switch translation <-> rotation: G10 (Hybrid_All: in Idle, so G9 first)."""
-    if op.task.fsm_states:
-        yield from op.press("G9")
-    yield from op.press("G10")
+def fsm_shows(op: Operator, motion: str, control: str) -> bool:
+    """The screen shows that motion mode, and (with the FSM) that control mode."""
+    shown = op.fsm_seen()
+    return shown is not None and shown.motion == motion and (not op.task.fsm_states or shown.control == control)
 
 
-def fsm_turn(op: Operator, to: Rotation) -> Plan:
-    """Turn the tool to the orientation ``to`` in the method's rotation frame, between two
-    switches of the motion mode."""
-    yield from fsm_mode(op)
-    yield from fine_moves(op, 1, to)
-    yield from fsm_mode(op)
+def fsm_set(op: Operator, motion: str, control: str) -> Plan:
+    """Seed 002 §2.3.3: the screen shows the FSM's state, "ensuring that the operator can
+    accurately monitor the system status". The operator reads it and, where it is not the mode
+    wanted, changes it: with the FSM, G9 to Idle first (the modes change only there), then G10
+    for the motion mode, G11 for the control mode; then looks again, and makes what the screen
+    still does not show again. A screen that differs from the mode the operator last set (a
+    misread switch, or a missed one) is a correction."""
+    for n in range(MAX_PRESSES):
+        while (shown := op.fsm_seen()) is None:          # the screen has shown no state yet
+            yield Intent(op.scheme.rest, *REST_ARM)
+        if fsm_shows(op, motion, control):
+            op.fsm_set_to = (motion, control)
+            return
+        roles = [r for r, wrong in (("G10", shown.motion != motion),
+                                    ("G11", op.task.fsm_states and shown.control != control)) if wrong]
+        if n or op.fsm_set_to not in (None, (shown.motion, shown.control)):
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the screen shows {fsm_state.label(shown)}; "
+                                      f"{' '.join(roles)} {'again' if n else 'to set it'}")
+        if op.task.fsm_states and shown.state != IDLE:
+            yield from op.press("G9")
+        for role in roles:
+            yield from op.press(role)
+        end = op.now_ns + int(NOTICE_S * 1e9)                # a glance at the screen until it shows the change
+        while op.now_ns < end and not fsm_shows(op, motion, control):
+            yield Intent(op.scheme.rest, *REST_ARM)
 
 
 def top_grasp(size: np.ndarray) -> tuple[Rotation | None, np.ndarray, np.ndarray]:
@@ -646,7 +672,7 @@ def fsm_pick_place(op: Operator) -> Plan:
         at = op.look(obj).copy()
         if R_grasp is not None and (R_grasp * tool_rotation(op).inv()).magnitude() > FSM_TOL_RAD:
             yield from fsm_go(op, at + offset + approach + (0, 0, TURN_CLEAR_M))   # turn clear of the table
-            yield from fsm_turn(op, R_grasp)
+            yield from fine_moves(op, 1, R_grasp)
         yield from fsm_go(op, at + offset + approach)
         if not gripper_open(op):
             op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
@@ -660,7 +686,7 @@ def fsm_pick_place(op: Operator) -> Plan:
             if t.goal:
                 R_B = Rotation.from_rotvec(t.goal[3:6])
                 turn = R_B * tool_rotation(op).inv()
-                yield from fsm_turn(op, R_B)
+                yield from fine_moves(op, 1, R_B)
             half = float(_size(op)[2]) / 2
             held = op.look(robot) - op.look(obj)                        # where the tool is, from the object
             yield from fsm_go(op, np.array([*t.spot, t.table_top + half + 0.05]) + held)

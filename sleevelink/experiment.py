@@ -223,6 +223,7 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
                      R_CB=tuple(map(tuple, R_BC.T)), method=method, frames=frames, fsm_states=method == HYBRID_ALL,
                      grasp=grasp, goal=(*PICK_SPOT, arm.world.table_top, *goal_R.as_rotvec()) if goal_R is not None else ())
         op = Operator(params, Scheme(roles, tuple(cfg.robots["arm1"].shoulder), camera), goals, plan, seed=seed)
+        op.step(interp.state_message(arm.now_ns))   # the screen shows the interpreter's state from the start
         track, collisions, table_contacts, released, any_held = Track([]), 0, 0, None, False
         was_closure, let_go_R = 0.0, None
         t = arm.now_ns
@@ -286,14 +287,16 @@ def arm_trial(cfg, roles: dict, plan: str, seed: int, emg, task: str = "pick-pla
 
 def _operate(sleeve, interp, robot, rid: str, gesture: str, t: float, imu) -> list:
     """One operator turn through the real chain: the arm angles to the interpreter, the sleeve's
-    decisions through it, the commands for ``rid`` applied by its robot; the robot's events back."""
-    interp.step(imu)
-    events = []
+    decisions through it, the commands for ``rid`` applied by its robot; back, what the operator's
+    screen shows of it: the robot's events and the interpreter's state (its FSM mode)."""
+    shown = [out for (kind, _), out in interp.step(imu) if kind == "state"]
     for d in sleeve.step(gesture, t, imu):
         for (kind, target), out in interp.step(d):
             if kind == "cmd" and target == rid:
-                events += robot.handle(out, robot.now_ns)
-    return events
+                shown += robot.handle(out, robot.now_ns)
+            elif kind == "state":
+                shown.append(out)
+    return shown
 
 
 def _push(arm: ArmCore, oid: str, dxy) -> None:

@@ -34,6 +34,42 @@ def test_arm_angles_reach_the_hand():
     assert np.allclose(got, hand, atol=1e-6)
 
 
+def test_the_operator_reads_the_fsm_state_off_the_screen_and_sets_the_mode_it_wants():
+    """Seed 002 §2.3.3: the screen shows the FSM's state. Wanting fine translation while it shows a
+    coarse motion running (a misread G11 in Idle, then an axis gesture), the operator pauses (G9),
+    switches to fine (G11), and stops once the screen, seen late, shows Idle/fine-translation; a
+    screen that differs from the mode it last set is logged as a correction."""
+    from protocol.fsm_state import COARSE, FINE, TRANSLATION
+    from protocol.messages import InterpreterState
+    from sim_operator.core import fsm_set
+    roles = {"G9": "fist", "G10": "wrist_extension", "G11": "pinch"}
+    p = draw(np.random.default_rng(2), "experienced")
+    op = Operator(p, Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)), Task("t", fsm_states=True), "MM", seed=2)
+    op.fsm_set_to = (TRANSLATION, FINE)
+    op._plan = fsm_set(op, TRANSLATION, FINE)
+    t, dt, made = 10**12, 10**7, []
+    op.step(InterpreterState(t_ns=t, fsm_state="Translate/coarse-translation"))
+    for _ in range(1000):
+        t += dt
+        gesture = op.act(t)[0].gesture
+        if gesture != "rest" and (not made or made[-1] != gesture):
+            made.append(gesture)
+            if gesture == "pinch":      # the interpreter took G9 then G11: the screen says so
+                op.step(InterpreterState(t_ns=t, fsm_state="Idle/fine-translation"))
+        if op.log.done:
+            break
+    assert made == ["fist", "pinch"] and op.log.done, made
+    assert op.fsm_set_to == (TRANSLATION, FINE)
+    assert op.log.corrections == [op.log.corrections[0]] and \
+        "the screen shows Translate/coarse-translation; G11 to set it" in op.log.corrections[0]
+    # the screen showing what is wanted: nothing to do
+    op2 = Operator(p, Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)), Task("t", fsm_states=True), "MM", seed=2)
+    op2._plan = fsm_set(op2, TRANSLATION, COARSE)
+    op2.step(InterpreterState(t_ns=t, fsm_state="Idle/coarse-translation"))
+    op2.act(t + 10**9)
+    assert op2.log.done and not op2.log.corrections
+
+
 def test_the_operator_sees_late():
     p = draw(np.random.default_rng(1), "experienced")
     op = Operator(p, SCHEME, Task("t", robot="arm1", target="cube"), "MM", seed=1)
@@ -151,14 +187,17 @@ def test_the_hand_takes_the_bottle_from_the_side_and_places_it_turned(bottle_tri
     assert r["rotational_path_rad"] > 2.5, r        # the side grasp is a turn of about 150° from pointing down
 
 
-def test_a_missed_mode_switch_is_seen_and_made_again(bottle_trial):
-    """The sleeve misses the first G10 (translation -> rotation): the first rotation gesture moves
-    the hand instead of turning it; the operator sees that, switches the mode, and goes on."""
+def test_a_missed_mode_switch_is_seen_and_made_again():
+    """Seed 002 task 1: the sleeve misses the first G10 (translation -> rotation, for the turn at
+    B): the screen still shows fine translation (seed 002 §2.3.3's display of the FSM's state);
+    the operator reads it, makes G10 again before the first rotation gesture, and goes on."""
     from sleevelink.experiment import fsm_trial
-    r = fsm_trial("Hybrid_All", 0, FaultyKeys(miss=("middle_flex",)), 3)
-    assert any("moved instead; switch the motion mode" in c for c in r["corrections"]), r["corrections"]
+    perfect = fsm_trial("Hybrid_All", 0, "perfect", 1)
+    r = fsm_trial("Hybrid_All", 0, FaultyKeys(miss=("middle_flex",)), 1)
+    assert not any("screen shows" in c for c in perfect["corrections"]), perfect["corrections"]
+    assert any("the screen shows Idle/fine-translation; G10 again" in c for c in r["corrections"]), r["corrections"]
     assert r["success"] and r["attempts"] == 1, r
-    assert r["time_s"] > bottle_trial["time_s"], (r["time_s"], bottle_trial["time_s"])
+    assert r["time_s"] > perfect["time_s"], (r["time_s"], perfect["time_s"])
 
 
 def test_rover_a_crosses_the_bridge_on_rover_b():
