@@ -16,6 +16,9 @@ IDLE, TRANSLATE, ROTATE, FINETUNE = "Idle", "Translate", "Rotate", "FineTune"
 DISCRETE = "Discrete"  # the one state of the comparison methods without the FSM
 TRANSLATION, ROTATION = "translation", "rotation"  # the motion modes
 COARSE, FINE = "coarse", "fine"                    # the control modes
+STATES = (IDLE, TRANSLATE, ROTATE, FINETUNE, DISCRETE)
+MOTIONS = (TRANSLATION, ROTATION)
+CONTROLS = (COARSE, FINE)
 
 
 @dataclass(frozen=True)
@@ -30,9 +33,9 @@ def label(s: FsmState) -> str:
 
 
 def parse(text: str) -> FsmState | None:
-    """The state a label shows; None for an empty or unknown one (no FSM on that command set)."""
+    """The state a label shows; None for an empty one (no FSM on that command set) or one with a
+    state or mode this module does not name."""
     state, _, modes = text.partition("/")
-    if state == DISCRETE and modes:
-        return FsmState(DISCRETE, modes, FINE)
-    control, _, motion = modes.partition("-")
-    return FsmState(state, motion, control) if state and control and motion else None
+    control, _, motion = (FINE, "", modes) if state == DISCRETE else modes.partition("-")
+    known = state in STATES and motion in MOTIONS and control in CONTROLS
+    return FsmState(state, motion, control) if known else None

@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 
 from protocol import fsm_state
 from protocol.frames import direction, orientation
-from protocol.fsm_state import COARSE, FINE, IDLE, ROTATION, TRANSLATION, FsmState
+from protocol.fsm_state import COARSE, FINE, IDLE, MOTIONS, TRANSLATION, FsmState
 from protocol.messages import ImuSample, InterpreterState, Message, Perception, RobotEvent, RobotState
 
 from .population import OperatorParams
@@ -510,7 +510,6 @@ FSM_TOL_M = 0.01
 FSM_TOL_RAD = math.radians(3.0)
 COARSE_FROM_M = 0.06
 STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
-MOTIONS = (TRANSLATION, ROTATION)   # fine_moves' k: 0 translates, 1 turns
 TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
@@ -544,7 +543,7 @@ def tool_rotation(op: Operator) -> Rotation | None:
 
 def fine_moves(op: Operator, k: int, goal) -> Plan:
     """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
-    ``goal``): the axis with the largest error, its gesture held until that axis is done, then
+    ``goal``; MOTIONS[k]): the axis with the largest error, its gesture held until that axis is done, then
     the next, until every axis is within tolerance. Before each, the screen's FSM state is read
     and set (fsm_set); a hold is let go when the screen shows the mode changed under it (a
     misread switch), and a gesture that moves nothing is let go and looked at again."""

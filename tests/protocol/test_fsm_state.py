@@ -15,3 +15,5 @@ def test_every_state_the_interpreter_shows_parses_back():
 
 def test_no_fsm_or_a_garbled_label_is_none():
     assert parse("") is None and parse("Idle") is None and parse("Idle/fine") is None and parse("Discrete/") is None
+    assert parse("Hover/fine-translation") is None and parse("Idle/slow-translation") is None
+    assert parse("Idle/fine-twist") is None and parse("Discrete/twist") is None
