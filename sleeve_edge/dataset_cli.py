@@ -265,13 +265,9 @@ def adapt_cv_main(args: argparse.Namespace) -> int:
         warnings: list[str] = []
         sessions = load_sessions(args.path, args.format, warnings)
         fmt = "reps" if args.format == "reps" else "myo"
-        todo = [(1, *split) for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True)]
-        if not 1 <= args.adapt_folds <= 5 - args.adapt_reps:  # (--adapt-reps itself checked by adapt_splits)
-            raise ValueError(f"--adapt-folds {args.adapt_folds}: 1 to {5 - args.adapt_reps} with --adapt-reps "
-                             f"{args.adapt_reps} (each fold's new repetitions among the training repetitions 1..4)")
         folds = range(1, args.adapt_folds + 1)
-        todo += [(f, *split) for f in folds[1:]
-                 for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True, fold=f)]
+        todo = [(f, *split) for f in folds
+                for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True, fold=f)]
     except (ValueError, LoadError) as e:
         print(f"sleevelink dataset cv: {e}", file=sys.stderr)
         return 2

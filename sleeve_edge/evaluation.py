@@ -188,6 +188,9 @@ def adapt_splits(sessions: list[Session], s: Settings, fmt: str, k: int, inner: 
     if not 1 <= k <= top:
         raise ValueError(f"--adapt-reps {k}: 1 to {top} (the training repetitions of the reference split"
                          + (", one held out)" if inner else ")"))
+    if inner and not 1 <= fold <= 5 - k:
+        raise ValueError(f"--adapt-folds: fold {fold} with --adapt-reps {k}: folds 1 to {5 - k} (each fold's new "
+                         f"repetitions among the training repetitions 1..4)")
     sig = {sess.id: filtered(sess, s) for sess in sessions}
     for sess in sessions:
         others = [o for o in sessions if o.id != sess.id and participant(o.id) == participant(sess.id)]

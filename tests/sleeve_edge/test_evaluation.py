@@ -179,4 +179,6 @@ def test_cv_adapt_folds_averages_over_rotated_new_repetitions(tmp_path, monkeypa
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "pooled", "--json", str(out)]) == 0
     assert set(json.loads(out.read_text())["candidates"][0]["inner_per_fold"]) == {"1"}
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "2", "--adapt-folds", "4"]) == 2
-    assert "--adapt-folds 4: 1 to 3 with --adapt-reps 2" in capsys.readouterr().err
+    assert "--adapt-folds: fold 4 with --adapt-reps 2: folds 1 to 3" in capsys.readouterr().err
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "4", "--adapt-folds", "2"]) == 2
+    assert "--adapt-reps 4: 1 to 3" in capsys.readouterr().err
