@@ -7,9 +7,7 @@ from __future__ import annotations
 
 import json
 
-from sleevelink.demo_checks import CHECKS
-from sleevelink.scenario import load_scenario
-from tests.conftest import ROOT, unless_starved
+from tests.conftest import unless_starved
 
 PACKAGES = ("protocol", "runtime", "sleevelink", "deploy", "sleeve_edge", "interpreter", "robot_agents", "fleet",
             "hand_tracking", "skeleton_tracking", "sim_operator")
@@ -24,13 +22,12 @@ def test_every_package_comes_from_the_installed_copy(installed):
 
 
 def test_the_installed_field_day_runs_from_an_unrelated_directory(short_run):
+    """The installed command exits cleanly and writes its recording where it was told, not into
+    the checkout (each step's verdict is test_demo.py's)."""
     done, report, out = short_run
     log = (out / "agents.log").read_text() if (out / "agents.log").exists() else ""
     unless_starved(report)
     assert done.returncode == 0, f"{done.stdout[-2000:]}\n{done.stderr[-2000:]}\n{log[-3000:]}"
-    steps = load_scenario(ROOT / "deploy" / "scenarios" / "field-day-short.yaml", set(CHECKS)).steps
-    assert report["ok"] and len(report["steps"]) == len(steps) and all(s["ok"] for s in report["steps"]), \
-        report["steps"]
     assert report["mcap"] and all(p.startswith(str(out)) for p in report["mcap"])
 
 
