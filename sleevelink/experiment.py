@@ -543,6 +543,39 @@ def table1(summary: list[dict], tests: list[dict]) -> list[dict]:
     return rows
 
 
+def not_fastest(trials: list[dict]) -> list[dict]:
+    """Issue 15 asks that Hybrid_All be fastest on each task, or that the report say where and
+    why not: per task where another method's mean time is lower, the two methods' figures that
+    explain a mean time (successes, a failure counting at its timeout; attempts; windows the
+    classifier misread; the mean over successful trials and the median), and a line of them."""
+    out = []
+    for task in sorted({t["task"] for t in trials}):
+        by = {m: ts for m in FSM_METHOD_NAMES if (ts := [t for t in trials if (t["task"], t["method"]) == (task, m)])}
+        if HYBRID_ALL not in by or len(by) < 2:
+            continue
+        fastest = min(by, key=lambda m: np.mean([t["time_s"] for t in by[m]]))
+        if fastest == HYBRID_ALL:
+            continue
+        figures = {m: _time_figures(by[m]) for m in (HYBRID_ALL, fastest)}
+        a, b = figures[HYBRID_ALL], figures[fastest]
+        out.append({"task": task, "fastest": fastest, "figures": figures, "why": (
+            f"{task}: Hybrid_All {a['time_s']} s against {fastest}'s {b['time_s']} s; successes {a['successes']} "
+            f"against {b['successes']} (a failure counts at its {FSM_TIMEOUT_S:g} s timeout); attempts {a['attempts']} "
+            f"against {b['attempts']}; windows misread {a['decision_error_rate']:.1%} against "
+            f"{b['decision_error_rate']:.1%}; successful trials {a['time_s_of_successes']} s against "
+            f"{b['time_s_of_successes']} s; medians {a['median_time_s']} s against {b['median_time_s']} s")})
+    return out
+
+
+def _time_figures(ts: list[dict]) -> dict[str, Any]:
+    times, ok = [t["time_s"] for t in ts], [t["time_s"] for t in ts if t["success"]]
+    return {"time_s": round(float(np.mean(times)), 1), "successes": f"{len(ok)}/{len(ts)}",
+            "attempts": round(float(np.mean([t["attempts"] for t in ts])), 2),
+            "decision_error_rate": round(float(np.mean([t.get("decision_error_rate", 0.0) for t in ts])), 4),
+            "time_s_of_successes": round(float(np.mean(ok)), 1) if ok else None,
+            "median_time_s": round(float(np.median(times)), 1)}
+
+
 def summarise(trials: list[dict]) -> list[dict]:
     out = []
     for key in sorted({(t["task"], t["method"]) for t in trials}):
@@ -652,7 +685,8 @@ def report(name: str, trials: int, emg: str, seed: int, results: list[dict], onl
             "execution": EXECUTION, "tasks": list(only_tasks or TASKS.get(name, ())),
             "skipped": skipped(TRIALS[name][0], emg, only) if name in TRIALS else {},
             "methods": summary, "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
-            "anova": tests, **({"table1": table1(summary, tests)} if name == "fsm-frames" else {}),
+            "anova": tests, **({"table1": table1(summary, tests), "hybrid_all_not_fastest": not_fastest(results)}
+                                if name == "fsm-frames" else {}),
             "trials": results}
 
 
@@ -737,6 +771,8 @@ def main(argv: list[str] | None = None) -> int:
                           for m in FSM_METHOD_NAMES if m in row["ours"])
         print(f"Table 1 {row['task']} {row['metric']}: {cells}  lowest {row['lowest']}  "
               f"F {row['ours_F']} [{row['paper_F']}]")
+    for row in rep.get("hybrid_all_not_fastest", []):
+        print(f"Hybrid_All not fastest: {row['why']}")
     for m, why in rep["skipped"].items():
         print(f"{m} not run: {why}")
     print(f"({LABEL}; {rep['execution']})")

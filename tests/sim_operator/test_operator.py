@@ -235,6 +235,28 @@ def test_fsm_frames_report_lays_out_seed_002_table_1():
     assert {r["task"] for r in rep["table1"]} == {fsm_task_name(1)}      # only the tasks that ran
 
 
+def test_fsm_frames_report_says_where_hybrid_all_is_not_fastest_and_with_what_figures():
+    """Where another method's mean time is lower, the report names the task and gives the
+    figures behind it: here one Hybrid_All trial of three fails at the 300 s timeout and the
+    classifier misreads more of its windows, while its successful trials are the faster."""
+    from sleevelink.experiment import fsm_task_name, report
+    def trial(task, method, i, t, ok=True, misread=0.1):
+        return {"task": fsm_task_name(task), "method": method, "seed": i, "success": ok, "time_s": t,
+                "attempts": 1 if ok else 3, "decision_error_rate": misread, "translational_path_m": 1.0 + i,
+                "rotational_path_rad": 0.5}
+    rows = [trial(1, "Hybrid_All", i, 70.0 + i) for i in range(3)] + [trial(1, "Base", i, 80.0) for i in range(3)]
+    rows += [trial(3, "Hybrid_All", 0, 300.0, ok=False, misread=0.2), trial(3, "Hybrid_All", 1, 60.0, misread=0.2),
+             trial(3, "Hybrid_All", 2, 60.0, misread=0.2)] + [trial(3, "Base", i, 90.0) for i in range(3)]
+    rep = report("fsm-frames", 3, "perfect", 0, rows)
+    [row] = rep["hybrid_all_not_fastest"]                      # task 1: Hybrid_All is fastest, not named
+    assert row["task"] == fsm_task_name(3) and row["fastest"] == "Base"
+    ha, base = row["figures"]["Hybrid_All"], row["figures"]["Base"]
+    assert ha["time_s"] == 140.0 and base["time_s"] == 90.0 and ha["successes"] == "2/3" and base["successes"] == "3/3"
+    assert ha["time_s_of_successes"] == 60.0 and ha["median_time_s"] == 60.0 and ha["attempts"] == 1.67
+    assert "Hybrid_All 140.0 s against Base's 90.0 s; successes 2/3 against 3/3" in row["why"]
+    assert "windows misread 20.0% against 10.0%" in row["why"], row["why"]
+
+
 def test_a_count_below_one_is_refused_when_the_flags_are_parsed(capsys):
     from sleevelink.experiment import build_parser
     for flag in ("--jobs", "--trials"):
