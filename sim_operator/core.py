@@ -512,6 +512,7 @@ COARSE_FROM_M = 0.06
 STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
 TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
+TURN_SWITCH = 0.5       # a turn's axis is let go once its error is below this share of another axis's
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
 ROTATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G7", (2, -1): "G8"}
 
@@ -544,8 +545,10 @@ def tool_rotation(op: Operator) -> Rotation | None:
 def fine_moves(op: Operator, k: int, goal) -> Plan:
     """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
     ``goal``; MOTIONS[k]): the axis with the largest error, its gesture held until that axis is done, then
-    the next, until every axis is within tolerance. Before each, the screen's FSM state is read
-    and set (fsm_set); a hold is let go when the screen shows the mode changed under it (a
+    the next, until every axis is within tolerance. Rotations do not commute, so a turn's axis is
+    let go once another axis's error is the larger by TURN_SWITCH: the turn goes in steps near the
+    shortest one instead of far round it (and a wrist toward its limits). Before each, the
+    screen's FSM state is read and set (fsm_set); a hold is let go when the screen shows the mode changed under it (a
     misread switch), and a gesture that moves nothing is let go and looked at again."""
     roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
     errors = (lambda: fsm_errors(op, to=goal)) if k == 0 else (lambda: fsm_errors(op, turn_to=goal))
@@ -560,7 +563,8 @@ def fine_moves(op: Operator, k: int, goal) -> Plan:
         sign = 1 if err[axis] > 0 else -1
         gesture = op.scheme.gestures[roles[(axis, sign)]]
         best, best_t = abs(errors()[k][axis]), op.now_ns
-        while (now := errors()[k][axis] * sign) >= tol / 2 and fsm_shows(op, MOTIONS[k], FINE):
+        while (now := (e := errors()[k])[axis] * sign) >= tol / 2 and fsm_shows(op, MOTIONS[k], FINE) \
+                and (k == 0 or now >= TURN_SWITCH * np.max(np.abs(np.delete(e, axis)))):
             if now < best - tol / 4:
                 best, best_t = now, op.now_ns
             elif op.now_ns - best_t > STALL_S * 1e9:

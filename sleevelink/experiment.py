@@ -453,7 +453,11 @@ FSM_TASKS = {1: ("gripper", "front"), 2: ("gripper", "side"), 3: ("dexterous_han
 FSM_WORLD = {"gripper": "table.yaml", "dexterous_hand": "table_hand.yaml"}
 FSM_OBJECT = {"gripper": ("cube", "top"), "dexterous_hand": ("bottle", "side")}   # seed 002: a box, a bottle
 FSM_TIMEOUT_S = 300.0
-FSM_TURN = (0.0, 0.0, math.radians(30))  # from A to B the tool turns about the vertical (rotation vector, rad)
+# From A to B the tool turns by 30° about the vertical (a rotation vector, rad), clockwise seen
+# from above: the way the arm's base swings from A (20° left of its x axis) to B (7° right).
+# Turned the other way, the wrist turns 57° against the swing, and holding the hand's side
+# grasp the Panda's joint 5 reaches its limit on the way (docs/experiments.md).
+FSM_TURN = (0.0, 0.0, math.radians(-30))
 FSM_METHOD_NAMES = tuple(FSM_METHODS)   # seed 002 §3.3, in its order
 
 

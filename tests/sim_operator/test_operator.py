@@ -70,6 +70,58 @@ def test_the_operator_reads_the_fsm_state_off_the_screen_and_sets_the_mode_it_wa
     assert op2.log.done and not op2.log.corrections
 
 
+def _turn_with_fine_rotations(w_T) -> tuple[list[str], float, float]:
+    """A fine turn by ``w_T`` (rotation vector in {T}) against a tool that turns about its own
+    axes while a rotation gesture is held: the gestures held in turn, the largest angle between
+    the tool and the shortest turn (the geodesic) on the way, and the error at the end."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    from protocol.messages import InterpreterState
+    from sim_operator.core import REST_ARM, ROTATION_ROLES, Intent, fine_moves, tool_rotation
+    roles = {f"G{i}": f"G{i}" for i in range(1, 13)}
+    op = Operator(draw(np.random.default_rng(2), "experienced"), Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)),
+                  Task("turn", robot="arm1", frames=("C", "T"), R_CB=tuple(map(tuple, np.eye(3)))), "MM", seed=2)
+    start = R = Rotation.from_euler("x", np.pi)                  # pointing down
+    goal = start * Rotation.from_rotvec(w_T)
+
+    def turn():
+        while tool_rotation(op) is None or op.look("robot:arm1") is None:   # the screen shows the tool
+            yield Intent(op.scheme.rest, *REST_ARM)
+        yield from fine_moves(op, 1, goal)
+    op._plan = turn()
+    axis_of = {g: (axis, sign) for (axis, sign), g in ROTATION_ROLES.items()}
+    shortest = Slerp([0.0, 1.0], Rotation.concatenate([start, goal]))(np.linspace(0.0, 1.0, 200))
+    t, dt, held, away = 10**12, 2 * 10**7, [], 0.0
+    for _ in range(20000):
+        yaw, pitch, roll = R.as_euler("ZYX")
+        op.step(RobotState(t_ns=t, kind="arm", pose=(0.5, 0.0, 0.3, roll, pitch, yaw)), "arm1")
+        op.step(InterpreterState(t_ns=t, fsm_state="FineTune/fine-rotation"))
+        t += dt
+        gesture = op.act(t)[0].gesture
+        if op.log.done:
+            break
+        if gesture in axis_of:
+            axis, sign = axis_of[gesture]
+            R = R * Rotation.from_rotvec(np.eye(3)[axis] * sign * 0.3 * dt / 1e9)   # 0.3 rad/s about the tool's axis
+            away = max(away, float(np.min((shortest * R.inv()).magnitude())))
+            if not held or held[-1] != gesture:
+                held.append(gesture)
+    return held, away, float((goal * R.inv()).magnitude())
+
+
+def test_a_turn_about_two_axes_takes_them_in_turns_near_the_shortest_turn():
+    """Rotations do not commute: turning about one axis of {T} all the way, then the other, takes
+    the tool far off the shortest turn (and an arm's wrist toward its limits; seed 002's side grasp
+    is such a turn). The operator lets an axis go once another's error is the larger by
+    TURN_SWITCH, so the turn goes in steps near the shortest one; a one-axis turn is one hold."""
+    from sim_operator.core import FSM_TOL_RAD
+    held, away, left = _turn_with_fine_rotations([1.2, 0.0, 1.0])
+    assert left < FSM_TOL_RAD and held[:3] == ["G1", "G7", "G1"], held
+    assert away < 0.65, away        # 0.54 rad; each axis all the way (TURN_SWITCH 0) 0.80
+    held, away, left = _turn_with_fine_rotations([0.0, 0.0, -0.5])
+    assert held == ["G8"] and left < FSM_TOL_RAD and away < 0.05, (held, away)
+
+
 def test_the_operator_sees_late():
     p = draw(np.random.default_rng(1), "experienced")
     op = Operator(p, SCHEME, Task("t", robot="arm1", target="cube"), "MM", seed=1)
@@ -180,7 +232,7 @@ def bottle_trial():
 
 def test_the_hand_takes_the_bottle_from_the_side_and_places_it_turned(bottle_trial):
     """Seed 002 task 3: the dexterous hand turns to a side grasp over the bottle, closes round it,
-    carries it to B turned by 30° about the vertical, and lets go with the bottle standing there."""
+    carries it to B turned by 30° about the vertical (FSM_TURN), and lets go with the bottle standing there."""
     r = bottle_trial
     assert r["success"] and r["attempts"] == 1 and not r["failures"], r
     assert r["placement_error_m"] < 0.03 and r["goal_error_rad"] < 0.1, r
