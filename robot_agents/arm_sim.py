@@ -39,6 +39,10 @@ HAND_JOINTS = tuple(HAND_PREFIX + n for n in ("f1_index_joint", "f2_middle_joint
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
 HAND_CLOSED_RAD = FINGER_WRAP_RAD  # each finger of the arm's hand curls 0 .. this (the thumb stops at its own limit)
 HAND_FINGER_FORCE = 2.0  # N m per hand finger (hand.urdf's effort limit)
+# A hand finger's commanded angle moves this fast (rad/s: open to closed in 1 s). Driven by its
+# effort limit alone, a light finger snapped open in under 0.1 s and threw a bottle it was curled
+# beside across the room; a real hand's small motors and linkages take of the order of a second.
+HAND_FINGER_SPEED = FINGER_WRAP_RAD / 1.0
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics
 MAX_JOINT_ACC = 6.0  # rad/s^2
@@ -104,7 +108,9 @@ class ArmSim:
         self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
         self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
         self.drive = JointDrive(self.robot, self.client, ARM_JOINTS, ARM_FORCES, control, dt=DT)
+        self.finger_speed = HAND_FINGER_SPEED if self.hand else math.inf   # the gripper's pads: as they are driven
         self.set_gripper(0.0)
+        self.finger_cmd = list(self.finger_goal)
         for f, q in zip(self.finger_joints, self.finger_goal):
             p.resetJointState(self.robot, f, q, physicsClientId=self.client)
         self.steps = 0
@@ -221,6 +227,9 @@ class ArmSim:
         self.q_cmd = self.q_cmd + self.qd_cmd * DT
         if self.follow_steps > 0:  # the goal moves on to where the trajectory is at the step's end
             self._move_goal()
+        most = self.finger_speed * DT
+        self.finger_cmd = [g if abs(g - c) <= most else c + math.copysign(most, g - c)
+                           for c, g in zip(self.finger_cmd, self.finger_goal)]
         self._apply_motors()
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
@@ -229,7 +238,7 @@ class ArmSim:
         self.drive.apply(self.q_cmd, self.qd_cmd, self.qdd_cmd)
         force = HAND_FINGER_FORCE if self.hand else FINGER_FORCE
         p.setJointMotorControlArray(self.robot, self.finger_joints, p.POSITION_CONTROL,
-                                    targetPositions=self.finger_goal,
+                                    targetPositions=self.finger_cmd,
                                     forces=[force] * len(self.finger_joints), physicsClientId=self.client)
 
     def close(self) -> None:

@@ -363,6 +363,14 @@ def placed(op: Operator) -> bool:
             and abs(float(seen[2]) - (t.table_top + float(_size(op)[2]) / 2)) < RESTING_M and gripper_open(op))
 
 
+def open_first(op: Operator, role: str) -> Plan:
+    """The screen shows the gripper (or hand) closed where it should be open (a misread gesture
+    closed it): open it (``role``, a toggle) before going on."""
+    if not gripper_open(op):
+        op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
+        yield from op.press_until(role, lambda: gripper_open(op))
+
+
 def gripper_open(op: Operator) -> bool:
     """What the screen shows of the fingers: apart (a grip by hand holds nothing the arm knows of,
     so the operator reads the fingers, not the arm's 'held')."""
@@ -391,9 +399,7 @@ def mm_pick_place(op: Operator) -> Plan:
         z0 = float(op.look(obj)[2])
         hover = lambda: op.look(obj) + (0, 0, 0.10)  # noqa: E731
         yield from op.servo("move", hover, f"robot:{t.robot}")
-        if not gripper_open(op):      # a misread fist closed it: open before going down
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
-            yield from op.press_until("open", lambda: gripper_open(op))
+        yield from open_first(op, "open")   # a misread fist closed it: open before going down
         at = op.look(obj).copy()      # straight down from over it; a cube that moves is being pushed
         top = at + (0, 0, max(-0.005, float(_size(op)[2]) / 2 - 0.025))
         pushed = lambda at=at: float(np.linalg.norm(op.look(obj)[:2] - at[:2])) > PUSHED_M  # noqa: E731
@@ -676,10 +682,9 @@ def fsm_pick_place(op: Operator) -> Plan:
         if R_grasp is not None and (R_grasp * tool_rotation(op).inv()).magnitude() > FSM_TOL_RAD:
             yield from fsm_go(op, at + offset + approach + (0, 0, TURN_CLEAR_M))   # turn clear of the table
             yield from fine_moves(op, 1, R_grasp)
-        yield from fsm_go(op, at + offset + approach)
-        if not gripper_open(op):
-            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the gripper is closed; open it first")
-            yield from op.press_until("G12", lambda: gripper_open(op))
+        yield from open_first(op, "G12")        # before going down beside the object: a closed hand's
+        yield from fsm_go(op, at + offset + approach)   # curled fingers reach it, and open, sweep it away
+        yield from open_first(op, "G12")
         at = op.look(obj).copy()
         yield from fine_moves(op, 0, at + offset)
         yield from op.press_until("G12", lambda: gripper_closed(op))   # a toggle: once it is seen closing, no more
