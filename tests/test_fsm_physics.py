@@ -194,6 +194,34 @@ def test_g12_closes_and_opens_the_dexterous_hand(rig):
     assert r.arm.sim.gripper_closure() < 0.1
 
 
+def test_the_hands_fingers_take_a_second_to_close_and_to_open():
+    """A hand's fingers move at HAND_FINGER_SPEED (open to closed in 1 s), not as fast as their
+    effort limit throws them, which swept a bottle off the table; the gripper's pads are as fast
+    as they are driven."""
+    from robot_agents.arm_sim import DT
+    hand = ArmCore(ROBOT, "table_hand.yaml").sim
+    try:
+        closure = []
+        for goal in (1.0, 0.0):
+            hand.set_gripper(goal)
+            for _ in range(round(1.4 / DT)):
+                hand.step()
+                closure.append(hand.gripper_closure())
+        at = {s: closure[round(s / DT) - 1] for s in (0.25, 0.5, 1.4, 1.65, 2.8)}
+        assert 0.15 < at[0.25] < 0.35 and 0.4 < at[0.5] < 0.6 and at[1.4] > 0.9, at    # closing
+        assert 0.65 < at[1.65] < 0.85 and at[2.8] < 0.05, at                            # opening
+    finally:
+        hand.close()
+    pads = ArmCore(ROBOT, "table.yaml").sim
+    try:
+        pads.set_gripper(1.0)
+        for _ in range(round(0.25 / DT)):
+            pads.step()
+        assert pads.gripper_closure() > 0.9
+    finally:
+        pads.close()
+
+
 @pytest.mark.parametrize("method", ["Base", "Tool", "Camera", "Hybrid_Discrete"])
 def test_discrete_methods_translate_in_their_own_frame_while_held(rig, method):
     """Seed 002 §3.3: Base moves along x_B, Tool along x_T, Camera and Hybrid_Discrete along x_C;
