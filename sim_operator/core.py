@@ -518,6 +518,7 @@ COARSE_FROM_M = 0.06
 STALL_S = 2.0           # a held fine gesture that brings the tool no closer for this long is let go
 TURN_CLEAR_M = 0.15     # the hand turns to its grasp this far above where it goes in
 COARSE_WAIT_S = 15.0     # a sustained motion not there by then was misread; stop it and fine-tune
+COARSE_WRONG_M = 0.03   # a sustained motion that takes the tool this much further from the goal: stop it
 TURN_SWITCH = 0.5       # a turn's axis is let go once its error is below this share of another axis's
 TRANSLATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G5", (2, -1): "G6"}
 ROTATION_ROLES = {(0, 1): "G1", (0, -1): "G2", (1, 1): "G3", (1, -1): "G4", (2, 1): "G7", (2, -1): "G8"}
@@ -583,7 +584,9 @@ def fine_moves(op: Operator, k: int, goal) -> Plan:
 
 def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
     """Hybrid_All coarse mode (seed 002 §2.3.2): coarse translation set in Idle; per long axis
-    one onset starts a sustained motion; G9 stops it near the goal; back to fine."""
+    one onset starts a sustained motion; G9 stops it near the goal, or as soon as the tool is
+    seen going away from the goal (a misread axis or direction: the motion would run on until
+    G9); back to fine."""
     yield from fsm_set(op, TRANSLATION, COARSE)
     for axis in range(3):
         e = fsm_errors(op, to)[0]
@@ -592,8 +595,11 @@ def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
         sign = 1 if e[axis] > 0 else -1
         yield from op.press(TRANSLATION_ROLES[(axis, sign)])
         yield from op.press(TRANSLATION_ROLES[(axis, sign)])        # a second step: faster
-        end = op.now_ns + int(COARSE_WAIT_S * 1e9)
-        while fsm_errors(op, to)[0][axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
+        end, away = op.now_ns + int(COARSE_WAIT_S * 1e9), np.linalg.norm(e) + COARSE_WRONG_M
+        while (now := fsm_errors(op, to)[0])[axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
+            if np.linalg.norm(now) > away:
+                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the coarse motion goes away from the goal; G9")
+                break
             yield Intent(op.scheme.rest, *REST_ARM)
         yield from op.press("G9")
     yield from fsm_set(op, TRANSLATION, FINE)
