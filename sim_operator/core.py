@@ -593,16 +593,22 @@ def coarse_moves(op: Operator, to: np.ndarray) -> Plan:
         if abs(e[axis]) < COARSE_FROM_M:
             continue
         sign = 1 if e[axis] > 0 else -1
+        far = float(np.linalg.norm(e)) + COARSE_WRONG_M
         yield from op.press(TRANSLATION_ROLES[(axis, sign)])
-        yield from op.press(TRANSLATION_ROLES[(axis, sign)])        # a second step: faster
-        end, away = op.now_ns + int(COARSE_WAIT_S * 1e9), np.linalg.norm(e) + COARSE_WRONG_M
-        while (now := fsm_errors(op, to)[0])[axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
-            if np.linalg.norm(now) > away:
-                op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the coarse motion goes away from the goal; G9")
-                break
+        if not _away(op, to, far):
+            yield from op.press(TRANSLATION_ROLES[(axis, sign)])    # a second step: faster
+        end = op.now_ns + int(COARSE_WAIT_S * 1e9)
+        while not _away(op, to, far) and fsm_errors(op, to)[0][axis] * sign > COARSE_FROM_M / 2 and op.now_ns < end:
             yield Intent(op.scheme.rest, *REST_ARM)
+        if _away(op, to, far):
+            op.log.corrections.append(f"t={op.elapsed_s:.1f}s: the coarse motion goes away from the goal; G9")
         yield from op.press("G9")
     yield from fsm_set(op, TRANSLATION, FINE)
+
+
+def _away(op: Operator, to: np.ndarray, far: float) -> bool:
+    """The tool is seen further than ``far`` from the point ``to``."""
+    return float(np.linalg.norm(fsm_errors(op, to)[0])) > far
 
 
 def fsm_go(op: Operator, to: np.ndarray) -> Plan:
