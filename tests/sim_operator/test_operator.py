@@ -70,6 +70,42 @@ def test_the_operator_reads_the_fsm_state_off_the_screen_and_sets_the_mode_it_wa
     assert op2.log.done and not op2.log.corrections
 
 
+def test_a_coarse_motion_seen_going_the_wrong_way_is_stopped_at_once():
+    """Hybrid_All coarse mode: one onset starts a sustained motion that runs until G9. The sleeve
+    misreads the direction, and the tool goes away from the goal; the operator sees it, makes
+    no second onset and pauses (G9) within about a second, instead of waiting COARSE_WAIT_S
+    for an axis that will never arrive."""
+    from protocol.messages import InterpreterState
+    from sim_operator.core import COARSE_WAIT_S, REST_ARM, Intent, coarse_moves
+    roles = {f"G{i}": f"G{i}" for i in range(1, 13)}
+    op = Operator(draw(np.random.default_rng(2), "experienced"), Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)),
+                  Task("coarse", robot="arm1", frames=("C", "C"), R_CB=tuple(map(tuple, np.eye(3))), fsm_states=True),
+                  "MM", seed=2)
+    x, goal = 0.3, np.array([0.6, 0.0, 0.3])
+
+    def go():
+        while op.look("robot:arm1") is None or op.fsm_seen() is None:
+            yield Intent(op.scheme.rest, *REST_ARM)
+        yield from coarse_moves(op, goal)
+    op._plan = go()
+    t, dt, screen, speed, made = 10**12, 2 * 10**7, "Idle/fine-translation", 0.0, []
+    for _ in range(round(COARSE_WAIT_S * 2 / 0.02)):
+        op.step(RobotState(t_ns=t, kind="arm", pose=(x, 0.0, 0.3, np.pi, 0.0, 0.0)), "arm1")
+        op.step(InterpreterState(t_ns=t, fsm_state=screen))
+        t += dt
+        g = op.act(t)[0].gesture
+        if op.log.done:
+            break
+        if g != "rest" and (not made or made[-1] != g):
+            made.append(g)
+            screen, speed = {"G11": ("Idle/coarse-translation", 0.0), "G1": ("Translate/coarse-translation", -0.05),
+                             "G9": ("Idle/coarse-translation", 0.0)}.get(g, (screen, speed))
+        x += speed * dt / 1e9                                  # +x asked, read as -x: it goes away
+    assert made[:3] == ["G11", "G1", "G9"], made             # one onset of G1, then the pause
+    assert 0.3 - 0.09 < x < 0.3 - 0.03, x                    # stopped 3-9 cm the wrong way, not 75 cm
+    assert any("goes away from the goal; G9" in c for c in op.log.corrections), op.log.corrections
+
+
 def _turn_with_fine_rotations(w_T) -> tuple[list[str], float, float]:
     """A fine turn by ``w_T`` (rotation vector in {T}) against a tool that turns about its own
     axes while a rotation gesture is held: the gestures held in turn, the largest angle between
