@@ -551,12 +551,13 @@ def tool_rotation(op: Operator) -> Rotation | None:
 
 def fine_moves(op: Operator, k: int, goal) -> Plan:
     """Fine motion (k 0: translation to the point ``goal``, 1: rotation to the orientation
-    ``goal``; MOTIONS[k]): the axis with the largest error, its gesture held until that axis is done, then
-    the next, until every axis is within tolerance. Rotations do not commute, so a turn's axis is
-    let go once another axis's error is the larger by TURN_SWITCH: the turn goes in steps near the
-    shortest one instead of far round it (and a wrist toward its limits). Before each, the
-    screen's FSM state is read and set (fsm_set); a hold is let go when the screen shows the mode changed under it (a
-    misread switch), and a gesture that moves nothing is let go and looked at again."""
+    ``goal``; MOTIONS[k]): the axis with the largest error, its gesture held until that axis is
+    done, then the next, until every axis is within tolerance. Rotations do not commute, so a
+    turn's axis is let go once another axis's error is the larger by TURN_SWITCH: the turn goes
+    in steps near the shortest one instead of far round it (and a wrist toward its limits).
+    Before each, the screen's FSM state is read and set (fsm_set); a hold is let go when the
+    screen shows the mode changed under it (a misread switch), and a gesture that moves nothing
+    is let go and looked at again."""
     roles, tol = ((TRANSLATION_ROLES, FSM_TOL_M), (ROTATION_ROLES, FSM_TOL_RAD))[k]
     errors = (lambda: fsm_errors(op, to=goal)) if k == 0 else (lambda: fsm_errors(op, turn_to=goal))
     while np.max(np.abs(errors()[k])) >= tol:
