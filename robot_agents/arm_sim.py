@@ -41,7 +41,7 @@ HAND_CLOSED_RAD = FINGER_WRAP_RAD  # each finger of the arm's hand curls 0 .. th
 HAND_FINGER_FORCE = 2.0  # N m per hand finger (hand.urdf's effort limit)
 # A hand finger's commanded angle moves this fast (rad/s: open to closed in 1 s). Driven by its
 # effort limit alone, a light finger snapped open in under 0.1 s and threw a bottle it was curled
-# beside across the room; a real hand's small motors and linkages take of the order of a second.
+# beside 2.4 m; a real hand's small motors and linkages take of the order of a second.
 HAND_FINGER_SPEED = FINGER_WRAP_RAD / 1.0
 ARM_FORCES = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 FINGER_FORCE = 40.0  # N per finger: squeezes without crushing the physics

@@ -199,7 +199,8 @@ def test_the_hands_fingers_take_a_second_to_close_and_to_open():
     effort limit throws them, which swept a bottle off the table; the gripper's pads are as fast
     as they are driven."""
     from robot_agents.arm_sim import DT
-    hand = ArmCore(ROBOT, "table_hand.yaml").sim
+    hand_arm = ArmCore(ROBOT, "table_hand.yaml")
+    hand = hand_arm.sim
     try:
         closure = []
         for goal in (1.0, 0.0):
@@ -211,15 +212,16 @@ def test_the_hands_fingers_take_a_second_to_close_and_to_open():
         assert 0.15 < at[0.25] < 0.35 and 0.4 < at[0.5] < 0.6 and at[1.4] > 0.9, at    # closing
         assert 0.65 < at[1.65] < 0.85 and at[2.8] < 0.05, at                            # opening
     finally:
-        hand.close()
-    pads = ArmCore(ROBOT, "table.yaml").sim
+        hand_arm.close()
+    pads_arm = ArmCore(ROBOT, "table.yaml")
+    pads = pads_arm.sim
     try:
         pads.set_gripper(1.0)
         for _ in range(round(0.25 / DT)):
             pads.step()
         assert pads.gripper_closure() > 0.9
     finally:
-        pads.close()
+        pads_arm.close()
 
 
 @pytest.mark.parametrize("method", ["Base", "Tool", "Camera", "Hybrid_Discrete"])
