@@ -547,21 +547,20 @@ def table1(summary: list[dict], tests: list[dict]) -> list[dict]:
     return rows
 
 
-def not_fastest(trials: list[dict]) -> list[dict]:
-    """Seed 002 finds Hybrid_All the fastest method on every task; where ours is not, the report
-    says so and why: per task where another method's mean time is lower, the two methods'
-    figures that explain a mean time (successes, a failure counting at its timeout; attempts;
-    windows the classifier misread; the mean over successful trials and the median), and a
-    line of them."""
+def not_fastest(summary: list[dict], table: list[dict], trials: list[dict]) -> list[dict]:
+    """Seed 002 finds Hybrid_All the fastest method on every task; where ours is not (``table``,
+    table1's rows: the time row's lowest mean), the report says so and why: Hybrid_All's and the
+    fastest method's figures that explain a mean time (from ``summary``: the mean, attempts,
+    windows the classifier misread; from the trials: successes, a failure counting at its
+    timeout, the mean over successful trials and the median), and a line of them."""
     out = []
-    for task in sorted({t["task"] for t in trials}):
-        by = {m: ts for m in FSM_METHOD_NAMES if (ts := [t for t in trials if (t["task"], t["method"]) == (task, m)])}
-        if HYBRID_ALL not in by or len(by) < 2:
+    for row in table:
+        if row["metric"] != "time_s" or HYBRID_ALL not in row["ours"] or row["lowest"] == HYBRID_ALL:
             continue
-        fastest = min(by, key=lambda m: np.mean([t["time_s"] for t in by[m]]))
-        if fastest == HYBRID_ALL:
-            continue
-        figures = {m: _time_figures(by[m]) for m in (HYBRID_ALL, fastest)}
+        task, fastest = row["task"], row["lowest"]
+        figures = {m: _time_figures(next(e for e in summary if (e["task"], e["method"]) == (task, m)),
+                                    [t for t in trials if (t["task"], t["method"]) == (task, m)])
+                   for m in (HYBRID_ALL, fastest)}
         a, b = figures[HYBRID_ALL], figures[fastest]
         out.append({"task": task, "fastest": fastest, "figures": figures, "why": (
             f"{task}: Hybrid_All {a['time_s']} s against {fastest}'s {b['time_s']} s; successes {a['successes']} "
@@ -572,13 +571,14 @@ def not_fastest(trials: list[dict]) -> list[dict]:
     return out
 
 
-def _time_figures(ts: list[dict]) -> dict[str, Any]:
-    times, ok = [t["time_s"] for t in ts], [t["time_s"] for t in ts if t["success"]]
-    return {"time_s": round(float(np.mean(times)), 1), "successes": f"{len(ok)}/{len(ts)}",
-            "attempts": round(float(np.mean([t["attempts"] for t in ts])), 2),
-            "decision_error_rate": round(float(np.mean([t.get("decision_error_rate", 0.0) for t in ts])), 4),
+def _time_figures(entry: dict, ts: list[dict]) -> dict[str, Any]:
+    """One method's figures behind its mean time on a task: its summary ``entry`` and its trials."""
+    ok = [t["time_s"] for t in ts if t["success"]]
+    return {"time_s": round(entry["time_s"]["mean"], 1), "successes": f"{len(ok)}/{entry['n_trials']}",
+            "attempts": round(entry["attempts"]["mean"], 2),
+            "decision_error_rate": entry.get("decision_error_rate", {"mean": 0.0})["mean"],
             "time_s_of_successes": round(float(np.mean(ok)), 1) if ok else None,
-            "median_time_s": round(float(np.median(times)), 1)}
+            "median_time_s": round(float(np.median([t["time_s"] for t in ts])), 1)}
 
 
 def summarise(trials: list[dict]) -> list[dict]:
@@ -690,9 +690,15 @@ def report(name: str, trials: int, emg: str, seed: int, results: list[dict], onl
             "execution": EXECUTION, "tasks": list(only_tasks or TASKS.get(name, ())),
             "skipped": skipped(TRIALS[name][0], emg, only) if name in TRIALS else {},
             "methods": summary, "paper": [{"task": k[0], **v} for k, v in PAPER.items() if k[0] == name],
-            "anova": tests, **({"table1": table1(summary, tests), "hybrid_all_not_fastest": not_fastest(results)}
-                                if name == "fsm-frames" else {}),
+            "anova": tests, **(fsm_tables(summary, tests, results) if name == "fsm-frames" else {}),
             "trials": results}
+
+
+def fsm_tables(summary: list[dict], tests: list[dict], results: list[dict]) -> dict[str, list[dict]]:
+    """fsm-frames' own parts of the report: seed 002 Table 1's layout, and where Hybrid_All is not
+    the fastest."""
+    table = table1(summary, tests)
+    return {"table1": table, "hybrid_all_not_fastest": not_fastest(summary, table, results)}
 
 
 def run(name: str, trials: int, emg: str, seed: int, only: tuple = (), on_trial=lambda r, done: None,
