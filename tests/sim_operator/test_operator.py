@@ -70,24 +70,32 @@ def test_the_operator_reads_the_fsm_state_off_the_screen_and_sets_the_mode_it_wa
     assert op2.log.done and not op2.log.corrections
 
 
+def _arm_operator(frames: tuple[str, str], plan, fsm_states: bool = False) -> Operator:
+    """An operator at arm1's screen, each FSM role G1..G12 made by a gesture of that name, whose
+    plan waits until the screen shows the tool and the FSM's state, then runs ``plan(op)``."""
+    from sim_operator.core import REST_ARM, Intent
+    op = Operator(draw(np.random.default_rng(2), "experienced"),
+                  Scheme({f"G{i}": f"G{i}" for i in range(1, 13)}, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)),
+                  Task("scripted", robot="arm1", frames=frames, R_CB=tuple(map(tuple, np.eye(3))), fsm_states=fsm_states),
+                  "MM", seed=2)
+
+    def go():
+        while op.look("robot:arm1") is None or op.fsm_seen() is None:
+            yield Intent(op.scheme.rest, *REST_ARM)
+        yield from plan(op)
+    op._plan = go()
+    return op
+
+
 def test_a_coarse_motion_seen_going_the_wrong_way_is_stopped_at_once():
     """Hybrid_All coarse mode: one onset starts a sustained motion that runs until G9. The sleeve
     misreads the direction, and the tool goes away from the goal; the operator sees it, makes
     no second onset and pauses (G9) within about a second, instead of waiting COARSE_WAIT_S
     for an axis that will never arrive."""
     from protocol.messages import InterpreterState
-    from sim_operator.core import COARSE_WAIT_S, REST_ARM, Intent, coarse_moves
-    roles = {f"G{i}": f"G{i}" for i in range(1, 13)}
-    op = Operator(draw(np.random.default_rng(2), "experienced"), Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)),
-                  Task("coarse", robot="arm1", frames=("C", "C"), R_CB=tuple(map(tuple, np.eye(3))), fsm_states=True),
-                  "MM", seed=2)
+    from sim_operator.core import COARSE_WAIT_S, coarse_moves
     x, goal = 0.3, np.array([0.6, 0.0, 0.3])
-
-    def go():
-        while op.look("robot:arm1") is None or op.fsm_seen() is None:
-            yield Intent(op.scheme.rest, *REST_ARM)
-        yield from coarse_moves(op, goal)
-    op._plan = go()
+    op = _arm_operator(("C", "C"), lambda op: coarse_moves(op, goal), fsm_states=True)
     t, dt, screen, speed, made = 10**12, 2 * 10**7, "Idle/fine-translation", 0.0, []
     for _ in range(round(COARSE_WAIT_S * 2 / 0.02)):
         op.step(RobotState(t_ns=t, kind="arm", pose=(x, 0.0, 0.3, np.pi, 0.0, 0.0)), "arm1")
@@ -113,18 +121,10 @@ def _turn_with_fine_rotations(w_T) -> tuple[list[str], float, float]:
     from scipy.spatial.transform import Rotation, Slerp
 
     from protocol.messages import InterpreterState
-    from sim_operator.core import REST_ARM, ROTATION_ROLES, Intent, fine_moves, tool_rotation
-    roles = {f"G{i}": f"G{i}" for i in range(1, 13)}
-    op = Operator(draw(np.random.default_rng(2), "experienced"), Scheme(roles, (-0.8, 0.0, 1.4), (1.4, 0.0, 0.9)),
-                  Task("turn", robot="arm1", frames=("C", "T"), R_CB=tuple(map(tuple, np.eye(3)))), "MM", seed=2)
+    from sim_operator.core import ROTATION_ROLES, fine_moves
     start = R = Rotation.from_euler("x", np.pi)                  # pointing down
     goal = start * Rotation.from_rotvec(w_T)
-
-    def turn():
-        while tool_rotation(op) is None or op.look("robot:arm1") is None:   # the screen shows the tool
-            yield Intent(op.scheme.rest, *REST_ARM)
-        yield from fine_moves(op, 1, goal)
-    op._plan = turn()
+    op = _arm_operator(("C", "T"), lambda op: fine_moves(op, 1, goal))
     axis_of = {g: (axis, sign) for (axis, sign), g in ROTATION_ROLES.items()}
     shortest = Slerp([0.0, 1.0], Rotation.concatenate([start, goal]))(np.linspace(0.0, 1.0, 200))
     t, dt, held, away = 10**12, 2 * 10**7, [], 0.0
