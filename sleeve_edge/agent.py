@@ -39,7 +39,7 @@ from .filters import StreamingFilter
 from .haptics import HapticOut
 from .health import StreamHealth
 from .pitch import parse_edges
-from .settings import DEFAULTS, ONE_SHOT, defaults_for
+from .settings import DEFAULTS, PRESETS, defaults_for
 from .sources import script as scripts
 from .sources.live import McapSource, SessionSource, SimSource, Source, open_dataset
 from .sources.recording import LoadError
@@ -132,7 +132,7 @@ def make_source(args) -> Source:
 
 
 def compatible(model, source) -> bool:
-    return (model.settings in (DEFAULTS, ONE_SHOT) and model.n_channels == source.n_channels
+    return (model.settings in PRESETS and model.n_channels == source.n_channels
             and abs(model.fs - source.fs) < 1e-6 and model.class_names == tuple(source.class_names or model.class_names))
 
 
@@ -430,7 +430,7 @@ class SleeveShell:
         if action == "train":
             if len({label for _, label in self.recorded}) < 2:
                 raise ValueError("record at least two gestures before training")
-            s = defaults_for(bool(req.get("one_shot"))).with_(classifier=req.get("classifier"))
+            s = defaults_for(bool(req.get("one_shot")), bool(req.get("adapt"))).with_(classifier=req.get("classifier"))
             history = self.model_path.with_name(self.model_path.name + ".sessions")
             model_id = model_store.new_model_id(self.agent.id)
             if req.get("adapt"):  # a returning user: the earlier calibrations and these few recordings

@@ -2,10 +2,11 @@
 
 With no settings flags it evaluates exactly the live agent's defaults
 (settings.DEFAULTS; settings.ONE_SHOT for --protocol one-shot, as
-`calibrate --one-shot`). ``--peers`` adds, on the same data and split, seed
-000's pipeline (per-channel std + RBF SVM at 200/50 and 500/100 ms), LibEMG's
-default (Hudgins time-domain features + LDA, 200 ms windows) and seed 003's
-one-shot L1 template on MAV.
+`calibrate --one-shot`; settings.RETURNING with --adapt-reps, as `calibrate
+--adapt`). ``--peers`` adds, on the same data and split, seed 000's pipeline
+(per-channel std + RBF SVM at 200/50 and 500/100 ms), LibEMG's default
+(Hudgins time-domain features + LDA, 200 ms windows) and seed 003's one-shot
+L1 template on MAV.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ from .evaluation import (
     splits,
     training_folds,
 )
-from .settings import DEFAULTS, Settings, defaults_for
+from .features import resolve
+from .settings import DEFAULTS, RETURNING, Settings, defaults_for
 from .sim_eval import SIX, held_out_accuracy
 from .sources.myo_readings import load_session, session_folders
 from .sources.recording import LoadError, Session
@@ -116,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"with --adapt-reps: the methods to score (default: all; {', '.join(ADAPT_METHODS)})")
     c.add_argument("--class-shifts", type=parse_floats, default=[CLASS_SHIFT], metavar="L[,L]",
                    help=f"with --adapt-reps: class-shifted's shares of the way to try (default {CLASS_SHIFT:g})")
+    c.add_argument("--adapt-features", type=parse_feature_sets, default=[RETURNING.features], metavar="SET[;SET]",
+                   help="with --adapt-reps: the feature sets to score, each a set name or comma-separated "
+                        f"feature names, sets separated by ';' (default: {','.join(RETURNING.features)})")
     c.add_argument("--json", type=json_out, metavar="OUT")
     m = sub.add_parser("sim", help="held-out accuracy on the simulated sleeve (16 gestures and a 6-gesture subset)")
     m.add_argument("--seeds", type=int, default=3, help="independent simulated sessions")
@@ -229,6 +234,14 @@ def parse_floats(text: str) -> list[float]:
     return out
 
 
+def parse_feature_sets(text: str) -> list[tuple[str, ...]]:
+    """'logcorr,log_wl;logcov,log_wl' -> [('logcorr', 'log_wl'), ('logcov', 'log_wl')]."""
+    try:
+        return [resolve(tok) for tok in text.split(";")]
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def parse_windows(text: str) -> list[tuple[float, float]]:
     """'200/25,240/25' -> [(200.0, 25.0), (240.0, 25.0)]."""
     out = []
@@ -247,7 +260,7 @@ def candidate_name(s: Settings) -> str:
     return f"{','.join(s.features)}:{s.classifier} {s.window_ms:g}/{s.step_ms:g}"
 
 
-# what `cv` tries across pipelines; with --adapt-reps it scores adaptations of the defaults instead
+# what `cv` tries across pipelines; with --adapt-reps it scores adaptations of the returning user's instead
 PIPELINE_CHOICES = ("candidates", "windows", "window_ms", "step_ms", "leave_participants_out")
 
 
@@ -255,48 +268,51 @@ def adapt_cv_main(args: argparse.Namespace) -> int:
     """Each adaptation scored by the inner returning-user protocol (evaluation.returning_split)."""
     try:
         if given := [k for k in PIPELINE_CHOICES if getattr(args, k) not in (None, False, CV_CANDIDATES)]:
-            raise ValueError(f"--adapt-reps scores adaptations of the default pipeline; "
+            raise ValueError(f"--adapt-reps scores adaptations of the returning user's pipeline; "
                              f"{', '.join('--' + k.replace('_', '-') for k in given)} does not apply")
         methods = [m.strip() for m in args.adapt.split(",") if m.strip()]
         unknown = [m for m in methods if m not in ADAPT_METHODS]
         if unknown or not methods:
             raise ValueError(f"--adapt {args.adapt!r}: choose from {', '.join(ADAPT_METHODS)}")
-        cands = [(m, lam) for m in methods for lam in (args.class_shifts if "class_shift" in STEPS[m] else [None])]
+        cands = [(f, m, lam) for f in args.adapt_features for m in methods
+                 for lam in (args.class_shifts if "class_shift" in STEPS[m] else [None])]
         warnings: list[str] = []
         sessions = load_sessions(args.path, args.format, warnings)
         fmt = "reps" if args.format == "reps" else "myo"
         folds = range(1, args.adapt_folds + 1)
         todo = [(f, *split) for f in folds
-                for split in adapt_splits(sessions, DEFAULTS, fmt, args.adapt_reps, inner=True, fold=f)]
+                for split in adapt_splits(sessions, RETURNING, fmt, args.adapt_reps, inner=True, fold=f)]
     except (ValueError, LoadError) as e:
         print(f"sleevelink dataset cv: {e}", file=sys.stderr)
         return 2
     per = {c: {f: {} for f in folds} for c in cands}
     for fold, sess, earlier, new, held in tqdm(todo, desc="returning user, inner", unit="session", file=sys.stderr):
-        for method, lam in cands:
+        for feats, method, lam in cands:
             try:
-                res, _ = evaluate_adapted(sess, earlier, new, held, DEFAULTS, method,
+                res, _ = evaluate_adapted(sess, earlier, new, held, RETURNING.with_(features=feats), method,
                                           CLASS_SHIFT if lam is None else lam)
             except ValueError as e:
                 warnings.append(f"session {sess.id} not scored ({method}, fold {fold}): {e}")
                 continue
             if res.n_test_windows:
-                per[(method, lam)][fold][sess.id] = res.accuracy
+                per[(feats, method, lam)][fold][sess.id] = res.accuracy
     # a candidate's inner mean is over every (fold, session) it scored; per session, its mean over folds
-    rows = [{"adapt": m, "class_shift": lam,
+    rows = [{"features": list(f), "adapt": m, "class_shift": lam,
              "inner_mean_accuracy": statistics.fmean(a for v in byfold.values() for a in v.values()),
              "inner_per_session": {sid: statistics.fmean(v[sid] for v in byfold.values() if sid in v)
                                    for sid in dict.fromkeys(sid for v in byfold.values() for sid in v)},
              "inner_per_fold": {str(f): statistics.fmean(v.values()) for f, v in byfold.items() if v}}
-            for (m, lam), byfold in per.items() if any(byfold.values())]
+            for (f, m, lam), byfold in per.items() if any(byfold.values())]
     if not rows:
         print(f"sleevelink dataset cv: no session could be scored ({'; '.join(warnings[-3:])})", file=sys.stderr)
         return 2
+    width = 32 + (max(len(",".join(f)) for f in args.adapt_features) + 1 if len(args.adapt_features) > 1 else 0)
     for r in rows:
-        name = r["adapt"] + (f" lambda {r['class_shift']:g}" if r["class_shift"] is not None else "")
+        name = (f"{','.join(r['features'])} " if len(args.adapt_features) > 1 else "") + r["adapt"] + (
+            f" lambda {r['class_shift']:g}" if r["class_shift"] is not None else "")
         by_fold = ("  (" + ", ".join(f"repetition {f}: {a * 100:.2f}%" for f, a in r["inner_per_fold"].items())
                    + ")") if len(folds) > 1 else ""
-        print(f"{name:<32} inner mean {r['inner_mean_accuracy'] * 100:6.2f}% over {len(r['inner_per_session'])} "
+        print(f"{name:<{width}} inner mean {r['inner_mean_accuracy'] * 100:6.2f}% over {len(r['inner_per_session'])} "
               f"sessions" + (f" x {len(r['inner_per_fold'])} folds" if len(folds) > 1 else "") + by_fold, flush=True)
     for w in warnings:
         print(f"warning: {w}", file=sys.stderr)
@@ -485,9 +501,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.action in ACTIONS:
         return ACTIONS[args.action](args)
     try:
-        s = defaults_for(args.protocol == "one-shot").with_(window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier,
-                           vote=args.vote, reject_threshold=args.reject_threshold,
-                           features=args.features)
+        s = defaults_for(args.protocol == "one-shot", args.adapt_reps is not None).with_(
+            window_ms=args.window_ms, step_ms=args.step_ms, classifier=args.classifier, vote=args.vote,
+            reject_threshold=args.reject_threshold, features=args.features)
         train_reps = tuple(int(x) for x in args.train_reps.split(",") if x.strip())
         if args.adapt_reps is not None and args.protocol != "cross-session":
             raise ValueError("--adapt-reps: only with --protocol cross-session")

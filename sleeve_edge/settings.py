@@ -78,5 +78,14 @@ DEFAULTS = Settings()
 ONE_SHOT = DEFAULTS.with_(classifier="lda", onset_detect=True)
 
 
-def defaults_for(one_shot: bool) -> Settings:
-    return ONE_SHOT if one_shot else DEFAULTS
+# A returning user (adaptation.py: earlier sessions plus one repetition a gesture): the log-
+# Euclidean map (logcov) in place of log-variance and correlations. Adaptation moves feature rows
+# by per-feature shifts and stretches, and in these coordinates the inner returning-user protocol
+# (`sleevelink dataset cv PATH --adapt-reps 1 --adapt-folds 3`, training parts only) scores 0.17
+# points higher over its three folds (docs/sleeve_edge.md), at 0.01 ms more a window.
+RETURNING = DEFAULTS.with_(features=("logcov", "log_wl"))
+PRESETS = (DEFAULTS, ONE_SHOT, RETURNING)  # a stored model with one of these is the agent's own
+
+
+def defaults_for(one_shot: bool, returning: bool = False) -> Settings:
+    return ONE_SHOT if one_shot else RETURNING if returning else DEFAULTS

@@ -6,7 +6,7 @@ import pytest
 from sleeve_edge.dataset_cli import main as dataset_main
 from sleeve_edge.dataset_cli import parse_candidates
 from sleeve_edge.evaluation import myo_split, reps_split, returning_split, splits, training_folds
-from sleeve_edge.settings import DEFAULTS
+from sleeve_edge.settings import DEFAULTS, RETURNING
 from sleeve_edge.sources.recording import Session
 
 
@@ -162,6 +162,36 @@ def test_cv_scores_the_adaptations_on_training_parts(tmp_path, monkeypatch, caps
     assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--windows", "200/25",
                          "--leave-participants-out"]) == 2
     assert "--windows, --leave-participants-out does not apply" in capsys.readouterr().err
+
+
+def test_cv_scores_the_returning_users_feature_sets(tmp_path, monkeypatch, capsys):
+    ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2)]
+    monkeypatch.setattr("sleeve_edge.dataset_cli.load_sessions", lambda path, fmt, warnings: ss)
+    out = tmp_path / "cv.json"
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "pooled", "--json", str(out)]) == 0
+    assert [r["features"] for r in json.loads(out.read_text())["candidates"]] == [list(RETURNING.features)]
+    assert dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt", "pooled",
+                         "--adapt-features", "logcorr,log_wl;std", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["candidates"]
+    assert [r["features"] for r in rows] == [["logcorr", "log_wl"], ["std"]]
+    # each set is scored with its own features: std alone cannot tell channel 1 from channel 2 louder
+    # as well as the correlations and log-variances can
+    assert rows[0]["inner_mean_accuracy"] != rows[1]["inner_mean_accuracy"]
+    assert "logcorr,log_wl pooled" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        dataset_main(["cv", str(tmp_path), "--adapt-reps", "1", "--adapt-features", "logcov;bogus"])
+    assert "features: unknown bogus" in capsys.readouterr().err
+
+
+def test_eval_adapt_reps_uses_the_returning_users_pipeline(tmp_path, monkeypatch):
+    ss = [fake_myo_session("p1-1", seed=1), fake_myo_session("p1-2", seed=2)]
+    monkeypatch.setattr("sleeve_edge.dataset_cli.load_sessions", lambda path, fmt, warnings: ss)
+    out = tmp_path / "eval.json"
+    assert dataset_main(["eval", str(tmp_path), "--protocol", "cross-session", "--adapt-reps", "1",
+                         "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["features"] == list(RETURNING.features) != list(DEFAULTS.features)
+    assert dataset_main(["eval", str(tmp_path), "--protocol", "cross-session", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["features"] == list(DEFAULTS.features)
 
 
 def test_cv_adapt_folds_averages_over_rotated_new_repetitions(tmp_path, monkeypatch, capsys):

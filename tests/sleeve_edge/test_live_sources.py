@@ -16,6 +16,7 @@ import pytest
 
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, decode
+from sleeve_edge.settings import RETURNING
 from tests.conftest import ROOT, endpoint, free_port, open_client, wait_for
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -258,5 +259,7 @@ def test_calibrate_adapt_uses_the_earlier_calibration(procs, tmp_path):
     assert "adapted (class-shifted) from 1 earlier calibration(s)" in again.stdout
     report = json.loads((tmp_path / "r.json").read_text())["report"]
     assert report["adaptation"] == "class-shifted" and report["accuracy_on_new_recordings"] > 0.9
+    # the adapted model decides with the returning user's pipeline (settings.RETURNING)
+    assert status(session, "s8")["settings"]["features"] == list(RETURNING.features)
     assert len(list((tmp_path / "models" / "s8.sessions").glob("*.npz"))) == 2
     session.close()

@@ -6,7 +6,7 @@ import pytest
 from sleeve_edge import model_store
 from sleeve_edge.force import ForceRange, rho
 from sleeve_edge.pitch import PitchBins
-from sleeve_edge.settings import DEFAULTS, Settings
+from sleeve_edge.settings import DEFAULTS, PRESETS, Settings
 from sleeve_edge.training import train
 
 
@@ -74,3 +74,19 @@ def test_pitch_bins():
     b = PitchBins(3)
     assert [b(-80), b(0), b(89)] == [0, 1, 2]
     assert PitchBins(0)(10.0) == -1 and b(None) == -1
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_a_stored_model_of_any_preset_is_the_agents_own(tmp_path, preset):
+    """A model calibrated with any of the agent's presets (DEFAULTS, ONE_SHOT, RETURNING) loads again
+    after a restart; one with settings of its own is refused, and the agent recalibrates."""
+    from types import SimpleNamespace
+
+    from sleeve_edge.agent import compatible
+
+    source = SimpleNamespace(n_channels=4, fs=200.0, class_names=("rest", "a", "b"))
+    m = train(parts(), 200.0, 4, ("rest", "a", "b"), preset, "m1")
+    model_store.save(m, tmp_path / "s1")
+    assert compatible(model_store.load(tmp_path / "s1"), source)
+    other = train(parts(), 200.0, 4, ("rest", "a", "b"), preset.with_(window_ms=200.0), "m2")
+    assert not compatible(other, source)

@@ -17,9 +17,10 @@ DATA = Path(os.environ.get("SLEEVELINK_MYO_DATA") or ROOT.parent / "shared" / "d
 pytestmark = pytest.mark.skipif(not DATA.is_dir(), reason=f"no myo-readings recordings at {DATA}")
 
 
-def evaluate(tmp_path, protocol: str) -> dict:
+def evaluate(tmp_path, protocol: str, *extra: str) -> dict:
     out = tmp_path / f"{protocol}.json"
-    done = subprocess.run([*SLEEVELINK, "dataset", "eval", str(DATA), "--protocol", protocol, "--json", str(out)],
+    done = subprocess.run([*SLEEVELINK, "dataset", "eval", str(DATA), "--protocol", protocol, *extra,
+                           "--json", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     return json.loads(out.read_text())
@@ -44,6 +45,16 @@ def test_one_shot(tmp_path):
 def test_cross_session_is_reported(tmp_path):
     r = evaluate(tmp_path, "cross-session")
     assert 0.5 < r["mean_accuracy"] <= 1.0 and r["min_accuracy"] <= r["mean_accuracy"]
+
+
+def test_a_returning_user_with_one_repetition_a_gesture(tmp_path):
+    """Issue 13's goal: the earlier sessions plus one new repetition of each gesture reach a mean of
+    93 % on the new session's test part (the adaptation and its pipeline chosen on training parts
+    alone, docs/sleeve_edge.md); without the new repetition, cross-session is far lower."""
+    r = evaluate(tmp_path, "cross-session", "--adapt-reps", "1")
+    assert len(r["sessions"]) >= 29 and r["adapt"] == "class-shifted"
+    assert r["mean_accuracy"] >= 0.93, r["mean_accuracy"]
+    assert r["controller_delay_ms"] - r["compute_ms_per_window"] <= 125.0
 
 
 @pytest.mark.slow  # 2 minutes: 30 sessions through both cores, twice
