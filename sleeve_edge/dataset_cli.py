@@ -292,7 +292,7 @@ def adapt_cv_main(args: argparse.Namespace) -> int:
                 res, _ = evaluate_adapted(sess, earlier, new, held, RETURNING.with_(features=feats), method,
                                           CLASS_SHIFT if lam is None else lam)
             except ValueError as e:
-                warnings.append(f"session {sess.id} not scored ({method}, fold {fold}): {e}")
+                warnings.append(f"session {sess.id} not scored ({','.join(feats)} {method}, fold {fold}): {e}")
                 continue
             if res.n_test_windows:
                 per[(feats, method, lam)][fold][sess.id] = res.accuracy

@@ -174,8 +174,7 @@ def test_cv_scores_the_returning_users_feature_sets(tmp_path, monkeypatch, capsy
                          "--adapt-features", "logcorr,log_wl;std", "--json", str(out)]) == 0
     rows = json.loads(out.read_text())["candidates"]
     assert [r["features"] for r in rows] == [["logcorr", "log_wl"], ["std"]]
-    # each set is scored with its own features: std alone cannot tell channel 1 from channel 2 louder
-    # as well as the correlations and log-variances can
+    # each set is scored with its own features, so the two sets' figures differ
     assert rows[0]["inner_mean_accuracy"] != rows[1]["inner_mean_accuracy"]
     assert "logcorr,log_wl pooled" in capsys.readouterr().out
     with pytest.raises(SystemExit):
