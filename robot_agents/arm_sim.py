@@ -38,7 +38,12 @@ HAND_JOINTS = tuple(HAND_PREFIX + n for n in ("f1_index_joint", "f2_middle_joint
                                               "f4_ring_joint", "f5_little_joint"))
 FINGER_TRAVEL = 0.04  # m per finger: 0 closed, 0.04 open (0.08 m between the pads)
 HAND_CLOSED_RAD = FINGER_WRAP_RAD  # each finger of the arm's hand curls 0 .. this (the thumb stops at its own limit)
-HAND_FINGER_FORCE = 2.0  # N m per hand finger (hand.urdf's effort limit)
+# N m per hand finger. At 2 N m (hand.urdf's effort limit) the four curled fingers pulled a held
+# bottle into the palm with 120-190 N, 1 mm deep: turning the wrist squeezed it out like a pip,
+# and opening the hand kicked it over. At 1 N m the palm presses it with about half that, still
+# far above what the 0.15 kg bottle needs.
+HAND_FINGER_FORCE = 1.0
+GRIP_FRICTION = 1.5  # lateral friction of what grips: the fingers (pads or hand) and the hand's palm (skin)
 # A hand finger's commanded angle moves this fast (rad/s: open to closed in 1 s). Driven by its
 # effort limit alone, a light finger snapped open in under 0.1 s and threw a bottle it was curled
 # beside 2.4 m; a real hand's small motors and linkages take of the order of a second.
@@ -88,8 +93,10 @@ class ArmSim:
                              f"(0-6); its movable joints are {list(self.movable)}")
         self.dof_lo = [i[8] for i in joint_info if i[2] != p.JOINT_FIXED]
         self.dof_hi = [i[9] for i in joint_info if i[2] != p.JOINT_FIXED]
-        for f in self.finger_joints:
-            p.changeDynamics(self.robot, f, lateralFriction=1.5, spinningFriction=0.01,
+        # the hand's palm grips as its fingers do: at the default 0.5 a bottle pressed into it slid out
+        palm = (link_of[HAND_PREFIX + "palm"],) if self.hand else ()
+        for f in self.finger_joints + palm:
+            p.changeDynamics(self.robot, f, lateralFriction=GRIP_FRICTION, spinningFriction=0.01,
                              physicsClientId=self.client)
         if not self.hand:
             # The Panda's fingers are coupled: a gear constraint keeps them symmetric, so a

@@ -224,6 +224,61 @@ def test_the_hands_fingers_take_a_second_to_close_and_to_open():
         pads_arm.close()
 
 
+def test_the_hand_holds_a_bottle_against_its_palm_without_crushing_it_through_a_turn():
+    """The arm's hand closed round the bottle from the side presses it into the palm with tens of
+    newtons, not the 120-190 N that squeezed it out of the hand while the wrist turned and kicked it
+    over when the hand opened; held, it is lifted and turned 30° with the tool, and it stands when
+    the hand lets go (HAND_FINGER_FORCE, GRIP_FRICTION)."""
+    import pybullet as pb
+
+    from robot_agents.arm_sim import DT
+    arm = ArmCore(ROBOT, "table_hand.yaml")
+    sim = arm.sim
+    beside = np.array([0.6, 0.8, -0.05, -2.12, -2.53, 1.77, 1.47])  # the side grasp, the bottle between the fingers
+
+    def run(seconds):
+        for _ in range(round(seconds / DT)):
+            sim.step()
+
+    def palm_n():
+        fingers = set(sim.finger_joints)
+        return sum(f for link, name, f in sim.contacts() if name == "bottle" and link not in fingers)
+
+    def upright_deg():
+        _, q = pb.getBasePositionAndOrientation(sim.objects["bottle"], physicsClientId=sim.client)
+        return float(np.degrees(np.arccos(np.clip(Rotation.from_quat(q).apply([0, 0, 1])[2], -1, 1))))
+
+    try:
+        for j, q in enumerate(beside):
+            pb.resetJointState(sim.robot, j, q, physicsClientId=sim.client)
+        sim.set_goal(beside)
+        sim.q_cmd = beside.copy()
+        run(0.5)
+        sim.set_gripper(1.0)
+        run(1.5)
+        pos, orn = sim.ee_pose()
+        sim.set_goal(sim.ik(pos + [0, 0, 0.1], orn))
+        run(2.0)
+        lifted, pressed = sim.object_position("bottle"), palm_n()
+        pos, orn = sim.ee_pose()
+        for k in range(1, 31):  # -30° about the vertical in 3 s, as at B
+            sim.set_goal(sim.ik(pos, (Rotation.from_rotvec([0, 0, np.radians(-30) * k / 30])
+                                      * Rotation.from_quat(orn)).as_quat()))
+            run(0.1)
+        run(1.0)
+        turned = sim.object_position("bottle")
+        pos, orn = sim.ee_pose()
+        sim.set_goal(sim.ik(pos - [0, 0, 0.095], orn))
+        run(2.0)
+        sim.set_gripper(0.0)
+        run(2.0)
+        assert lifted[2] > 0.15 and turned[2] > 0.15, (lifted, turned)       # held through the lift and the turn
+        assert 5.0 < pressed < 55.0, pressed                                 # a grasp, not a crush (2 N m: about 80 N)
+        assert abs(sim.object_position("bottle")[2] - 0.06) < 0.005 and upright_deg() < 5.0
+    finally:
+        arm.close()
+
+
 @pytest.mark.parametrize("method", ["Base", "Tool", "Camera", "Hybrid_Discrete"])
 def test_discrete_methods_translate_in_their_own_frame_while_held(rig, method):
     """Seed 002 §3.3: Base moves along x_B, Tool along x_T, Camera and Hybrid_Discrete along x_C;
