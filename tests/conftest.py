@@ -84,6 +84,18 @@ def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: flo
     raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
 
 
+def put_when_subscribed(session, key: str, *payloads: bytes, timeout: float = 60.0) -> None:
+    """Put each payload on ``key`` once an agent's subscriber matches it: a put before the route is
+    there is lost, and on a busy host the route comes late."""
+    pub = session.declare_publisher(key)
+    try:
+        wait_for(lambda: pub.matching_status.matching, timeout=timeout, what=f"a subscriber on {key}")
+        for payload in payloads:
+            pub.put(payload)
+    finally:
+        pub.undeclare()
+
+
 def open_client(port: int, timeout: float = 60.0):  # a hang guard: agents start slowly on a busy host
     """A Zenoh client session to a local agent, retried while the agent starts up."""
     from runtime.session import SessionError, ZenohSettings

@@ -11,7 +11,7 @@ from protocol.messages import EmgBlock, GestureDecision, ImuSample, decode, enco
 from protocol.vocabulary import load_vocabulary
 from sleeve_edge.filters import StreamingFilter
 from sleeve_edge.settings import DEFAULTS
-from tests.conftest import endpoint, free_port, open_client, wait_for
+from tests.conftest import endpoint, free_port, open_client, put_when_subscribed, wait_for
 
 SCRIPT = """
 vocabulary: biosleeve16
@@ -109,8 +109,8 @@ def test_publishes_decisions_imu_and_batched_emg(sim_agent):
 
 def test_bad_payload_and_calibration_over_zenoh(sim_agent):
     p, session, _ = sim_agent
-    session.put(K.sleeve_feedback("s1"), b"\xff\x00 not msgpack")
-    session.put(K.sleeve_feedback("s1"), b"\x81\xa1v\x01")  # a map without type
+    put_when_subscribed(session, K.sleeve_feedback("s1"), b"\xff\x00 not msgpack",
+                        b"\x81\xa1v\x01")  # the second a map without type
     # a bad calibration request gets a clear error, not a crash
     bad = list(session.get(K.sleeve_calibration("s1"), payload=json.dumps({"action": "record", "gesture": "wave"}),
                            timeout=30.0))  # a hang guard: a loaded machine answers late, not never
@@ -260,9 +260,9 @@ def test_vibration_cues_reach_a_motor_driver_as_lines(procs, tmp_path):
     cues = [Feedback(t_ns=1, cue="vibration", intensity=1.0, duration_s=0.5, text="FSM Idle/coarse-translation"),
             Feedback(t_ns=2, cue="text", intensity=0.0, duration_s=0.0, text="PG rejected: no arm angles"),
             Feedback(t_ns=3, cue="vibration", intensity=0.3, duration_s=0.5, text="arm1: grasp force 6.0 N")]
-    for c in cues:
-        session.put(K.sleeve_feedback("s1"), encode(c))
-    st = wait_for(lambda: (s := status(session, "sleeve", "s1"))["haptic"]["lines"] >= 2 and s, what="haptic lines")
+    put_when_subscribed(session, K.sleeve_feedback("s1"), *(encode(c) for c in cues))
+    st = wait_for(lambda: (s := status(session, "sleeve", "s1"))["haptic"]["lines"] >= 2 and s, timeout=60,
+                  what="haptic lines")
     assert out.read_text().splitlines() == ["VIB 255 500 1", "VIB 76 500 2"]
     assert st["feedback"] == {"vibration": 2, "text": 1} and st["haptic"]["last"] == "VIB 76 500 2"
     session.close()

@@ -17,7 +17,7 @@ import pytest
 from protocol.keys import Keys
 from protocol.messages import GestureDecision, decode
 from sleeve_edge.settings import RETURNING
-from tests.conftest import ROOT, endpoint, free_port, open_client, wait_for
+from tests.conftest import ROOT, endpoint, free_port, open_client, put_when_subscribed, wait_for
 
 sys.path.insert(0, str(Path(__file__).parent))
 from lsl_outlet import recorded_test_part  # noqa: E402
@@ -226,8 +226,8 @@ def test_lsl_out_carries_decisions_and_feedback_cues(procs, tmp_path):
     assert {s["class_name"] for s in samples} <= {"rest", "fist"} and all(0 <= s["confidence"] <= 1 for s in samples)
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert abs(stamps[-1] - pylsl.local_clock()) < 5.0  # on LSL's clock, beside the EMG
-    session.put(K.sleeve_feedback("s7"), encode(Feedback(t_ns=time.time_ns(), cue="vibration", intensity=0.8,
-                                                         duration_s=0.2, text="command set arm")))
+    put_when_subscribed(session, K.sleeve_feedback("s7"), encode(Feedback(
+        t_ns=time.time_ns(), cue="vibration", intensity=0.8, duration_s=0.2, text="command set arm")))
     cue, _t = cues.pull_sample(timeout=30.0)
     assert json.loads(cue[0]) == {"cue": "vibration", "intensity": 0.8, "duration_s": 0.2, "text": "command set arm"}
     st = status(session, "s7")
