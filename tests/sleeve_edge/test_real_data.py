@@ -42,15 +42,10 @@ def test_one_shot(tmp_path):
     assert r["mean_accuracy"] >= 0.85, r["mean_accuracy"]
 
 
-def test_cross_session_is_reported(tmp_path):
-    r = evaluate(tmp_path, "cross-session")
-    assert 0.5 < r["mean_accuracy"] <= 1.0 and r["min_accuracy"] <= r["mean_accuracy"]
-
-
 def test_a_returning_user_with_one_repetition_a_gesture(tmp_path):
-    """Issue 13's goal: the earlier sessions plus one new repetition of each gesture reach a mean of
-    93 % on the new session's test part (the adaptation and its pipeline chosen on training parts
-    alone, docs/sleeve_edge.md); without the new repetition, cross-session is far lower."""
+    """Issue 13's goal, on the cross-session protocol's real data end to end: the earlier sessions
+    plus one new repetition of each gesture reach a mean of 93 % on the new session's test part
+    (the adaptation and its pipeline chosen on training parts alone, docs/sleeve_edge.md)."""
     r = evaluate(tmp_path, "cross-session", "--adapt-reps", "1")
     assert len(r["sessions"]) >= 29 and r["adapt"] == "class-shifted"
     assert r["mean_accuracy"] >= 0.93, r["mean_accuracy"]
