@@ -104,16 +104,7 @@ class ArmSim:
             gear = p.createConstraint(self.robot, self.finger_joints[0], self.robot, self.finger_joints[1],
                                       p.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
             p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50, physicsClientId=self.client)
-        home = np.array(world.home)
-        for j, q in zip(ARM_JOINTS, home):
-            p.resetJointState(self.robot, j, q, physicsClientId=self.client)
-        self.q_goal = home.copy()
-        self.qd_goal = np.zeros(7)  # a followed goal's own speed and acceleration (zero: a fixed target)
-        self.qdd_goal = np.zeros(7)
-        self.follow_steps = 0  # steps the followed goal still moves on for
-        self.q_cmd = home.copy()
-        self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
-        self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
+        self.place_arm(np.array(world.home))
         self.drive = JointDrive(self.robot, self.client, ARM_JOINTS, ARM_FORCES, control, dt=DT)
         self.finger_speed = HAND_FINGER_SPEED if self.hand else math.inf   # the gripper's pads: as they are driven
         self.set_gripper(0.0)
@@ -122,6 +113,16 @@ class ArmSim:
             p.resetJointState(self.robot, f, q, physicsClientId=self.client)
         self.steps = 0
         self._apply_motors()
+
+    def place_arm(self, q: np.ndarray) -> None:
+        """Put the arm at joint angles ``q`` at rest, its goal and its command there too."""
+        q = np.asarray(q, float)
+        for j, qj in zip(ARM_JOINTS, q):
+            p.resetJointState(self.robot, j, qj, physicsClientId=self.client)
+        self._fixed_goal(q.copy())  # a fixed goal: no followed speed or acceleration
+        self.q_cmd = q.copy()
+        self.qd_cmd = np.zeros(7)  # velocity feed-forward: the rate-limited command's own speed
+        self.qdd_cmd = np.zeros(7)  # and its acceleration, for sliding-mode control's q̈_d
 
     # -- reading -------------------------------------------------------------
     def joints(self) -> np.ndarray:

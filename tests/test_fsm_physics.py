@@ -249,10 +249,7 @@ def test_the_hand_holds_a_bottle_against_its_palm_without_crushing_it_through_a_
         return float(np.degrees(np.arccos(np.clip(Rotation.from_quat(q).apply([0, 0, 1])[2], -1, 1))))
 
     try:
-        for j, q in enumerate(beside):
-            pb.resetJointState(sim.robot, j, q, physicsClientId=sim.client)
-        sim.set_goal(beside)
-        sim.q_cmd = beside.copy()
+        sim.place_arm(beside)
         run(0.5)
         sim.set_gripper(1.0)
         run(1.5)
