@@ -84,12 +84,18 @@ def wait_for(pred, timeout: float = 10.0, what: str = "condition", interval: flo
     raise AssertionError(f"timed out after {timeout} s waiting for {what} (last: {last!r})")
 
 
+def matched_publisher(session, key: str, timeout: float = 60.0, **options):
+    """A publisher on ``key`` once a subscriber matches it: a put before the route is there is
+    lost, and on a busy host the route comes late (``timeout`` is a hang guard)."""
+    pub = session.declare_publisher(key, **options)
+    wait_for(lambda: pub.matching_status.matching, timeout=timeout, what=f"a subscriber on {key}")
+    return pub
+
+
 def put_when_subscribed(session, key: str, *payloads: bytes, timeout: float = 60.0) -> None:
-    """Put each payload on ``key`` once an agent's subscriber matches it: a put before the route is
-    there is lost, and on a busy host the route comes late."""
-    pub = session.declare_publisher(key)
+    """Put each payload on ``key`` once an agent's subscriber matches it (matched_publisher)."""
+    pub = matched_publisher(session, key, timeout)
     try:
-        wait_for(lambda: pub.matching_status.matching, timeout=timeout, what=f"a subscriber on {key}")
         for payload in payloads:
             pub.put(payload)
     finally:

@@ -17,7 +17,7 @@ from runtime.session import (
     ZenohSettings,
     free_port,  # noqa: F401 (the fixtures' tests import it from here)
 )
-from tests.conftest import wait_for
+from tests.conftest import matched_publisher, wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 RERUN = str(Path(sys.executable).parent / "rerun")
@@ -100,9 +100,7 @@ def wait_status(agent: Agent, kind: str, aid: str, pred, timeout: float = 15.0) 
 
 
 def blocking_publisher(agent: Agent, key: str):
-    pub = agent.session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK)
-    wait_for(lambda: pub.matching_status.matching, 10.0)
-    return pub
+    return matched_publisher(agent.session, key, congestion_control=zenoh.CongestionControl.BLOCK)
 
 
 def sleevelink(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
